@@ -1,0 +1,56 @@
+"""The robot world: a PyBullet-simulated PUMA 560 with perturbable geometry, as Gymnasium envs.
+
+Importing the package registers the envs listed in ``ENV_IDS``::
+
+    import gymnasium as gym
+    import ik_env
+
+    env = gym.make("PumaIK-v0", workspace="paper-psom")
+    pose = env.unwrapped.move(env.unwrapped.workspace.center)
+"""
+
+from gymnasium.envs.registration import register, registry
+
+from ik_env.env import PumaIKEnv
+from ik_env.geometry import PUMA560, DHGeometry, Perturbation
+from ik_env.kinematics import (
+    Pose,
+    cross_point,
+    forward_kinematics,
+    geodesic_angle,
+    orientation_five,
+    pose_array,
+    project_to_so3,
+    rotation_from_rotvec,
+)
+from ik_env.workspace import WORKSPACE_NAMES, Workspace, make_workspace
+
+__all__ = [
+    "ENV_IDS",
+    "PUMA560",
+    "WORKSPACE_NAMES",
+    "DHGeometry",
+    "Perturbation",
+    "Pose",
+    "PumaIKEnv",
+    "Workspace",
+    "cross_point",
+    "forward_kinematics",
+    "geodesic_angle",
+    "make_workspace",
+    "orientation_five",
+    "pose_array",
+    "project_to_so3",
+    "rotation_from_rotvec",
+]
+
+# id -> (constructor arguments, time limit). One IK query per episode, or reaching until success.
+_ENVS = {
+    "PumaIK-v0": ({}, 1),
+    "PumaIKReach-v0": ({"mode": "reach"}, 50),
+}
+ENV_IDS = tuple(_ENVS)
+
+for _env_id, (_kwargs, _steps) in _ENVS.items():
+    if _env_id not in registry:
+        register(id=_env_id, entry_point="ik_env.env:PumaIKEnv", kwargs=_kwargs, max_episode_steps=_steps)

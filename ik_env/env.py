@@ -1,0 +1,318 @@
+"""``PumaIKEnv``: the goal-conditioned Gymnasium env around the simulated PUMA 560."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import ArrayLike, NDArray
+
+from ik_env.geometry import PUMA560, DHGeometry, Perturbation
+from ik_env.kinematics import Pose, geodesic_angle
+from ik_env.robot import SimulatedRobot
+from ik_env.workspace import Workspace, make_workspace
+
+__all__ = ["PumaIKEnv"]
+
+_MODES = ("query", "reach")
+_REWARD_TYPES = ("dense", "sparse")
+
+
+def _positive(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value) or value <= 0:
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return float(value)
+
+
+class PumaIKEnv(gym.Env):
+    """Inverse kinematics of a PyBullet-simulated PUMA 560 as a goal-conditioned task.
+
+    ## Description
+
+    A 6R PUMA 560 (DH table of Fu, Gonzalez & Lee 1987) must put its gripper at a target pose.
+    In the default ``"query"`` mode an episode is one IK query: ``reset`` draws a reachable
+    target (the pose of joints drawn uniformly in the workspace) and the single step executes
+    the agent's answer. In ``"reach"`` mode the agent may move until it succeeds or the time
+    limit ends the episode. The robot's geometry can be perturbed on a schedule of movement
+    indices, also in the middle of an episode. Every step is one movement of the robot, and
+    ``env.unwrapped.move`` lets supervised learners command joints directly; both count.
+
+    ## Action Space
+
+    ``Box(-1, 1, (6,), float32)``, mapped affinely onto the workspace joint box
+    (-1 -> low, +1 -> high), one entry per joint, in order joint 1 .. joint 6. Actions beyond
+    [-1, 1] are executed if the joints stay inside the joint limits, rejected otherwise.
+
+    ## Observation Space
+
+    ``Dict`` with float32 entries:
+
+    | key | shape | content |
+    |---|---|---|
+    | ``observation`` | (18,) or (21,) | joints as actions (6), observed pose (12), cross-point (3, m) |
+    | ``achieved_goal`` | (12,) | observed gripper pose: position (m), then rotation matrix row-major |
+    | ``desired_goal`` | (12,) | target pose, same layout |
+
+    The cross-point (the measured origin of DH frame 4) is there with ``cross_point_sensor``.
+
+    ## Rewards
+
+    ``"dense"``: ``-(position_weight * e_p + orientation_weight * e_o)`` with ``e_p`` the
+    position error (m) and ``e_o`` the geodesic orientation error (rad) between achieved and
+    desired goal. ``"sparse"``: 0 on success (both errors within their tolerances), -1 otherwise.
+    ``compute_reward`` is vectorised, so HER can relabel goals. The terms are in ``info``.
+
+    ## Starting State
+
+    The robot starts at the workspace centre with the nominal geometry. ``reset(seed=...)``
+    restarts the robot's life (movement counter 0, perturbations undone, schedule re-armed,
+    joints home) so a seed replays a run exactly; ``reset()`` without a seed draws a new target
+    and leaves the robot where it is. ``options`` may give ``target_joints`` (6,) rad or
+    ``target_pose`` (12,) instead of a drawn target.
+
+    ## Episode End
+
+    ``"query"``: terminated after the one step. ``"reach"``: terminated on success; truncated
+    by the registered time limit (``PumaIKReach-v0``: 50 steps).
+
+    ## Arguments
+
+    See ``__init__``; ``gym.make("PumaIK-v0", workspace="paper-psom", ...)`` passes them.
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}  # noqa: RUF012 - Gymnasium's convention
+
+    def __init__(
+        self,
+        workspace: str | tuple[ArrayLike, ArrayLike] | Workspace = "paper-nn",
+        *,
+        mode: str = "query",
+        perturbations: Iterable[tuple[int, Perturbation]] | None = None,
+        position_noise: float = 0.0,
+        orientation_noise: float = 0.0,
+        cross_point_sensor: bool = False,
+        reward_type: str = "dense",
+        position_weight: float = 10.0,
+        orientation_weight: float = 1.0,
+        position_tolerance: float = 0.01,
+        orientation_tolerance: float = 0.05,
+        geometry: DHGeometry = PUMA560,
+        render_mode: str | None = None,
+    ) -> None:
+        """
+        Parameters
+        ----------
+        workspace : {"paper-nn", "paper-psom", "full"}, (low, high) or Workspace
+            Joint box (rad) that targets are drawn from and actions map onto.
+        mode : {"query", "reach"}
+            One movement per episode, or movements until success.
+        perturbations : sequence of (int, Perturbation), optional
+            Applied when the movement counter reaches each index.
+        position_noise : float, m
+            Standard deviation of the observed position (and cross-point) noise per axis.
+        orientation_noise : float, rad
+            Standard deviation of each rotation-vector component of the orientation noise.
+        cross_point_sensor : bool
+            Report the measured cross-point in observations and in ``move``.
+        reward_type : {"dense", "sparse"}
+        position_weight : float, 1/m
+        orientation_weight : float, 1/rad
+        position_tolerance : float, m
+            Success needs the position error at most this.
+        orientation_tolerance : float, rad
+            Success needs the orientation error at most this.
+        geometry : DHGeometry
+            The nominal robot; defaults to the PUMA 560.
+        render_mode : {"rgb_array"} or None
+        """
+        if mode not in _MODES:
+            raise ValueError(f"mode must be one of {list(_MODES)}, got {mode!r}")
+        if reward_type not in _REWARD_TYPES:
+            raise ValueError(f"reward_type must be one of {list(_REWARD_TYPES)}, got {reward_type!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        if not isinstance(geometry, DHGeometry):
+            raise TypeError(f"geometry must be an ik_env.DHGeometry, got {type(geometry).__name__}")
+        self.mode = mode
+        self.reward_type = reward_type
+        self.position_weight = _positive("position_weight", position_weight)
+        self.orientation_weight = _positive("orientation_weight", orientation_weight)
+        self.position_tolerance = _positive("position_tolerance", position_tolerance)
+        self.orientation_tolerance = _positive("orientation_tolerance", orientation_tolerance)
+        self.render_mode = render_mode
+        self.workspace = make_workspace(workspace, geometry)
+        self.robot = SimulatedRobot(
+            geometry,
+            self.workspace.center,
+            perturbations=perturbations,
+            position_noise=position_noise,
+            orientation_noise=orientation_noise,
+            cross_point_sensor=cross_point_sensor,
+        )
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(6,), dtype=np.float32)
+        # Positions cannot leave the reach sphere; the margin absorbs perturbations and noise.
+        bound = np.ceil(2.0 * geometry.reach + 1.0)
+        joint_low = np.floor(self.workspace.to_action(geometry.joint_limits[:, 0]))
+        joint_high = np.ceil(self.workspace.to_action(geometry.joint_limits[:, 1]))
+        pose_high = np.concatenate([np.full(3, bound), np.ones(9)])
+        cross_high = [np.full(3, bound)] if cross_point_sensor else []
+        obs_low = np.concatenate([joint_low, -pose_high, *(-c for c in cross_high)])
+        obs_high = np.concatenate([joint_high, pose_high, *cross_high])
+        goal = spaces.Box(-pose_high.astype(np.float32), pose_high.astype(np.float32), dtype=np.float32)
+        self.observation_space = spaces.Dict(
+            {
+                "observation": spaces.Box(obs_low.astype(np.float32), obs_high.astype(np.float32), dtype=np.float32),
+                "achieved_goal": goal,
+                "desired_goal": goal,
+            }
+        )
+        self._target = self.robot.true_pose(self.workspace.center).to_array()[0]
+
+    # --- the robot, for learners that command joints ----------------------------------------
+    def move(self, q: ArrayLike) -> Pose:
+        """Execute commanded joints ``q`` (6,) or (n, 6) rad; each row is one counted movement.
+
+        Returns the observed ``Pose`` (noisy where sensor noise is on; ``cross_point`` with the
+        cross-point sensor). Joints outside the joint limits raise ``ValueError`` and nothing moves.
+        """
+        return self.robot.move(q, self.np_random)
+
+    def perturb(self, perturbation: Perturbation) -> None:
+        """Add ``perturbation`` to the true geometry now."""
+        self.robot.perturb(perturbation)
+
+    def true_pose(self, q: ArrayLike) -> Pose:
+        """Noise-free pose of joints ``q`` (n, 6) on the current robot; not counted (evaluation only)."""
+        return self.robot.true_pose(q)
+
+    @property
+    def movements(self) -> int:
+        """Movements executed since the robot's life (re)started."""
+        return self.robot.movements
+
+    @property
+    def geometry(self) -> DHGeometry:
+        """The true, current geometry (nominal plus the perturbation in force)."""
+        return self.robot.geometry
+
+    @property
+    def nominal_geometry(self) -> DHGeometry:
+        """The geometry the robot was built with."""
+        return self.robot.nominal_geometry
+
+    @property
+    def perturbation(self) -> Perturbation:
+        """The total perturbation in force."""
+        return self.robot.perturbation
+
+    # --- Gymnasium API ------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        if seed is not None:
+            self.robot.restart()
+        options = dict(options or {})
+        target_joints = options.pop("target_joints", None)
+        target_pose = options.pop("target_pose", None)
+        if options:
+            raise ValueError(f"options may hold 'target_joints' or 'target_pose', got unknown keys {sorted(options)}")
+        if target_joints is not None and target_pose is not None:
+            raise ValueError("options may give target_joints or target_pose, not both")
+        if target_pose is not None:
+            pose = np.asarray(target_pose, dtype=np.float64)
+            if pose.shape != (12,) or not np.all(np.isfinite(pose)):
+                raise ValueError(f"options['target_pose'] must be a finite (12,) pose array, got shape {pose.shape}")
+            self._target = pose.copy()
+        else:
+            if target_joints is None:
+                target_joints = self.workspace.sample(1, self.np_random)
+            self._target = self.robot.true_pose(target_joints).to_array()[0]
+        observation = self._observation()
+        return observation, self._info(self.robot.last_pose)
+
+    def step(self, action: ArrayLike):
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (6,) or not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be a finite array of shape (6,), got {np.asarray(action).tolist()!r}")
+        pose = self.robot.move(self.workspace.to_joints(a), self.np_random, name="joints of action")
+        observation = self._observation()
+        reward = float(self.compute_reward(observation["achieved_goal"], observation["desired_goal"], {}))
+        info = self._info(pose)
+        terminated = True if self.mode == "query" else bool(info["is_success"])
+        return observation, reward, terminated, False, info
+
+    def compute_reward(self, achieved_goal: ArrayLike, desired_goal: ArrayLike, info: Any) -> NDArray[np.float64]:
+        """Reward of achieved against desired goals, vectorised over leading axes.
+
+        Parameters
+        ----------
+        achieved_goal, desired_goal : array-like, shape (12,) or (batch, 12)
+        info : Any
+            Unused; accepted for HER.
+
+        Returns
+        -------
+        ndarray, shape () or (batch,)
+        """
+        position_error, orientation_error = self._errors(achieved_goal, desired_goal)
+        if self.reward_type == "sparse":
+            success = (position_error <= self.position_tolerance) & (orientation_error <= self.orientation_tolerance)
+            return success.astype(np.float64) - 1.0
+        return -(self.position_weight * position_error + self.orientation_weight * orientation_error)
+
+    @staticmethod
+    def _errors(achieved_goal: ArrayLike, desired_goal: ArrayLike) -> tuple[NDArray, NDArray]:
+        a = np.asarray(achieved_goal, dtype=np.float64)
+        d = np.asarray(desired_goal, dtype=np.float64)
+        shape = np.broadcast_shapes(a.shape, d.shape)[:-1]
+        position_error = np.linalg.norm(a[..., :3] - d[..., :3], axis=-1)
+        orientation_error = geodesic_angle(a[..., 3:].reshape(-1, 3, 3), d[..., 3:].reshape(-1, 3, 3)).reshape(shape)
+        return position_error, orientation_error
+
+    def render(self) -> NDArray[np.uint8] | None:
+        if self.render_mode == "rgb_array":
+            return self.robot.image()
+        return None
+
+    def close(self) -> None:
+        self.robot.close()
+
+    # --- helpers ----------------------------------------------------------------------------------
+    def _observation(self) -> dict[str, NDArray[np.float32]]:
+        pose = self.robot.last_pose
+        achieved = pose.to_array()[0]
+        parts = [self.workspace.to_action(self.robot.joints), achieved]
+        if pose.cross_point is not None:
+            parts.append(pose.cross_point[0])
+        return {
+            "observation": np.concatenate(parts).astype(np.float32),
+            "achieved_goal": achieved.astype(np.float32),
+            "desired_goal": self._target.astype(np.float32),
+        }
+
+    def _info(self, pose: Pose) -> dict[str, Any]:
+        achieved = pose.to_array()[-1]
+        position_error, orientation_error = self._errors(achieved, self._target)
+        position_error, orientation_error = float(position_error), float(orientation_error)
+        info = {
+            "pose": achieved,
+            "joints": self.robot.joints.copy(),
+            "movements": self.robot.movements,
+            "position_error": position_error,
+            "orientation_error": orientation_error,
+            "reward_position": -self.position_weight * position_error,
+            "reward_orientation": -self.orientation_weight * orientation_error,
+            "is_success": bool(
+                position_error <= self.position_tolerance and orientation_error <= self.orientation_tolerance
+            ),
+            "perturbation": self.robot.perturbation,
+        }
+        if pose.cross_point is not None:
+            info["cross_point"] = pose.cross_point[-1].copy()
+        return info

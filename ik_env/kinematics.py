@@ -1,0 +1,210 @@
+"""Vectorised forward kinematics of a DH geometry and the pose helpers used everywhere.
+
+A pose is a position (m) and a rotation matrix; stacked poses travel as a ``Pose`` or as the
+12-column pose array ``[x, y, z, R00, R01, R02, R10, ..., R22]`` (position, then the rotation
+row-major) that learners take as input.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial.transform import Rotation
+
+from ik_env.geometry import DHGeometry
+
+__all__ = [
+    "Pose",
+    "as_joints",
+    "cross_point",
+    "forward_kinematics",
+    "frames",
+    "geodesic_angle",
+    "orientation_five",
+    "pose_array",
+    "project_to_so3",
+    "rotation_from_rotvec",
+]
+
+
+def as_joints(joints: ArrayLike, name: str = "joints") -> NDArray[np.float64]:
+    """Validate joint angles and return them as a float64 array of shape (n, 6).
+
+    Parameters
+    ----------
+    joints : array-like, shape (6,) or (n, 6), rad
+        Joint angles.
+    name : str
+        Argument name quoted in error messages.
+
+    Returns
+    -------
+    ndarray, shape (n, 6)
+    """
+    try:
+        q = np.asarray(joints, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise TypeError(f"{name} must be numeric joint angles of shape (6,) or (n, 6), got {joints!r}") from error
+    if q.ndim == 1:
+        q = q[None, :]
+    if q.ndim != 2 or q.shape[1] != 6:
+        raise ValueError(f"{name} must have shape (6,) or (n, 6) in rad, got shape {np.shape(joints)}")
+    if not np.all(np.isfinite(q)):
+        bad = np.argwhere(~np.isfinite(q))[0]
+        raise ValueError(f"{name} must be finite, got {q[tuple(bad)]} at row {bad[0]}, joint {bad[1]}")
+    return q
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Stacked poses of the gripper (and, where measured, the cross-point).
+
+    Attributes
+    ----------
+    position : ndarray, shape (n, 3), m
+        Gripper point in the world (DH frame 0).
+    rotation : ndarray, shape (n, 3, 3)
+        Gripper orientation; columns are the gripper axes in world coordinates.
+    cross_point : ndarray, shape (n, 3), m, or None
+        Origin of DH frame 4, where the last three axes cross; None when not measured.
+    """
+
+    position: NDArray[np.float64]
+    rotation: NDArray[np.float64]
+    cross_point: NDArray[np.float64] | None = None
+
+    def __len__(self) -> int:
+        return len(self.position)
+
+    def __getitem__(self, index: int | slice | NDArray) -> Pose:
+        cross = None if self.cross_point is None else np.atleast_2d(self.cross_point[index])
+        return Pose(np.atleast_2d(self.position[index]), self.rotation[index].reshape(-1, 3, 3), cross)
+
+    def to_array(self) -> NDArray[np.float64]:
+        """The 12-column pose array, shape (n, 12): position (m), then rotation row-major."""
+        return pose_array(self.position, self.rotation)
+
+    @classmethod
+    def from_array(cls, poses: ArrayLike) -> Pose:
+        """Build a ``Pose`` from a pose array of shape (12,) or (n, 12)."""
+        X = np.asarray(poses, dtype=np.float64)
+        if X.ndim == 1:
+            X = X[None, :]
+        if X.ndim != 2 or X.shape[1] != 12:
+            raise ValueError(f"poses must have shape (12,) or (n, 12), got shape {np.shape(poses)}")
+        return cls(X[:, :3].copy(), X[:, 3:].reshape(-1, 3, 3).copy())
+
+
+def _dh_transforms(alpha, a, d, theta) -> NDArray[np.float64]:
+    """Homogeneous DH transforms A = Rz(theta) Tz(d) Tx(a) Rx(alpha), shape (n, 4, 4)."""
+    n = theta.shape[0]
+    ct, st = np.cos(theta), np.sin(theta)
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    A = np.zeros((n, 4, 4))
+    A[:, 0, 0], A[:, 0, 1], A[:, 0, 2], A[:, 0, 3] = ct, -st * ca, st * sa, a * ct
+    A[:, 1, 0], A[:, 1, 1], A[:, 1, 2], A[:, 1, 3] = st, ct * ca, -ct * sa, a * st
+    A[:, 2, 1], A[:, 2, 2], A[:, 2, 3] = sa, ca, d
+    A[:, 3, 3] = 1.0
+    return A
+
+
+def frames(geometry: DHGeometry, joints: ArrayLike) -> NDArray[np.float64]:
+    """World transforms of DH frames 0 to 6 (frame 6 is the flange, before the tool).
+
+    Parameters
+    ----------
+    geometry : DHGeometry
+    joints : array-like, shape (6,) or (n, 6), rad
+        Commanded joint angles; ``geometry.theta_offset`` is added to them.
+
+    Returns
+    -------
+    ndarray, shape (n, 7, 4, 4)
+    """
+    q = as_joints(joints) + geometry.theta_offset
+    T = np.empty((q.shape[0], 7, 4, 4))
+    T[:, 0] = np.eye(4)
+    for i in range(6):
+        T[:, i + 1] = T[:, i] @ _dh_transforms(geometry.alpha[i], geometry.a[i], geometry.d[i], q[:, i])
+    return T
+
+
+def forward_kinematics(geometry: DHGeometry, joints: ArrayLike) -> Pose:
+    """Pose of the gripper (and the cross-point) for each row of joint angles.
+
+    Parameters
+    ----------
+    geometry : DHGeometry
+    joints : array-like, shape (6,) or (n, 6), rad
+        Commanded joint angles.
+
+    Returns
+    -------
+    Pose
+        ``position`` (n, 3) m, ``rotation`` (n, 3, 3) and ``cross_point`` (n, 3) m.
+    """
+    T = frames(geometry, joints)
+    flange_R, flange_p = T[:, 6, :3, :3], T[:, 6, :3, 3]
+    tool_R = rotation_from_rotvec(geometry.tool_rotation)[0]
+    position = flange_p + flange_R @ geometry.tool_translation
+    return Pose(position, flange_R @ tool_R, T[:, 4, :3, 3].copy())
+
+
+def cross_point(geometry: DHGeometry, joints: ArrayLike) -> NDArray[np.float64]:
+    """Origin of DH frame 4 (where the last three axes cross), shape (n, 3), m."""
+    return frames(geometry, joints)[:, 4, :3, 3].copy()
+
+
+def orientation_five(rotation: ArrayLike) -> NDArray[np.float64]:
+    """The paper's five-element orientation vector: last column, then last row of R.
+
+    Parameters
+    ----------
+    rotation : array-like, shape (3, 3) or (n, 3, 3)
+
+    Returns
+    -------
+    ndarray, shape (n, 5)
+        ``[R02, R12, R22, R20, R21]``; it determines R except where R22 = +-1.
+    """
+    R = np.asarray(rotation, dtype=np.float64).reshape(-1, 3, 3)
+    return np.column_stack([R[:, 0, 2], R[:, 1, 2], R[:, 2, 2], R[:, 2, 0], R[:, 2, 1]])
+
+
+def pose_array(position: ArrayLike, rotation: ArrayLike) -> NDArray[np.float64]:
+    """Flatten positions (n, 3) m and rotations (n, 3, 3) into the pose array (n, 12)."""
+    p = np.asarray(position, dtype=np.float64).reshape(-1, 3)
+    R = np.asarray(rotation, dtype=np.float64).reshape(-1, 9)
+    if len(p) != len(R):
+        raise ValueError(f"position and rotation must have the same number of rows, got {len(p)} and {len(R)}")
+    return np.hstack([p, R])
+
+
+def geodesic_angle(R1: ArrayLike, R2: ArrayLike) -> NDArray[np.float64]:
+    """Angle of the rotation ``R1^T R2``, shape (n,), rad in [0, pi].
+
+    Computed as ``atan2(|vee(M - M^T)| / 2, (trace(M) - 1) / 2)``, which stays accurate for
+    small angles where ``arccos`` of the trace loses half the digits.
+    """
+    A = np.asarray(R1, dtype=np.float64).reshape(-1, 3, 3)
+    B = np.asarray(R2, dtype=np.float64).reshape(-1, 3, 3)
+    M = np.swapaxes(A, 1, 2) @ B
+    skew = np.stack([M[:, 2, 1] - M[:, 1, 2], M[:, 0, 2] - M[:, 2, 0], M[:, 1, 0] - M[:, 0, 1]], axis=1)
+    return np.arctan2(0.5 * np.linalg.norm(skew, axis=1), 0.5 * (np.trace(M, axis1=1, axis2=2) - 1.0))
+
+
+def project_to_so3(matrices: ArrayLike) -> NDArray[np.float64]:
+    """Nearest rotation (Frobenius norm) to each 3x3 matrix, by SVD; shape (n, 3, 3)."""
+    M = np.asarray(matrices, dtype=np.float64).reshape(-1, 3, 3)
+    U, _, Vt = np.linalg.svd(M)
+    sign = np.sign(np.linalg.det(U @ Vt))
+    sign[sign == 0] = 1.0
+    U[:, :, 2] *= sign[:, None]
+    return U @ Vt
+
+
+def rotation_from_rotvec(rotvec: ArrayLike) -> NDArray[np.float64]:
+    """Rotation matrices from rotation vectors (n, 3) rad; shape (n, 3, 3)."""
+    return Rotation.from_rotvec(np.array(rotvec, dtype=np.float64).reshape(-1, 3)).as_matrix()

@@ -1,0 +1,212 @@
+"""The simulated robot as learners see it: commanded joints in, observed poses out, counted.
+
+``SimulatedRobot`` wraps the PyBullet body with what the body does not know: encoder offsets
+and the tool (applied in software, no reload needed), the movement counter, the schedule of
+perturbations keyed by movement index, and sensor noise.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ik_env.geometry import DHGeometry, Perturbation
+from ik_env.kinematics import Pose, as_joints, forward_kinematics, rotation_from_rotvec
+from ik_env.simulation import BulletArm
+
+__all__ = ["SimulatedRobot", "validate_schedule"]
+
+_DEG = np.pi / 180.0
+
+
+def validate_schedule(perturbations: Iterable[tuple[int, Perturbation]] | None) -> tuple[tuple[int, Perturbation], ...]:
+    """Check a perturbation schedule and return it sorted by movement index.
+
+    Parameters
+    ----------
+    perturbations : iterable of (int, Perturbation) or None
+        ``(movement_index, perturbation)``: the perturbation is applied once ``movement_index``
+        movements have been made, so movement number ``movement_index`` (0-based) is the first
+        to see it.
+
+    Returns
+    -------
+    tuple of (int, Perturbation)
+    """
+    if perturbations is None:
+        return ()
+    try:
+        items = list(perturbations)
+    except TypeError as error:
+        raise TypeError(
+            f"perturbations must be a sequence of (movement_index, Perturbation) pairs, got {perturbations!r}"
+        ) from error
+    schedule = []
+    for item in items:
+        try:
+            index, perturbation = item
+        except (TypeError, ValueError) as error:
+            raise ValueError(
+                f"perturbations entries must be (movement_index, Perturbation) pairs, got {item!r}"
+            ) from error
+        if isinstance(index, bool) or not isinstance(index, int | np.integer) or index < 0:
+            raise ValueError(f"perturbations movement_index must be a non-negative int, got {index!r}")
+        if not isinstance(perturbation, Perturbation):
+            raise TypeError(f"perturbations entries need an ik_env.Perturbation, got {type(perturbation).__name__}")
+        schedule.append((int(index), perturbation))
+    return tuple(sorted(schedule, key=lambda entry: entry[0]))
+
+
+class SimulatedRobot:
+    """A PUMA-like arm in PyBullet with a movement counter and a perturbation schedule.
+
+    Parameters
+    ----------
+    nominal_geometry : DHGeometry
+        The robot as built; perturbations are added to it.
+    home : ndarray, shape (6,), rad
+        Commanded joints at start and after :meth:`restart`.
+    perturbations : sequence of (int, Perturbation), optional
+        Schedule, see :func:`validate_schedule`.
+    position_noise : float, m
+        Standard deviation of Gaussian noise on each observed coordinate (gripper and cross-point).
+    orientation_noise : float, rad
+        Standard deviation of each component of a random rotation vector applied to the
+        observed orientation.
+    cross_point_sensor : bool
+        Whether :meth:`move` also reports the measured cross-point.
+    """
+
+    def __init__(
+        self,
+        nominal_geometry: DHGeometry,
+        home: NDArray[np.float64],
+        *,
+        perturbations: Iterable[tuple[int, Perturbation]] | None = None,
+        position_noise: float = 0.0,
+        orientation_noise: float = 0.0,
+        cross_point_sensor: bool = False,
+    ) -> None:
+        for name, value in (("position_noise", position_noise), ("orientation_noise", orientation_noise)):
+            if not isinstance(value, int | float) or not np.isfinite(value) or value < 0:
+                raise ValueError(f"{name} must be a finite standard deviation >= 0, got {value!r}")
+        self.nominal_geometry = nominal_geometry
+        self.schedule = validate_schedule(perturbations)
+        self.position_noise = float(position_noise)
+        self.orientation_noise = float(orientation_noise)
+        self.cross_point_sensor = bool(cross_point_sensor)
+        self._home = as_joints(home, "home")[0]
+        self.geometry = nominal_geometry
+        self._arm = BulletArm(nominal_geometry)
+        self.restart()
+
+    # --- state -------------------------------------------------------------------------
+    def restart(self) -> None:
+        """Undo every perturbation, zero the counter, re-arm the schedule, go home (uncounted)."""
+        self.movements = 0
+        self._next_scheduled = 0
+        self._set_perturbation(Perturbation())
+        self.joints = self._home.copy()
+        self._arm.set_joints(self.joints + self.geometry.theta_offset)
+        self._apply_due_perturbations()
+        self.last_pose = self.true_pose(self.joints)
+        if not self.cross_point_sensor:
+            self.last_pose = Pose(self.last_pose.position, self.last_pose.rotation)
+
+    def _set_perturbation(self, total: Perturbation) -> None:
+        geometry = self.nominal_geometry.perturbed(total)
+        if not geometry.same_links(self.geometry):
+            self._arm.rebuild(geometry)
+        self.perturbation = total
+        self.geometry = geometry
+        self._tool_rotation = rotation_from_rotvec(geometry.tool_rotation)[0]
+
+    def perturb(self, perturbation: Perturbation) -> None:
+        """Add ``perturbation`` to the robot's geometry now (the body keeps its joint angles)."""
+        if not isinstance(perturbation, Perturbation):
+            raise TypeError(f"perturbation must be an ik_env.Perturbation, got {type(perturbation).__name__}")
+        self._set_perturbation(self.perturbation + perturbation)
+
+    def _apply_due_perturbations(self) -> None:
+        due = Perturbation()
+        while self._next_scheduled < len(self.schedule) and self.schedule[self._next_scheduled][0] <= self.movements:
+            due = due + self.schedule[self._next_scheduled][1]
+            self._next_scheduled += 1
+        if not due.is_zero:
+            self.perturb(due)
+
+    # --- moving --------------------------------------------------------------------------
+    def check_joints(self, joints: ArrayLike, name: str = "q") -> NDArray[np.float64]:
+        """Validate commanded joints: shape (6,) or (n, 6), finite, inside the joint limits."""
+        q = as_joints(joints, name)
+        limits = self.nominal_geometry.joint_limits
+        outside = (q < limits[:, 0]) | (q > limits[:, 1])
+        if outside.any():
+            row, joint = np.argwhere(outside)[0]
+            raise ValueError(
+                f"{name}[{row}, {joint}] = {q[row, joint]:.6g} rad ({q[row, joint] / _DEG:.2f} deg) is outside the "
+                f"joint limits [{limits[joint, 0] / _DEG:.0f}, {limits[joint, 1] / _DEG:.0f}] deg of joint {joint + 1}"
+            )
+        return q
+
+    def move(self, joints: ArrayLike, rng: np.random.Generator | None = None, *, name: str = "q") -> Pose:
+        """Execute each row of commanded joints and observe the pose; each row is one movement.
+
+        Parameters
+        ----------
+        joints : array-like, shape (6,) or (n, 6), rad
+        rng : numpy.random.Generator, optional
+            Source of sensor noise; needed only when noise is on.
+        name : str
+            Argument name quoted in error messages.
+
+        Returns
+        -------
+        Pose
+            Observed (noisy where noise is on) poses, shape (n, ...); ``cross_point`` only with
+            the cross-point sensor.
+        """
+        q = self.check_joints(joints, name)
+        if (self.position_noise or self.orientation_noise) and not isinstance(rng, np.random.Generator):
+            raise TypeError("rng must be a numpy.random.Generator when sensor noise is on")
+        n = len(q)
+        position, rotation, cross = np.empty((n, 3)), np.empty((n, 3, 3)), np.empty((n, 3))
+        start = 0
+        while start < n:
+            self._apply_due_perturbations()
+            stop = n
+            if self._next_scheduled < len(self.schedule):
+                stop = min(n, start + self.schedule[self._next_scheduled][0] - self.movements)
+            flange_p, flange_R, wrist = self._arm.read(q[start:stop] + self.geometry.theta_offset)
+            position[start:stop] = flange_p + flange_R @ self.geometry.tool_translation
+            rotation[start:stop] = flange_R @ self._tool_rotation
+            cross[start:stop] = wrist
+            self.movements += stop - start
+            start = stop
+        self._apply_due_perturbations()
+        self.joints = q[-1].copy()
+        pose = self._observe(position, rotation, cross, rng)
+        self.last_pose = pose[n - 1]
+        return pose
+
+    def _observe(self, position, rotation, cross, rng) -> Pose:
+        if self.position_noise:
+            position = position + rng.normal(0.0, self.position_noise, position.shape)
+            cross = cross + rng.normal(0.0, self.position_noise, cross.shape)
+        if self.orientation_noise:
+            rotation = rotation_from_rotvec(rng.normal(0.0, self.orientation_noise, (len(rotation), 3))) @ rotation
+        return Pose(position, rotation, cross if self.cross_point_sensor else None)
+
+    def true_pose(self, joints: ArrayLike) -> Pose:
+        """Noise-free pose of the current true geometry, uncounted (for evaluation only)."""
+        return forward_kinematics(self.geometry, as_joints(joints, "q"))
+
+    def image(self, width: int = 320, height: int = 240) -> NDArray[np.uint8]:
+        """RGB picture of the simulated body, shape (height, width, 3)."""
+        return self._arm.image(width, height)
+
+    def close(self) -> None:
+        """Release the PyBullet client."""
+        self._arm.close()

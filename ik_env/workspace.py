@@ -1,0 +1,126 @@
+"""Joint-space workspaces: the boxes that learning and evaluation sample from."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ik_env.geometry import DHGeometry
+
+__all__ = ["WORKSPACE_NAMES", "Workspace", "make_workspace"]
+
+_DEG = np.pi / 180.0
+_PSOM_DEG = np.array([[-150, -10], [-215, -100], [-35, 80], [-110, 170], [-100, 100], [-100, 100]], dtype=float)
+_PSOM_CENTRE_DEG = _PSOM_DEG.mean(axis=1)
+
+WORKSPACE_NAMES = ("paper-nn", "paper-psom", "full")
+"""Named workspaces: Sec. IV-A (30 deg a joint), Sec. IV-B, and the joint limits."""
+
+
+@dataclass(frozen=True, eq=False)
+class Workspace:
+    """A box of commanded joint angles.
+
+    Attributes
+    ----------
+    low, high : ndarray, shape (6,), rad
+        Corners of the box.
+    name : str
+        The workspace's name, or ``"custom"``.
+    """
+
+    low: NDArray[np.float64]
+    high: NDArray[np.float64]
+    name: str = "custom"
+
+    def __post_init__(self) -> None:
+        for attribute in ("low", "high"):
+            value = np.array(getattr(self, attribute), dtype=np.float64)
+            value.flags.writeable = False
+            object.__setattr__(self, attribute, value)
+
+    @property
+    def center(self) -> NDArray[np.float64]:
+        """Centre of the box, shape (6,), rad."""
+        return 0.5 * (self.low + self.high)
+
+    @property
+    def half_width(self) -> NDArray[np.float64]:
+        """Half the side of the box in each joint, shape (6,), rad."""
+        return 0.5 * (self.high - self.low)
+
+    def sample(self, n: int, rng: np.random.Generator) -> NDArray[np.float64]:
+        """Draw ``n`` joint vectors uniformly in the box; shape (n, 6), rad."""
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+        if int(n) != n or n < 0:
+            raise ValueError(f"n must be a non-negative integer, got {n!r}")
+        return rng.uniform(self.low, self.high, size=(int(n), 6))
+
+    def contains(self, joints: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each row of ``joints`` (n, 6) lies in the box; shape (n,)."""
+        q = np.atleast_2d(np.asarray(joints, dtype=np.float64))
+        return np.all((q >= self.low) & (q <= self.high), axis=1)
+
+    def to_joints(self, action: ArrayLike) -> NDArray[np.float64]:
+        """Map normalised actions in [-1, 1]^6 onto the box (affinely, -1 -> low, 1 -> high)."""
+        return self.center + np.asarray(action, dtype=np.float64) * self.half_width
+
+    def to_action(self, joints: ArrayLike) -> NDArray[np.float64]:
+        """Inverse of :meth:`to_joints`."""
+        return (np.asarray(joints, dtype=np.float64) - self.center) / self.half_width
+
+    def __repr__(self) -> str:
+        low = np.round(self.low / _DEG, 2).tolist()
+        high = np.round(self.high / _DEG, 2).tolist()
+        return f"Workspace(name={self.name!r}, low_deg={low}, high_deg={high})"
+
+
+def make_workspace(workspace: str | tuple[ArrayLike, ArrayLike] | Workspace, geometry: DHGeometry) -> Workspace:
+    """Resolve a workspace name or an explicit ``(low, high)`` box in rad.
+
+    Parameters
+    ----------
+    workspace : {"paper-nn", "paper-psom", "full"}, (low, high) or Workspace
+        ``low`` and ``high`` of shape (6,) in rad, inside the joint limits.
+    geometry : DHGeometry
+        Provides the joint limits that the box must respect.
+
+    Returns
+    -------
+    Workspace
+    """
+    limits = geometry.joint_limits
+    if isinstance(workspace, Workspace):
+        box = workspace
+    elif isinstance(workspace, str):
+        if workspace == "paper-psom":
+            box = Workspace(_PSOM_DEG[:, 0] * _DEG, _PSOM_DEG[:, 1] * _DEG, workspace)
+        elif workspace == "paper-nn":
+            box = Workspace((_PSOM_CENTRE_DEG - 15.0) * _DEG, (_PSOM_CENTRE_DEG + 15.0) * _DEG, workspace)
+        elif workspace == "full":
+            box = Workspace(limits[:, 0], limits[:, 1], workspace)
+        else:
+            raise ValueError(
+                f"workspace must be one of {list(WORKSPACE_NAMES)} or a (low, high) pair, got {workspace!r}"
+            )
+    else:
+        try:
+            low, high = (np.asarray(bound, dtype=np.float64) for bound in workspace)
+        except (TypeError, ValueError) as error:
+            raise TypeError(
+                f"workspace must be one of {list(WORKSPACE_NAMES)} or a (low, high) pair of shape (6,) arrays in rad, "
+                f"got {workspace!r}"
+            ) from error
+        if low.shape != (6,) or high.shape != (6,):
+            raise ValueError(f"workspace (low, high) must both have shape (6,), got {low.shape} and {high.shape}")
+        box = Workspace(low, high)
+    if not (np.all(np.isfinite(box.low)) and np.all(np.isfinite(box.high))) or np.any(box.low >= box.high):
+        raise ValueError(f"workspace needs finite low < high in every joint, got {box!r}")
+    if np.any(box.low < limits[:, 0]) or np.any(box.high > limits[:, 1]):
+        raise ValueError(
+            f"workspace must lie inside the joint limits {np.round(limits / _DEG).tolist()} deg, got {box!r}"
+        )
+    return box

@@ -1,0 +1,211 @@
+"""The Gymnasium env: registration, checkers, determinism, rewards, schedules, bad input."""
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import ik_env
+from ik_env import ENV_IDS, PUMA560, WORKSPACE_NAMES, Perturbation, PumaIKEnv, forward_kinematics
+
+sb3_env_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("workspace", WORKSPACE_NAMES)
+@pytest.mark.parametrize("cross_point_sensor", [False, True])
+def test_checkers_pass_without_warnings(env_id, workspace, cross_point_sensor):
+    env = gym.make(env_id, workspace=workspace, cross_point_sensor=cross_point_sensor, render_mode="rgb_array")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)
+        # In gymnasium 1.x wrappers do not forward compute_reward; SB3 reaches it through its vec env.
+        sb3_env_checker.check_env(env.unwrapped, warn=True)
+    env.close()
+
+
+def test_registration_through_module_prefix_and_time_limits():
+    env = gym.make("ik_env:PumaIK-v0")
+    assert env.spec.max_episode_steps == 1
+    assert gym.spec("PumaIKReach-v0").max_episode_steps == 50
+    assert isinstance(env.unwrapped, PumaIKEnv)
+    gym.register_envs(ik_env)
+    env.close()
+
+
+def test_query_episode_is_one_movement_and_reports_errors():
+    env = gym.make("PumaIK-v0", workspace="paper-nn")
+    _, info = env.reset(seed=0)
+    assert info["movements"] == 0
+    target_joints = env.unwrapped.workspace.sample(1, np.random.default_rng(4))[0]
+    env.reset(options={"target_joints": target_joints})
+    action = env.unwrapped.workspace.to_action(target_joints).astype(np.float32)
+    _obs, reward, terminated, _truncated, info = env.step(action)
+    assert terminated and info["movements"] == 1
+    assert info["position_error"] < 1e-6 and info["orientation_error"] < 1e-5 and info["is_success"]
+    assert reward == pytest.approx(0.0, abs=1e-4)
+    assert set(info) >= {"pose", "joints", "movements", "position_error", "orientation_error", "perturbation"}
+    np.testing.assert_allclose(info["joints"], env.unwrapped.workspace.to_joints(action.astype(np.float64)))
+    env.close()
+
+
+def test_seeded_resets_and_steps_are_deterministic():
+    def run(seed):
+        env = gym.make("PumaIKReach-v0", workspace="paper-psom", position_noise=1e-3, orientation_noise=1e-3)
+        env.action_space.seed(seed)
+        obs, _ = env.reset(seed=seed)
+        trace = [obs["desired_goal"]]
+        for _ in range(5):
+            obs, reward, *_ = env.step(env.action_space.sample())
+            trace += [obs["observation"], np.array([reward])]
+        obs, _ = env.reset()
+        trace.append(obs["desired_goal"])
+        env.close()
+        return np.concatenate(trace)
+
+    np.testing.assert_array_equal(run(7), run(7))
+    assert not np.array_equal(run(7), run(8))
+
+
+def test_seeded_reset_restarts_the_robot_life():
+    env = PumaIKEnv("paper-nn", perturbations=[(2, Perturbation(joint_offset=[0.1, 0, 0, 0, 0, 0]))])
+    env.reset(seed=1)
+    env.move(env.workspace.sample(3, env.np_random))
+    assert env.movements == 3 and not env.perturbation.is_zero
+    env.reset()  # a new query, same life
+    assert env.movements == 3 and not env.perturbation.is_zero
+    env.reset(seed=1)
+    assert env.movements == 0 and env.perturbation.is_zero
+    env.close()
+
+
+def test_scheduled_perturbation_lands_mid_episode():
+    shift = Perturbation(joint_offset=[0, 0, 0.08, 0, 0, 0])
+    env = gym.make("PumaIKReach-v0", workspace="paper-nn", perturbations=[(3, shift)])
+    env.reset(seed=0)
+    action = np.zeros(6, dtype=np.float32)
+    q = env.unwrapped.workspace.center
+    for movement in range(1, 6):
+        _, _, terminated, truncated, info = env.step(action)
+        assert not (terminated or truncated)
+        # Index 3: applied once 3 movements are done, so the 4th movement is the first it moves.
+        assert info["perturbation"] == (shift if movement >= 3 else Perturbation())
+        moved_shifted = movement >= 4
+        expected = forward_kinematics(PUMA560.perturbed(shift) if moved_shifted else PUMA560, q).to_array()[0]
+        np.testing.assert_allclose(info["pose"], expected, atol=1e-5)
+    env.close()
+
+
+def test_compute_reward_is_vectorised_for_her():
+    env = PumaIKEnv("paper-nn", reward_type="dense", position_weight=10.0, orientation_weight=1.0)
+    a = env.true_pose(env.workspace.sample(4, np.random.default_rng(0))).to_array()
+    d = env.true_pose(env.workspace.sample(4, np.random.default_rng(1))).to_array()
+    rewards = env.compute_reward(a, d, [{}] * 4)
+    assert rewards.shape == (4,)
+    single = [float(env.compute_reward(a[i], d[i], {})) for i in range(4)]
+    np.testing.assert_allclose(rewards, single)
+    assert np.all(rewards < 0)
+    np.testing.assert_allclose(env.compute_reward(a, a, None), 0.0, atol=1e-6)
+    sparse = PumaIKEnv("paper-nn", reward_type="sparse")
+    assert sparse.compute_reward(a, a, None).tolist() == [0.0] * 4
+    assert sparse.compute_reward(a, d, None).tolist() == [-1.0] * 4
+    env.close()
+    sparse.close()
+
+
+def test_cross_point_sensor_reports_the_measured_wrist_centre():
+    env = PumaIKEnv("paper-psom", cross_point_sensor=True)
+    obs, info = env.reset(seed=0)
+    assert obs["observation"].shape == (21,)
+    _, _, _, _, info = env.step(np.full(6, 0.3, dtype=np.float32))
+    q = env.workspace.to_joints(np.full(6, np.float32(0.3)).astype(np.float64))
+    np.testing.assert_allclose(info["cross_point"], forward_kinematics(PUMA560, q).cross_point[0], atol=1e-6)
+    env.close()
+
+
+def test_render_gives_an_rgb_picture():
+    env = PumaIKEnv("paper-nn", render_mode="rgb_array")
+    env.reset(seed=0)
+    image = env.render()
+    assert image.shape == (240, 320, 3) and image.dtype == np.uint8
+    assert image.min() < 100  # the arm is drawn, not just the background
+    env.close()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"workspace": "paper"}, ValueError, "workspace must be one of"),
+        ({"workspace": (np.zeros(5), np.ones(5))}, ValueError, r"shape \(6,\)"),
+        ({"workspace": (np.ones(6), np.zeros(6))}, ValueError, "low < high"),
+        ({"workspace": (np.full(6, -4.0), np.full(6, 4.0))}, ValueError, "inside the joint limits"),
+        ({"workspace": 3}, TypeError, "workspace must be one of"),
+        ({"mode": "episodic"}, ValueError, "mode must be one of"),
+        ({"reward_type": "shaped"}, ValueError, "reward_type must be one of"),
+        ({"position_noise": -1.0}, ValueError, "position_noise"),
+        ({"orientation_noise": float("nan")}, ValueError, "orientation_noise"),
+        ({"position_tolerance": 0.0}, ValueError, "position_tolerance"),
+        ({"render_mode": "human"}, ValueError, "render_mode"),
+        ({"geometry": "puma"}, TypeError, "DHGeometry"),
+    ],
+)
+def test_bad_constructor_arguments(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        PumaIKEnv(**kwargs)
+
+
+@pytest.mark.parametrize(
+    ("action", "match"),
+    [
+        (np.full(6, np.nan, dtype=np.float32), r"action must be a finite array of shape \(6,\)"),
+        (np.zeros(5, dtype=np.float32), r"action must be a finite array of shape \(6,\)"),
+        (np.full(6, 50.0, dtype=np.float32), "joints of action.*outside the joint limits"),
+    ],
+)
+def test_bad_actions_are_rejected_and_the_env_stays_usable(action, match):
+    env = PumaIKEnv("paper-nn")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=match):
+        env.step(action)
+    assert env.movements == 0
+    env.step(np.zeros(6, dtype=np.float32))
+    assert env.movements == 1
+    env.close()
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"target": np.zeros(6)}, "unknown keys"),
+        ({"target_pose": np.zeros(11)}, "target_pose"),
+        ({"target_pose": np.zeros(12), "target_joints": np.zeros(6)}, "not both"),
+        ({"target_joints": np.full(6, np.nan)}, "finite"),
+    ],
+)
+def test_bad_reset_options(options, match):
+    env = PumaIKEnv("paper-nn")
+    with pytest.raises(ValueError, match=match):
+        env.reset(seed=0, options=options)
+    env.close()
+
+
+def test_her_trains_through_gym_make():
+    sb3 = pytest.importorskip("stable_baselines3")
+    from stable_baselines3.her.her_replay_buffer import HerReplayBuffer
+
+    env = gym.make("PumaIK-v0", workspace="paper-nn")
+    model = sb3.SAC(
+        "MultiInputPolicy",
+        env,
+        replay_buffer_class=HerReplayBuffer,
+        replay_buffer_kwargs={"n_sampled_goal": 2, "goal_selection_strategy": "future"},
+        learning_starts=32,
+        batch_size=32,
+        seed=0,
+        verbose=0,
+    )
+    model.learn(total_timesteps=64)
+    assert env.unwrapped.movements == 64
+    env.close()

@@ -1,0 +1,70 @@
+"""Geometry values and perturbations: immutability, arithmetic, validation."""
+
+import numpy as np
+import pytest
+
+from ik_env import PUMA560, DHGeometry, Perturbation
+
+
+def test_puma_table_in_metres_and_radians():
+    assert PUMA560.a[1] == pytest.approx(0.4318)
+    assert PUMA560.d[3] == pytest.approx(0.43307)
+    assert PUMA560.d[5] == pytest.approx(0.05625)  # flange
+    assert np.degrees(PUMA560.alpha) == pytest.approx([-90, 0, 90, -90, 90, 0])
+    assert np.degrees(PUMA560.joint_limits[1]) == pytest.approx([-225, 45])
+    assert PUMA560.has_cross_point
+
+
+def test_geometry_is_immutable():
+    with pytest.raises(ValueError, match="read-only"):
+        PUMA560.a[0] = 1.0
+    with pytest.raises(AttributeError):
+        PUMA560.a = np.zeros(6)
+
+
+def test_perturbations_add_and_apply_like_their_sum():
+    p1 = Perturbation(joint_offset=[0.1, 0, 0, 0, 0, 0], tool_rotation=[0, 0.1, 0])
+    p2 = Perturbation(a=[0, 0.01, 0, 0, 0, 0], tool_rotation=[0.2, 0, 0])
+    total = p1 + p2
+    assert total.joint_offset[0] == 0.1 and total.a[1] == 0.01
+    assert total.tool_rotation.tolist() == [0.2, 0.1, 0.0]
+    assert PUMA560.perturbed(total) == PUMA560.perturbed(Perturbation() + total)
+    assert PUMA560.perturbed(p1).perturbed(p2).a.tolist() == PUMA560.perturbed(total).a.tolist()
+    assert Perturbation().is_zero and not total.is_zero
+    assert total.changes_links and not p1.changes_links
+
+
+def test_cross_point_breakers_are_flagged():
+    assert Perturbation(a=[0, 0, 0, 0.01, 0, 0]).breaks_cross_point
+    assert Perturbation(d=[0, 0, 0, 0, 0.01, 0]).breaks_cross_point
+    assert not Perturbation(d=[0, 0, 0, 0.01, 0, 0]).breaks_cross_point
+    assert not PUMA560.perturbed(Perturbation(d=[0, 0, 0, 0, 0.01, 0])).has_cross_point
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"joint_offset": [0.0] * 5}, r"joint_offset must have shape \(6,\)"),
+        ({"a": [0.0, np.nan, 0, 0, 0, 0]}, "a must be finite"),
+        ({"tool_translation": [0.0, 0.0, np.inf]}, "tool_translation must be finite"),
+        ({"tool_rotation": [[0.0, 0.0, 0.0]]}, r"tool_rotation must have shape \(3,\)"),
+    ],
+)
+def test_malformed_perturbations_are_rejected(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        Perturbation(**kwargs)
+
+
+def test_non_numeric_perturbation_is_a_type_error():
+    with pytest.raises(TypeError, match="alpha must be a sequence of 6 numbers"):
+        Perturbation(alpha="twist")
+
+
+def test_perturbed_needs_a_perturbation():
+    with pytest.raises(TypeError, match="Perturbation"):
+        PUMA560.perturbed({"a": [0] * 6})
+
+
+def test_bad_joint_limits_are_rejected():
+    with pytest.raises(ValueError, match="joint_limits"):
+        DHGeometry(alpha=np.zeros(6), a=np.zeros(6), d=np.zeros(6), joint_limits=np.zeros((6, 2)))

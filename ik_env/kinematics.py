@@ -29,7 +29,7 @@ __all__ = [
 ]
 
 
-def as_joints(joints: ArrayLike, name: str = "joints") -> NDArray[np.float64]:
+def as_joints(joints: ArrayLike, name: str = "joints", *, check_finite: bool = True) -> NDArray[np.float64]:
     """Validate joint angles and return them as a float64 array of shape (n, 6).
 
     Parameters
@@ -38,6 +38,8 @@ def as_joints(joints: ArrayLike, name: str = "joints") -> NDArray[np.float64]:
         Joint angles.
     name : str
         Argument name quoted in error messages.
+    check_finite : bool
+        Reject NaN and infinite entries (callers that test bounds anyway may skip this).
 
     Returns
     -------
@@ -51,7 +53,7 @@ def as_joints(joints: ArrayLike, name: str = "joints") -> NDArray[np.float64]:
         q = q[None, :]
     if q.ndim != 2 or q.shape[1] != 6:
         raise ValueError(f"{name} must have shape (6,) or (n, 6) in rad, got shape {np.shape(joints)}")
-    if not np.all(np.isfinite(q)):
+    if check_finite and not np.isfinite(q).all():
         bad = np.argwhere(~np.isfinite(q))[0]
         raise ValueError(f"{name} must be finite, got {q[tuple(bad)]} at row {bad[0]}, joint {bad[1]}")
     return q

@@ -111,9 +111,8 @@ class SimulatedRobot:
         self.joints = self._home.copy()
         self._arm.set_joints(self.joints + self.geometry.theta_offset)
         self._apply_due_perturbations()
-        self.last_pose = self.true_pose(self.joints)
-        if not self.cross_point_sensor:
-            self.last_pose = Pose(self.last_pose.position, self.last_pose.rotation)
+        home = self.true_pose(self.joints)
+        self._last = (Pose(home.position, home.rotation, home.cross_point if self.cross_point_sensor else None), 0)
 
     def _set_perturbation(self, total: Perturbation) -> None:
         geometry = self.nominal_geometry.perturbed(total)
@@ -130,21 +129,24 @@ class SimulatedRobot:
         self._set_perturbation(self.perturbation + perturbation)
 
     def _apply_due_perturbations(self) -> None:
+        schedule = self.schedule
+        if self._next_scheduled >= len(schedule) or schedule[self._next_scheduled][0] > self.movements:
+            return  # the common case, kept cheap: move() asks before every chunk
         due = Perturbation()
-        while self._next_scheduled < len(self.schedule) and self.schedule[self._next_scheduled][0] <= self.movements:
-            due = due + self.schedule[self._next_scheduled][1]
+        while self._next_scheduled < len(schedule) and schedule[self._next_scheduled][0] <= self.movements:
+            due = due + schedule[self._next_scheduled][1]
             self._next_scheduled += 1
-        if not due.is_zero:
-            self.perturb(due)
+        self.perturb(due)
 
     # --- moving --------------------------------------------------------------------------
     def check_joints(self, joints: ArrayLike, name: str = "q") -> NDArray[np.float64]:
         """Validate commanded joints: shape (6,) or (n, 6), finite, inside the joint limits."""
-        q = as_joints(joints, name)
+        q = as_joints(joints, name, check_finite=False)
         limits = self.nominal_geometry.joint_limits
-        outside = (q < limits[:, 0]) | (q > limits[:, 1])
-        if outside.any():
-            row, joint = np.argwhere(outside)[0]
+        inside = (q >= limits[:, 0]) & (q <= limits[:, 1])  # False for NaN too: one test on the hot path
+        if not inside.all():
+            as_joints(q, name)  # names a non-finite entry first
+            row, joint = np.argwhere(~inside)[0]
             raise ValueError(
                 f"{name}[{row}, {joint}] = {q[row, joint]:.6g} rad ({q[row, joint] / _DEG:.2f} deg) is outside the "
                 f"joint limits [{limits[joint, 0] / _DEG:.0f}, {limits[joint, 1] / _DEG:.0f}] deg of joint {joint + 1}"
@@ -172,24 +174,33 @@ class SimulatedRobot:
         if (self.position_noise or self.orientation_noise) and not isinstance(rng, np.random.Generator):
             raise TypeError("rng must be a numpy.random.Generator when sensor noise is on")
         n = len(q)
-        position, rotation, cross = np.empty((n, 3)), np.empty((n, 3, 3)), np.empty((n, 3))
+        chunks = []
         start = 0
-        while start < n:
+        while start < n:  # one chunk per stretch of movements between scheduled perturbations
             self._apply_due_perturbations()
             stop = n
             if self._next_scheduled < len(self.schedule):
                 stop = min(n, start + self.schedule[self._next_scheduled][0] - self.movements)
-            flange_p, flange_R, wrist = self._arm.read(q[start:stop] + self.geometry.theta_offset)
-            position[start:stop] = flange_p + flange_R @ self.geometry.tool_translation
-            rotation[start:stop] = flange_R @ self._tool_rotation
-            cross[start:stop] = wrist
+            geometry = self.geometry
+            flange_p, flange_R, wrist = self._arm.read(q[start:stop] + geometry.theta_offset)
+            chunks.append((flange_p + flange_R @ geometry.tool_translation, flange_R @ self._tool_rotation, wrist))
             self.movements += stop - start
             start = stop
         self._apply_due_perturbations()
+        if len(chunks) == 1:
+            position, rotation, cross = chunks[0]
+        else:
+            position, rotation, cross = (np.concatenate(parts) for parts in zip(*chunks, strict=True))
         self.joints = q[-1].copy()
         pose = self._observe(position, rotation, cross, rng)
-        self.last_pose = pose[n - 1]
+        self._last = (pose, n - 1)
         return pose
+
+    @property
+    def last_pose(self) -> Pose:
+        """The most recent observation (the last row of the last ``move``), shape (1, ...)."""
+        pose, row = self._last
+        return pose[row]
 
     def _observe(self, position, rotation, cross, rng) -> Pose:
         if self.position_noise:

@@ -188,3 +188,23 @@ def test_close_releases_the_client():
     with pytest.raises(RuntimeError, match="closed"):
         env.move(np.zeros(6))
     env.close()  # twice is fine
+
+
+def _rss_mb():
+    with open("/proc/self/statm") as file:
+        return int(file.read().split()[1]) * 4096 / 2**20
+
+
+@pytest.mark.slow
+def test_repeated_link_perturbations_do_not_grow_memory():
+    """Regression: removeBody + loadURDF leaks shapes (6.5 MB per 1000 reloads measured here)."""
+    env = PumaIKEnv("paper-nn")
+    up, down = Perturbation(a=[0, 1e-4, 0, 0, 0, 0]), Perturbation(a=[0, -1e-4, 0, 0, 0, 0])
+    for i in range(100):
+        env.perturb(up if i % 2 else down)
+    start = _rss_mb()
+    for i in range(1000):
+        env.perturb(up if i % 2 else down)
+        env.move(env.workspace.center)
+    assert _rss_mb() - start < 2.0
+    env.close()

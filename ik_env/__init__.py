@@ -22,6 +22,7 @@ from ik_env.kinematics import (
     pose_array,
     project_to_so3,
     rotation_from_rotvec,
+    trig_basis,
 )
 from ik_env.workspace import WORKSPACE_NAMES, Workspace, make_workspace
 
@@ -42,6 +43,7 @@ __all__ = [
     "pose_array",
     "project_to_so3",
     "rotation_from_rotvec",
+    "trig_basis",
 ]
 
 # id -> (constructor arguments, time limit). One IK query per episode, or reaching until success.

@@ -210,3 +210,28 @@ def project_to_so3(matrices: ArrayLike) -> NDArray[np.float64]:
 def rotation_from_rotvec(rotvec: ArrayLike) -> NDArray[np.float64]:
     """Rotation matrices from rotation vectors (n, 3) rad; shape (n, 3, 3)."""
     return Rotation.from_rotvec(np.array(rotvec, dtype=np.float64).reshape(-1, 3)).as_matrix()
+
+
+def trig_basis(joints: ArrayLike) -> NDArray[np.float64]:
+    """Tensor-product basis of {1, cos q_i, sin q_i} over the columns of ``joints``.
+
+    Every entry of the pose of a chain of revolute joints is a linear combination of these
+    3^m products, whatever the link lengths, twists, encoder offsets or tool.
+
+    Parameters
+    ----------
+    joints : array-like, shape (n, m), rad
+
+    Returns
+    -------
+    ndarray, shape (n, 3**m)
+        Columns ordered with the first joint's factor varying slowest.
+    """
+    q = np.asarray(joints, dtype=np.float64)
+    if q.ndim != 2:
+        raise ValueError(f"joints must have shape (n, m), got shape {q.shape}")
+    basis = np.ones((len(q), 1))
+    for column in q.T:
+        factors = np.stack([np.ones_like(column), np.cos(column), np.sin(column)], axis=1)
+        basis = (basis[:, :, None] * factors[:, None, :]).reshape(len(q), -1)
+    return basis

@@ -1,0 +1,160 @@
+"""The translation offset DeltaX(Omega) = Omega t: the cross-point seen from the gripper.
+
+For an arm whose last three axes cross at X*, the gripper point is X = X* + Omega t with t a
+constant vector in the gripper frame (paper eq. 1). Three ways to get t:
+
+- ``offset_from_three_observations``: the paper's procedure (Sec. III). Observe a pose, step
+  nu_3 alone, then nu_2 alone; each step gives that joint's axis; X* is the midpoint of the
+  shortest segment between the two axes.
+- ``offset_from_sensed``: least squares over poses observed with a cross-point sensor.
+- ``nominal_offset``: from a geometry's flange distance d_6 and tool, spending nothing.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ik_env import DHGeometry, rotation_from_rotvec, trig_basis
+
+__all__ = [
+    "axis_of_rotation_step",
+    "closest_point_between_lines",
+    "nominal_offset",
+    "offset_from_samples",
+    "offset_from_sensed",
+    "offset_from_three_observations",
+]
+
+
+def nominal_offset(geometry: DHGeometry) -> NDArray[np.float64]:
+    """The offset t (3,) m, in the gripper frame, of a geometry taken at its word."""
+    tool_R = rotation_from_rotvec(geometry.tool_rotation)[0]
+    return tool_R.T @ (geometry.tool_translation + np.array([0.0, 0.0, geometry.d[5]]))
+
+
+def offset_from_sensed(position, rotation, cross_point) -> NDArray[np.float64]:
+    """Least-squares t from gripper poses and sensed cross-points: mean of Omega^T (X - X*).
+
+    Parameters
+    ----------
+    position : ndarray, shape (n, 3), m
+    rotation : ndarray, shape (n, 3, 3)
+    cross_point : ndarray, shape (n, 3), m
+
+    Returns
+    -------
+    ndarray, shape (3,), m
+    """
+    local = np.einsum("nji,nj->ni", rotation, np.asarray(position) - np.asarray(cross_point))
+    return local.mean(axis=0)
+
+
+def axis_of_rotation_step(p0, R0, p1, R1) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The fixed axis of the rigid motion that took pose (p0, R0) to (p1, R1).
+
+    Returns
+    -------
+    point : ndarray, shape (3,), m
+        The point of the axis nearest to the midpoint of p0 and p1.
+    direction : ndarray, shape (3,)
+        Unit direction of the axis.
+    """
+    R = R1 @ R0.T  # world-frame rotation of the step
+    skew = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    norm = np.linalg.norm(skew)
+    if norm < 1e-9:
+        raise ValueError("the step did not rotate the gripper: cannot find the joint axis (use a larger step)")
+    direction = skew / norm
+    # Points c of the axis satisfy (I - R) c = p1 - R p0; the minimum-norm solution plus a shift
+    # along the axis to the point nearest the two observations.
+    c, *_ = np.linalg.lstsq(np.eye(3) - R, p1 - R @ p0, rcond=None)
+    middle = 0.5 * (p0 + p1)
+    return c + direction * np.dot(middle - c, direction), direction
+
+
+def closest_point_between_lines(p1, u1, p2, u2) -> NDArray[np.float64]:
+    """Midpoint of the shortest segment between lines p1 + s u1 and p2 + t u2 (unit u)."""
+    w = p1 - p2
+    b = np.dot(u1, u2)
+    denominator = 1.0 - b * b
+    if denominator < 1e-12:
+        raise ValueError("the two axes are parallel: cannot locate the cross-point")
+    s = (b * np.dot(u2, w) - np.dot(u1, w)) / denominator
+    t = (np.dot(u2, w) - b * np.dot(u1, w)) / denominator
+    return 0.5 * ((p1 + s * u1) + (p2 + t * u2))
+
+
+def offset_from_three_observations(position, rotation) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The paper's estimate of the cross-point from three observed poses.
+
+    Parameters
+    ----------
+    position : ndarray, shape (3, 3), m
+        Gripper positions at a configuration, after a step of nu_3 alone, then of nu_2 alone.
+    rotation : ndarray, shape (3, 3, 3)
+        The three orientations.
+
+    Returns
+    -------
+    offset : ndarray, shape (3,), m
+        t in the gripper frame, averaged over the three observations.
+    cross_point : ndarray, shape (3,), m
+        The estimated X* (it does not move when only wrist joints move).
+    """
+    p, R = np.asarray(position, dtype=np.float64), np.asarray(rotation, dtype=np.float64)
+    if p.shape != (3, 3) or R.shape != (3, 3, 3):
+        raise ValueError(f"need 3 positions (3, 3) and 3 rotations (3, 3, 3), got {p.shape} and {R.shape}")
+    axis6 = axis_of_rotation_step(p[0], R[0], p[1], R[1])
+    axis5 = axis_of_rotation_step(p[1], R[1], p[2], R[2])
+    x_star = closest_point_between_lines(*axis6, *axis5)
+    offset = np.einsum("nji,nj->ni", R, p - x_star).mean(axis=0)
+    return offset, x_star
+
+
+def offset_from_samples(joints, position, rotation) -> NDArray[np.float64]:
+    """Least-squares t from arbitrary (joints, pose) samples of a rigid arm.
+
+    The cross-point X*(theta) is a combination of the 27 products of {1, cos, sin} of theta_1..3
+    (``ik_env.trig_basis``), so ``X_i = Phi(theta_i) C + Omega_i t`` is linear in (C, t); one
+    solve identifies t exactly from noise-free samples whose wrist joints vary.
+
+    Parameters
+    ----------
+    joints : ndarray, shape (n, 6), rad
+    position : ndarray, shape (n, 3), m
+    rotation : ndarray, shape (n, 3, 3)
+
+    Returns
+    -------
+    ndarray, shape (3,), m
+    """
+    n = len(joints)
+    basis = trig_basis(np.asarray(joints)[:, :3])
+    k = basis.shape[1]
+    if 3 * n < 3 * k + 3 + 3:
+        raise ValueError(
+            f"cross_point='estimated' from samples needs at least {k + 2} samples with varying wrist joints, got {n}; "
+            "use train() (three movements), cross_point='sensed' or cross_point='nominal'"
+        )
+    design = np.zeros((3 * n, 3 * k + 3))
+    for c in range(3):
+        design[c::3, c * k : (c + 1) * k] = basis
+        design[c::3, 3 * k :] = rotation[:, c, :]
+    # Columns of the basis can be nearly collinear on a small workspace; t is still determined when
+    # Omega t does not lie in their span, which the residual of t's columns after projection shows.
+    scale = np.linalg.norm(design, axis=0)
+    scale[scale == 0] = 1.0
+    U, S, _ = np.linalg.svd(design[:, : 3 * k] / scale[: 3 * k], full_matrices=False)
+    span = U[:, S > S[0] * 1e-10]
+    t_columns = design[:, 3 * k :]
+    residual = t_columns - span @ (span.T @ t_columns)
+    if np.linalg.svd(residual, compute_uv=False)[-1] < 1e-6 * np.sqrt(n):
+        raise ValueError(
+            "cross_point='estimated' cannot separate the offset from the arm's position in these samples (are the "
+            "wrist joints held fixed?); use train(), cross_point='sensed' or cross_point='nominal'"
+        )
+    t, *_ = np.linalg.lstsq(
+        residual, np.asarray(position).reshape(-1) - span @ (span.T @ np.asarray(position).reshape(-1)), rcond=None
+    )
+    return t

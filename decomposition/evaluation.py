@@ -1,0 +1,126 @@
+"""The paper's measurement protocol (DESIGN section 3), on uncounted true poses."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ik_env import geodesic_angle, project_to_so3
+
+__all__ = ["Evaluation", "check_omega0", "evaluate"]
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Errors of a learner's answers, executed on the true robot.
+
+    Attributes
+    ----------
+    position_mm : ndarray, shape (n_queries,)
+        |X(q) - X_query| in mm for each query.
+    orientation_rad : ndarray, shape (n_queries,)
+        Geodesic angle between R(q) and R_query, rad.
+    movements : int
+        Movements the learner had spent (``ik.movements_``, or -1 when unknown).
+    """
+
+    position_mm: NDArray[np.float64]
+    orientation_rad: NDArray[np.float64]
+    movements: int = -1
+
+    @property
+    def position_mean(self) -> float:
+        return float(self.position_mm.mean())
+
+    @property
+    def position_sd(self) -> float:
+        return float(self.position_mm.std())
+
+    @property
+    def orientation_mean(self) -> float:
+        return float(self.orientation_rad.mean())
+
+    @property
+    def orientation_sd(self) -> float:
+        return float(self.orientation_rad.std())
+
+    def as_dict(self) -> dict[str, float]:
+        """Mean and standard deviation of both errors (mm, rad), the paper's figures."""
+        return {
+            "movements": self.movements,
+            "position_mean_mm": self.position_mean,
+            "position_sd_mm": self.position_sd,
+            "orientation_mean_rad": self.orientation_mean,
+            "orientation_sd_rad": self.orientation_sd,
+        }
+
+    def __str__(self) -> str:
+        return (
+            f"position {self.position_mean:.3f} +- {self.position_sd:.3f} mm, "
+            f"orientation {self.orientation_mean:.4f} +- {self.orientation_sd:.4f} rad"
+        )
+
+
+def evaluate(
+    ik: Any, env, *, n_queries: int = 200, random_state: int | np.random.Generator | None = None
+) -> Evaluation:
+    """Query ``ik`` with reachable poses and measure its answers on the true robot.
+
+    A query is the pose of a joint vector drawn uniformly in the workspace; the answer is
+    executed with ``env.unwrapped.true_pose`` (noise-free, not counted as movements).
+
+    Parameters
+    ----------
+    ik : object with ``predict(X (n, 12)) -> (n, 6)``
+    env : gymnasium.Env
+        A ``PumaIK`` env.
+    n_queries : int
+        The paper uses 200 (nearest neighbour) and 400 (PSOM).
+    random_state : int, Generator or None
+
+    Returns
+    -------
+    Evaluation
+    """
+    if isinstance(n_queries, bool) or not isinstance(n_queries, int | np.integer) or n_queries < 1:
+        raise ValueError(f"n_queries must be a positive int, got {n_queries!r}")
+    robot = env.unwrapped
+    rng = random_state if isinstance(random_state, np.random.Generator) else np.random.default_rng(random_state)
+    queries = robot.true_pose(robot.workspace.sample(int(n_queries), rng))
+    answers = np.asarray(ik.predict(queries.to_array()), dtype=np.float64)
+    if answers.shape != (n_queries, 6) or not np.all(np.isfinite(answers)):
+        raise ValueError(f"ik.predict must return finite joints of shape ({n_queries}, 6), got {answers.shape}")
+    reached = robot.true_pose(answers)
+    return Evaluation(
+        1000.0 * np.linalg.norm(reached.position - queries.position, axis=1),
+        geodesic_angle(reached.rotation, queries.rotation),
+        int(getattr(ik, "movements_", -1)),
+    )
+
+
+def check_omega0(ik: Any, env, *, n_checks: int = 5, random_state: int | np.random.Generator | None = None) -> float:
+    """Measure Omega_0 on the robot, spending ``n_checks + 1`` movements.
+
+    With nu held at nu', Omega_0(theta) Omega(theta, nu') must equal Omega(theta_0, nu'); this
+    checks that at ``n_checks`` random theta without involving phi_0. After damage to the last
+    links only, a small value says Omega_0 is still right and its learning can be suspended
+    (``ik.set_params(learn_omega0=False)``, paper Sec. III-C).
+
+    Returns
+    -------
+    float
+        Mean angle (rad) between Omega_0(theta) Omega(theta, nu') and Omega(theta_0, nu').
+    """
+    robot = env.unwrapped
+    rng = random_state if isinstance(random_state, np.random.Generator) else np.random.default_rng(random_state)
+    theta = robot.workspace.sample(n_checks, rng)[:, :3]
+    q = np.vstack([np.hstack([ik.theta0_, ik.nu_ref_]), np.hstack([theta, np.broadcast_to(ik.nu_ref_, (n_checks, 3))])])
+    pose = robot.move(q)
+
+    omega0 = project_to_so3(ik.omega0_.predict(theta))
+    return float(
+        np.mean(geodesic_angle(omega0 @ pose.rotation[1:], np.broadcast_to(pose.rotation[0], (n_checks, 3, 3))))
+    )

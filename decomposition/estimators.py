@@ -484,8 +484,11 @@ class DecomposedIK(_PoseRegressor):
         nu_nbrs = nu_rows[nu_nbrs.reshape(len(free_rows), -1)]
         nu_keep = nu_nbrs != free_rows[:, None]
         anchored = bool((r["known"] & r["omega0"]).any())
-        near_theta0 = pool_rows[tree.query(self.theta0_ / scale_theta, k=min(self.neighbours + 1, len(pool_ids)))[1]]
-        near_theta0 = near_theta0[near_theta0 >= 0] if near_theta0.ndim else np.array([near_theta0])
+        near_theta0 = np.atleast_1d(
+            pool_ids[tree.query(self.theta0_ / scale_theta, k=min(self.neighbours + 1, len(pool_ids)))[1]]
+        )
+        near_theta0 = near_theta0[near_theta0 >= 0]
+        anchored = anchored or not len(near_theta0)
         rotation_free_T = np.swapaxes(rotation[free_rows], 1, 2)
         best = np.inf
         labels = labels.copy()

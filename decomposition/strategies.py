@@ -229,10 +229,11 @@ def _train_offline(ik: DecomposedIK, mover: _Mover, strategy: str, sampling: str
         nu_prime = nu_grid[np.argmin(np.linalg.norm((nu_grid - nu_ref) / workspace.half_width[3:], axis=1))]
         phase_nu, phase_theta, phase_tau = nu_grid, theta_grid, np.empty((0, 6))
     else:
-        n_tau = budget // 3 if strategy == "independent" else 0
-        n_nu = (budget - n_tau) // 2
-        n_theta = budget - n_tau - n_nu
         steps = _cross_point_steps(nu_ref, workspace) if estimated else nu_ref[None]
+        shares = 3 if strategy == "independent" else 2
+        n_nu = max(len(steps), budget // shares)
+        n_tau = (budget - n_nu) // 2 if strategy == "independent" else 0
+        n_theta = budget - n_nu - n_tau
         phase_nu = np.vstack([steps, rng.uniform(nu_low, nu_high, size=(max(n_nu - len(steps), 0), 3))])[:n_nu]
         phase_theta = rng.uniform(theta_low, theta_high, size=(n_theta, 3))
         phase_tau = workspace.sample(n_tau, rng)

@@ -22,7 +22,7 @@ from decomposition import DecomposedIK, DirectIK, evaluate, train
 from ik_env import PumaIKEnv
 
 BUDGETS = (40, 70, 100, 160, 280, 400, 700, 1100, 2000, 4000, 7000, 12000, 20000, 30000, 45000)
-TARGETS = {"position_mean_mm": (100.0, 50.0, 30.0, 20.0), "orientation_mean_rad": (0.2, 0.1, 0.05, 0.04)}
+TARGETS = {"position_mean_mm": (50.0, 30.0, 20.0), "orientation_mean_rad": (0.1, 0.05, 0.04)}
 
 
 def run(procedure: str, movements: int, seed: int, queries: int) -> dict:
@@ -43,10 +43,10 @@ def movements_for(budgets: np.ndarray, errors: np.ndarray, target: float) -> flo
     """Movements at which a (noisy, mostly falling) error curve first reaches ``target``, log-log."""
     below = np.flatnonzero(errors <= target)
     if not len(below):
-        return float("nan")
+        return float("inf")  # not reached within the budgets
     i = below[0]
     if i == 0:
-        return float(budgets[0]) if errors[0] == target else float("nan")
+        return float(budgets[0])  # reached at the smallest budget already: an upper bound
     x0, x1, y0, y1 = np.log(budgets[i - 1]), np.log(budgets[i]), np.log(errors[i - 1]), np.log(errors[i])
     return float(np.exp(x0 + (np.log(target) - y0) * (x1 - x0) / (y1 - y0)))
 

@@ -125,14 +125,12 @@ def test_exact_components_compose_to_the_exact_ik(workspace, orientation):
     env.close()
 
 
-@pytest.mark.parametrize("strategy", STRATEGIES)
+_SCHEDULES = [(s, "random") for s in STRATEGIES] + [("partially-overlapped", "grid"), ("standard", "grid")]
+
+
+@pytest.mark.parametrize(("strategy", "sampling"), _SCHEDULES)
 @pytest.mark.parametrize("movements", [7, 64, 401])
-@pytest.mark.parametrize("sampling", ["random", "grid"])
-def test_budgets_are_never_exceeded_and_counted_exactly(strategy, movements, sampling):
-    if sampling == "grid" and strategy not in ("partially-overlapped", "standard"):
-        pytest.skip(
-            "grid sampling applies to partially-overlapped and standard only (tested in test_bad_train_arguments)"
-        )
+def test_budgets_are_never_exceeded_and_counted_exactly(strategy, sampling, movements):
     env = PumaIKEnv("paper-nn")
     env.reset(seed=0)
     ik = DirectIK() if strategy == "standard" else DecomposedIK()

@@ -442,11 +442,13 @@ class DecomposedIK(_PoseRegressor):
         labels = r["labels"]
         if self.learn_omega0 or not hasattr(self, "omega0_"):
             use = r["omega0"]
-            self.omega0_ = self._component(
-                "omega0",
-                np.vstack([self.theta0_[None], theta[use]]),
-                np.vstack([_IDENTITY9, labels[use].reshape(-1, 9)]),
-            )
+            theta_train, label_train = theta[use], labels[use].reshape(-1, 9)
+            if free.any():
+                # The bootstrap point anchors labels that are estimated; where every label is
+                # exact (off-line strategies) it adds nothing and would break a sampling grid.
+                theta_train = np.vstack([self.theta0_[None], theta_train])
+                label_train = np.vstack([_IDENTITY9, label_train])
+            self.omega0_ = self._component("omega0", theta_train, label_train)
         self.tau_ = self._component("tau", r["tau_input"][r["tau"]], theta[r["tau"]])
         reference = labels[r["nu"]] @ rotation[r["nu"]]
         self.phi0_ = self._component("phi0", self._features(reference), nu[r["nu"]])

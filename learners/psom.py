@@ -1,0 +1,352 @@
+"""The parameterized self-organizing map (PSOM) and its local variant (LPSOM).
+
+Walter & Ritter's PSOM (J. Walter, *Rapid Learning in Robotics*, 1997, eqs. 4.1, 4.16-4.18):
+nodes w_a, one per point a of a regular grid A = A_1 x ... x A_m, span the manifold
+
+    w(s) = sum_a H(a, s) w_a,    H(a, s) = prod_mu l_{a_mu}(s_mu),
+
+with l_i the Lagrange polynomial through the grid points of axis mu. A node holds the input
+and the output components of one sample in one vector, so the same map answers forward and
+inverse queries: a query fixes some components (the mask P) and the best match
+
+    s* = argmin_s sum_k p_k (x_k - w_k(s))^2
+
+is found by Levenberg-Marquardt from the nearest node; the answer is the unmasked part of
+w(s*). Here the grid coordinates s are the values of the grid variable itself (joint angles),
+so the grid components of w(s) equal s exactly.
+
+The local PSOM builds, per query, a PSOM on a sub-grid of ``n_local`` points per axis around
+the best node, which keeps the polynomials low-degree and the cost independent of the grid.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
+from sklearn.base import BaseEstimator, RegressorMixin
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+__all__ = ["PSOM", "LocalPSOM", "grid_layout", "lagrange_basis"]
+
+_GRIDS = ("auto", "input", "output")
+
+
+def grid_layout(A: NDArray) -> tuple[list[NDArray], NDArray] | str:
+    """The product grid the rows of ``A`` (n, m) lie on, or a description of why not.
+
+    Returns
+    -------
+    (axes, order) : list of m sorted value arrays, and the row order that lays the rows out
+        in C order over the grid; or a ``str`` saying what was found instead.
+    """
+    n, m = A.shape
+    axes = [np.unique(A[:, j]) for j in range(m)]
+    counts = [len(axis) for axis in axes]
+    if int(np.prod(counts, dtype=np.float64)) != n or min(counts) < 2:
+        return f"{counts} distinct values per column (product {int(np.prod(counts, dtype=np.float64))}) for {n} rows"
+    index = np.stack([np.searchsorted(axis, A[:, j]) for j, axis in enumerate(axes)], axis=1)
+    flat = np.ravel_multi_index(index.T, counts)
+    if len(np.unique(flat)) != n:
+        return f"{counts} distinct values per column but some grid points repeated and others missing"
+    return axes, np.argsort(flat)
+
+
+def lagrange_basis(points: NDArray, s: NDArray) -> tuple[NDArray, NDArray]:
+    """Lagrange polynomials through ``points`` and their derivatives, at ``s``.
+
+    Parameters
+    ----------
+    points : ndarray, shape (B, k)
+        Each query's k distinct grid points of one axis.
+    s : ndarray, shape (B,)
+
+    Returns
+    -------
+    values, derivatives : ndarray, shape (B, k)
+        l_i(s) and l_i'(s). Each 1-D factor is differentiated directly (a sum of products), so
+        the derivative stays finite at the grid points.
+    """
+    B, k = points.shape
+    diff = s[:, None] - points
+    values, derivatives = np.empty((B, k)), np.zeros((B, k))
+    for i in range(k):
+        others = [j for j in range(k) if j != i]
+        denominator = np.prod(points[:, [i]] - points[:, others], axis=1)
+        values[:, i] = np.prod(diff[:, others], axis=1) / denominator
+        for skip in others:
+            rest = [j for j in others if j != skip]
+            derivatives[:, i] += np.prod(diff[:, rest], axis=1) / denominator
+    return values, derivatives
+
+
+def _contract(nodes: NDArray, factors: list[NDArray]) -> NDArray:
+    """sum over the grid of nodes (B, k_1..k_m, d) times prod of factors[mu] (B, k_mu)."""
+    out = nodes
+    for factor in factors:
+        out = np.einsum("bk...,bk->b...", out, factor)
+    return out
+
+
+class PSOM(RegressorMixin, BaseEstimator):
+    """Parameterized self-organizing map: a regressor learned from samples on a full grid.
+
+    Parameters
+    ----------
+    grid : {"auto", "input", "output"}
+        Which of X or y the samples were laid out on; "auto" tries X, then y. With the grid on
+        the input a query is a forward evaluation; on the output, an inverse search.
+    n_local : int or None
+        Points per axis of the per-query sub-grid (``LocalPSOM``); None uses the whole grid.
+    max_iter : int
+        Levenberg-Marquardt iterations per search.
+    tol : float
+        Stop a search when the step is below this (in grid units).
+    n_restarts : int
+        Further starts, from the next-nearest nodes, when a search ends in a poor minimum.
+    learning_rate : float
+        epsilon of the on-line rule delta w_a = epsilon H(a, s*) (x - w(s*)) in ``partial_fit``.
+
+    Attributes
+    ----------
+    axes_ : list of ndarray
+        The grid values of each axis.
+    nodes_ : ndarray, shape (n_1, ..., n_m, d_in + d_out)
+        The node vectors: input components, then output components.
+    grid_on_ : {"input", "output"}
+    """
+
+    def __init__(self, *, grid="auto", n_local=None, max_iter=30, tol=1e-10, n_restarts=2, learning_rate=0.1):
+        self.grid = grid
+        self.n_local = n_local
+        self.max_iter = max_iter
+        self.tol = tol
+        self.n_restarts = n_restarts
+        self.learning_rate = learning_rate
+
+    # --- fitting -------------------------------------------------------------------------------
+    def fit(self, X: ArrayLike, y: ArrayLike) -> PSOM:
+        """Store the samples as the nodes of the grid they lie on.
+
+        Raises ``ValueError`` when neither X nor y (or not the one ``grid`` names) lies on a full
+        product grid, saying what was found.
+        """
+        if self.grid not in _GRIDS:
+            raise ValueError(f"grid must be one of {list(_GRIDS)}, got {self.grid!r}")
+        X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, dtype=np.float64)
+        Y = y.reshape(len(y), -1)
+        self._single_output = y.ndim == 1
+        found = {}
+        for side, data in (("input", X), ("output", Y)):
+            if self.grid in ("auto", side):
+                layout = grid_layout(data)
+                if not isinstance(layout, str):
+                    self._store(side, X, Y, *layout)
+                    return self
+                found[side] = layout
+        detail = "; ".join(f"{'X' if side == 'input' else 'y'} has {text}" for side, text in found.items())
+        raise ValueError(f"PSOM needs samples on a full regular grid of X or y, and got none: {detail}")
+
+    def _store(self, side: str, X: NDArray, Y: NDArray, axes: list[NDArray], order: NDArray) -> None:
+        self.grid_on_ = side
+        self.axes_ = axes
+        self.n_inputs_ = X.shape[1]
+        shape = [len(axis) for axis in axes]
+        n_local = self.n_local
+        if n_local is not None:
+            if not isinstance(n_local, int | np.integer) or n_local < 2:
+                raise ValueError(f"n_local must be an int >= 2 or None, got {n_local!r}")
+        self.window_ = [len(axis) if n_local is None else min(int(n_local), len(axis)) for axis in axes]
+        self.nodes_ = np.hstack([X, Y])[order].reshape(*shape, X.shape[1] + Y.shape[1])
+        grid_columns = slice(0, X.shape[1]) if side == "input" else slice(X.shape[1], None)
+        self._grid_columns = grid_columns
+        self._query_columns = slice(X.shape[1], None) if side == "input" else slice(0, X.shape[1])
+        flat = self.nodes_.reshape(-1, self.nodes_.shape[-1])
+        self._tree = cKDTree(flat[:, slice(0, X.shape[1])])  # nodes in the query's (input) metric
+        spacing, _ = cKDTree(flat[:, : X.shape[1]]).query(flat[:, : X.shape[1]], k=2)
+        self._poor = 1e-3 * float(np.median(spacing[:, 1]))
+
+    # --- the manifold --------------------------------------------------------------------------
+    def _windows_at(self, s: NDArray) -> NDArray:
+        """First grid index of each query's sub-grid (B, m) for grid coordinates s (B, m).
+
+        Odd windows are centred on the nearest node i*: clamp(i* - k // 2, 0, n - k). Even ones
+        put s in their central interval: with s between nodes j and j + 1, clamp(j - k/2 + 1, 0,
+        n - k), which is the same window as the odd rule's when i* = j + 1 and the window shifted
+        by one otherwise.
+        """
+        starts = np.empty(s.shape, dtype=int)
+        for mu, (axis, k) in enumerate(zip(self.axes_, self.window_, strict=True)):
+            n = len(axis)
+            if k % 2:
+                nearest = np.abs(axis[None, :] - s[:, [mu]]).argmin(axis=1)
+                starts[:, mu] = np.clip(nearest - k // 2, 0, n - k)
+            else:
+                j = np.clip(np.searchsorted(axis, s[:, mu], side="right") - 1, 0, n - 2)
+                starts[:, mu] = np.clip(j - k // 2 + 1, 0, n - k)
+        return starts
+
+    def _evaluate(self, start: NDArray, s: NDArray, derivative: bool) -> tuple[NDArray, NDArray | None]:
+        """w(s) (B, d) and dw/ds (B, d, m) on the sub-grids starting at ``start`` (B, m)."""
+        B, m = s.shape
+        offsets = [np.arange(k) for k in self.window_]
+        index = [start[:, mu, None] + offsets[mu] for mu in range(m)]  # (B, k_mu)
+        points = [self.axes_[mu][index[mu]] for mu in range(m)]
+        basis = [lagrange_basis(points[mu], s[:, mu]) for mu in range(m)]
+        grids = np.meshgrid(*[np.arange(k) for k in self.window_], indexing="ij")
+        expanded = tuple(index[mu][:, grids[mu]] for mu in range(m))  # (B, k_1..k_m) node indices per axis
+        nodes = self.nodes_[expanded]  # (B, k_1..k_m, d)
+        values = _contract(nodes, [b[0] for b in basis])
+        if not derivative:
+            return values, None
+        jacobian = np.empty((B, values.shape[1], m))
+        for mu in range(m):
+            factors = [basis[nu][1] if nu == mu else basis[nu][0] for nu in range(m)]
+            jacobian[:, :, mu] = _contract(nodes, factors)
+        return values, jacobian
+
+    def manifold(self, s: ArrayLike) -> tuple[NDArray, NDArray]:
+        """The map's point w(s) and its Jacobian, at grid coordinates ``s`` (B, m).
+
+        Returns
+        -------
+        w : ndarray, shape (B, d_in + d_out)
+        jacobian : ndarray, shape (B, d_in + d_out, m)
+        """
+        check_is_fitted(self)
+        s = np.atleast_2d(np.asarray(s, dtype=np.float64))
+        return self._evaluate(self._windows_at(s), s, derivative=True)
+
+    # --- queries ----------------------------------------------------------------------------------
+    def predict(self, X: ArrayLike) -> NDArray[np.float64]:
+        """Outputs for inputs X (n, d_in): a forward evaluation or a best-match search."""
+        check_is_fitted(self)
+        X = validate_data(self, X, reset=False, dtype=np.float64)
+        if self.grid_on_ == "input":
+            values, _ = self._evaluate(self._windows_at(X), X, derivative=False)
+            out = values[:, self.n_inputs_ :]
+        else:
+            out = self._search(X, slice(0, self.n_inputs_))
+        return out[:, 0] if self._single_output else out
+
+    def predict_inverse(self, Y: ArrayLike) -> NDArray[np.float64]:
+        """Inputs for outputs Y (n, d_out), from the same map: the inverse query."""
+        check_is_fitted(self)
+        Y = np.asarray(Y, dtype=np.float64).reshape(len(Y), -1)
+        if self.grid_on_ == "output":
+            values, _ = self._evaluate(self._windows_at(Y), Y, derivative=False)
+            return values[:, : self.n_inputs_]
+        return self._search(Y, slice(self.n_inputs_, None))
+
+    def _search(self, x: NDArray, mask: slice) -> NDArray:
+        """Best match of the ``mask`` components to ``x``; returns the other components."""
+        flat = self.nodes_.reshape(-1, self.nodes_.shape[-1])
+        tree = self._tree if mask == slice(0, self.n_inputs_) else cKDTree(flat[:, mask])
+        # Starts: the nearest node, then the next-nearest ones at least two grid steps from every
+        # start before (a poor minimum's neighbours tend to lie in the same basin).
+        pool = min(8 * (1 + self.n_restarts), len(flat))
+        _, candidates = tree.query(x, k=pool)
+        candidates = candidates.reshape(len(x), pool)
+        cells = np.stack(np.unravel_index(candidates, self.nodes_.shape[:-1]), axis=-1)  # (B, pool, m)
+        k = 1 + self.n_restarts
+        chosen = np.zeros((len(x), k), dtype=int)
+        count = np.ones(len(x), dtype=int)
+        rows = np.arange(len(x))
+        for c in range(1, pool):
+            far = np.ones(len(x), dtype=bool)
+            for j in range(k):
+                steps = np.max(np.abs(cells[:, c] - cells[rows, chosen[:, j]]), axis=1)
+                far &= (steps >= 2) | (j >= count)
+            take = far & (count < k)
+            chosen[take, count[take]] = c
+            count[take] += 1
+        chosen = np.where(np.arange(k)[None, :] < count[:, None], chosen, chosen[:, :1])
+        grid_index = np.take_along_axis(cells, chosen[:, :, None], axis=1)  # (B, k, m)
+        best_s = best_cost = None
+        pending = np.arange(len(x))
+        for attempt in range(k):
+            start_index = grid_index[pending, attempt]
+            s0 = np.stack([self.axes_[mu][start_index[:, mu]] for mu in range(len(self.axes_))], axis=1)
+            s, cost = self._levenberg_marquardt(x[pending], mask, s0)
+            if best_s is None:
+                best_s, best_cost = s, cost
+            else:
+                better = cost < best_cost[pending]
+                best_s[pending[better]], best_cost[pending[better]] = s[better], cost[better]
+            pending = pending[np.sqrt(best_cost[pending]) > self._poor]
+            if not len(pending):
+                break
+        values, _ = self._evaluate(self._windows_at(best_s), best_s, derivative=False)
+        keep = np.ones(values.shape[1], dtype=bool)
+        keep[mask] = False
+        return values[:, keep]
+
+    def _levenberg_marquardt(self, x: NDArray, mask: slice, s: NDArray) -> tuple[NDArray, NDArray]:
+        low = np.array([axis[0] for axis in self.axes_])
+        high = np.array([axis[-1] for axis in self.axes_])
+        lam = np.full(len(x), 1e-3)
+        start = self._windows_at(s)
+        values, jacobian = self._evaluate(start, s, derivative=True)
+        residual = x - values[:, mask]
+        cost = np.sum(residual**2, axis=1)
+        eye = np.eye(s.shape[1])
+        for _ in range(self.max_iter):
+            J = jacobian[:, mask, :]
+            JtJ = np.einsum("bdi,bdj->bij", J, J)
+            g = np.einsum("bdi,bd->bi", J, residual)
+            damping = lam[:, None, None] * (eye * np.diagonal(JtJ, axis1=1, axis2=2)[:, None, :] + 1e-12 * eye)
+            step = np.linalg.solve(JtJ + damping, g[..., None])[..., 0]
+            trial = np.clip(s + step, low, high)
+            # A local PSOM moves its window with the search, so that s* stays central.
+            trial_start = self._windows_at(trial)
+            t_values, t_jacobian = self._evaluate(trial_start, trial, derivative=True)
+            t_residual = x - t_values[:, mask]
+            t_cost = np.sum(t_residual**2, axis=1)
+            accept = t_cost < cost
+            s[accept], cost[accept] = trial[accept], t_cost[accept]
+            residual[accept], values[accept], jacobian[accept] = (
+                t_residual[accept],
+                t_values[accept],
+                t_jacobian[accept],
+            )
+            lam = np.where(accept, lam / 3.0, lam * 4.0)
+            if np.all((np.max(np.abs(step), axis=1) < self.tol) | (lam > 1e10)):
+                break
+        return s, cost
+
+    # --- on-line refinement ------------------------------------------------------------------------
+    def partial_fit(self, X: ArrayLike, y: ArrayLike) -> PSOM:
+        """Refine the nodes with new samples: delta w_a = epsilon H(a, s*) (x - w(s*)).
+
+        The first call is ``fit``. s* is the sample's grid coordinates (its grid variable).
+        """
+        if not hasattr(self, "nodes_"):
+            return self.fit(X, y)
+        X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, reset=False, dtype=np.float64)
+        full = np.hstack([X, y.reshape(len(y), -1)])
+        s = full[:, self._grid_columns]
+        m = len(self.axes_)
+        for row in range(len(full)):  # one sample at a time: each update moves the next one's w(s*)
+            start = self._windows_at(s[row : row + 1])
+            value, _ = self._evaluate(start, s[row : row + 1], derivative=False)
+            index = [start[0, mu] + np.arange(self.window_[mu]) for mu in range(m)]
+            factors = [lagrange_basis(self.axes_[mu][index[mu]][None], s[row, [mu]])[0][0] for mu in range(m)]
+            H = factors[0]
+            for factor in factors[1:]:
+                H = np.multiply.outer(H, factor)
+            self.nodes_[np.ix_(*index)] += self.learning_rate * H[..., None] * (full[row] - value[0])
+        return self
+
+
+class LocalPSOM(PSOM):
+    """The local PSOM (LPSOM): per query, a PSOM on ``n_local`` points per axis around the best node.
+
+    The sub-grid's lowest index on each axis is clamp(i* - floor(n_local / 2), 0, n - n_local),
+    with i* the node nearest the current estimate; the window moves with the search, so with
+    an even ``n_local`` s* ends in a central interval where the grid allows.
+    """
+
+    def __init__(self, n_local=4, *, grid="auto", max_iter=30, tol=1e-10, n_restarts=2, learning_rate=0.1):
+        super().__init__(
+            grid=grid, n_local=n_local, max_iter=max_iter, tol=tol, n_restarts=n_restarts, learning_rate=learning_rate
+        )

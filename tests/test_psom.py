@@ -1,0 +1,117 @@
+"""PSOM and local PSOM: exact polynomials, forward/inverse agreement, Jacobian, grid checks."""
+
+import numpy as np
+import pytest
+from sklearn.base import clone
+
+from decomposition import DecomposedIK, DirectIK, evaluate, train
+from ik_env import PumaIKEnv
+from learners import PSOM, LocalPSOM, lagrange_basis
+
+AXES = [np.linspace(-1.0, 1.0, 5), np.linspace(0.0, 2.0, 4), np.array([-0.5, -0.3, 0.0, 0.1, 0.35, 0.5])]
+GRID = np.stack(np.meshgrid(*AXES, indexing="ij"), axis=-1).reshape(-1, 3)
+
+
+def _polynomial(s):
+    """Degree per axis 4, 3, 5: below the 5, 4, 6 points per axis."""
+    x, y, z = s.T
+    return np.stack([x**4 * y**3 + z**5 - y**2, 2 * x * y * z**5 + x**3, x + y + z], axis=1)
+
+
+def _near_identity(s):
+    x, y, z = s.T
+    return np.stack([x + 0.1 * y**2, y + 0.1 * z * x, z + 0.2 * x * y], axis=1)
+
+
+def _inside(n, rng):
+    return rng.uniform([-1, 0, -0.5], [1, 2, 0.5], size=(n, 3))
+
+
+def test_psom_reproduces_polynomials_of_degree_below_the_points_per_axis(rng):
+    psom = PSOM().fit(GRID, _polynomial(GRID))
+    s = _inside(200, rng)
+    np.testing.assert_allclose(psom.predict(s), _polynomial(s), atol=1e-12)
+    assert psom.grid_on_ == "input"
+
+
+def test_local_psom_reproduces_polynomials_of_degree_below_its_window(rng):
+    cubic = lambda s: np.stack([s[:, 0] ** 3 * s[:, 1] ** 2 - s[:, 2] ** 3, s[:, 0] * s[:, 1] * s[:, 2]], 1)  # noqa: E731
+    local = LocalPSOM(n_local=4).fit(GRID, cubic(GRID))
+    s = _inside(200, rng)
+    np.testing.assert_allclose(local.predict(s), cubic(s), atol=1e-12)
+    # A degree the 4-point window cannot hold is approximated, not reproduced.
+    assert np.abs(LocalPSOM(n_local=4).fit(GRID, _polynomial(GRID)).predict(s) - _polynomial(s)).max() > 1e-4
+
+
+@pytest.mark.parametrize("make", [PSOM, lambda: LocalPSOM(n_local=4)])
+def test_forward_and_inverse_queries_on_one_map_agree(make, rng):
+    forward = make().fit(GRID, _near_identity(GRID))
+    s = _inside(100, rng)
+    outputs = forward.predict(s)
+    np.testing.assert_allclose(forward.predict_inverse(outputs), s, atol=1e-9)
+    inverse = make().fit(_near_identity(GRID), GRID)  # the same samples, the grid on y
+    assert inverse.grid_on_ == "output"
+    np.testing.assert_allclose(inverse.predict(outputs), s, atol=1e-9)
+
+
+@pytest.mark.parametrize("make", [PSOM, lambda: LocalPSOM(n_local=4)])
+def test_jacobian_matches_finite_differences(make, rng):
+    psom = make().fit(GRID, _polynomial(GRID))
+    s = _inside(10, rng)
+    s[0] = GRID[7]  # on grid lines too, where a quotient rule would divide by zero
+    _, jacobian = psom.manifold(s)
+    h = 1e-6
+    for mu in range(3):
+        step = np.zeros(3)
+        step[mu] = h
+        numeric = (psom.manifold(s + step)[0] - psom.manifold(s - step)[0]) / (2 * h)
+        np.testing.assert_allclose(jacobian[:, :, mu], numeric, atol=1e-6)
+    assert np.all(np.isfinite(jacobian))
+
+
+def test_lagrange_basis_is_a_partition_of_unity_and_interpolates(rng):
+    points = np.sort(rng.uniform(-1, 1, size=(5, 4)), axis=1)
+    s = rng.uniform(-1, 1, size=5)
+    values, derivatives = lagrange_basis(points, s)
+    np.testing.assert_allclose(values.sum(axis=1), 1.0, atol=1e-10)
+    np.testing.assert_allclose(derivatives.sum(axis=1), 0.0, atol=1e-8)
+    at_nodes, _ = lagrange_basis(points, points[:, 2])
+    np.testing.assert_allclose(at_nodes, np.eye(4)[[2] * 5], atol=1e-12)
+
+
+def test_data_off_a_full_grid_is_rejected_with_what_was_found(rng):
+    with pytest.raises(ValueError, match=r"X has \[20, 20, 20\] distinct values.*y has \[20, 20\]"):
+        PSOM().fit(rng.normal(size=(20, 3)), rng.normal(size=(20, 2)))
+    with pytest.raises(ValueError, match="repeated and others missing"):
+        PSOM(grid="input").fit(np.vstack([GRID[:-1], GRID[:1]]), np.zeros((len(GRID), 1)))
+    with pytest.raises(ValueError, match="grid must be one of"):
+        PSOM(grid="rows").fit(GRID, _polynomial(GRID))
+    with pytest.raises(ValueError, match="n_local must be an int >= 2"):
+        LocalPSOM(n_local=1).fit(GRID, _polynomial(GRID))
+
+
+def test_online_refinement_moves_the_map_towards_new_samples(rng):
+    psom = PSOM(learning_rate=0.5).fit(GRID, _polynomial(GRID))
+    s = _inside(50, rng)
+    shifted = _polynomial(s) + 0.1
+    before = np.abs(psom.predict(s) - shifted).mean()
+    for _ in range(5):
+        psom.partial_fit(s, shifted)
+    assert np.abs(psom.predict(s) - shifted).mean() < 0.5 * before
+
+
+def test_psom_is_a_scikit_learn_regressor():
+    psom = LocalPSOM(n_local=3, n_restarts=1)
+    assert clone(psom).get_params() == psom.get_params()
+    assert psom.fit(GRID, _polynomial(GRID)) is psom
+
+
+def test_decomposed_local_psom_learns_the_puma_on_grids():
+    env = PumaIKEnv("paper-psom")
+    env.reset(seed=0)
+    ik = train(DecomposedIK(LocalPSOM(4)), env, strategy="partially-overlapped", movements=250, sampling="grid")
+    result = evaluate(ik, env, n_queries=100, random_state=1)
+    assert ik.movements_ == 250 and result.position_mean < 5.0 and result.orientation_mean < 0.1
+    direct = train(DirectIK(LocalPSOM(4)), env, strategy="standard", movements=64, sampling="grid")
+    assert np.isfinite(evaluate(direct, env, n_queries=20, random_state=1).position_mean)
+    env.close()

@@ -74,7 +74,8 @@ def main(argv: list[str] | None = None) -> None:
             seeds = ", ".join(f"{p:.3g}/{o:.3g}" for p, o in r["seed_means"])
             print(
                 f"{r['movements']:>9} | {p_mean:7.3f} / {p_sd:7.3f} ({reference[0]:5g} / {reference[1]:5g}) | "
-                f"{o_mean:7.4f} / {o_sd:7.4f} ({reference[2]:5g} / {reference[3]:5g}) | {seeds} | {r['ms_per_query']:.3f}"
+                f"{o_mean:7.4f} / {o_sd:7.4f} ({reference[2]:5g} / {reference[3]:5g}) | {seeds} | "
+                f"{r['ms_per_query']:.3f}"
             )
 
 

@@ -31,11 +31,11 @@ PAPER_DECOMPOSED = {
 PAPER_STANDARD = {64: (591, 234, 2.145, 0.655), 729: (195, 132, 0.316, 0.253), 4096: (38, 50, 0.138, 0.163)}
 
 
-def row(procedure: str, movements: int, queries: int, seeds: int) -> dict:
+def row(procedure: str, movements: int, queries: int, seeds: int, orientation: str = "five") -> dict:
     env = PumaIKEnv("paper-psom")
     env.reset(seed=0)
     if procedure == "decomposed":
-        ik = DecomposedIK(LocalPSOM(n_local=4))
+        ik = DecomposedIK(LocalPSOM(n_local=4), orientation=orientation)
         train(ik, env, strategy="partially-overlapped", movements=movements, sampling="grid")
     else:
         ik = DirectIK(LocalPSOM(n_local=4))

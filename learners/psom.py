@@ -72,11 +72,18 @@ def lagrange_basis(points: NDArray, s: NDArray) -> tuple[NDArray, NDArray]:
     values, derivatives = np.empty((B, k)), np.zeros((B, k))
     for i in range(k):
         others = [j for j in range(k) if j != i]
-        denominator = np.prod(points[:, [i]] - points[:, others], axis=1)
-        values[:, i] = np.prod(diff[:, others], axis=1) / denominator
+        denominator = np.ones(B)
+        numerator = np.ones(B)
+        for j in others:
+            denominator = denominator * (points[:, i] - points[:, j])
+            numerator = numerator * diff[:, j]
+        values[:, i] = numerator / denominator
         for skip in others:
-            rest = [j for j in others if j != skip]
-            derivatives[:, i] += np.prod(diff[:, rest], axis=1) / denominator
+            term = np.ones(B)
+            for j in others:
+                if j != skip:
+                    term = term * diff[:, j]
+            derivatives[:, i] += term / denominator
     return values, derivatives
 
 
@@ -282,35 +289,39 @@ class PSOM(RegressorMixin, BaseEstimator):
         return values[:, keep]
 
     def _levenberg_marquardt(self, x: NDArray, mask: slice, s: NDArray) -> tuple[NDArray, NDArray]:
+        """Minimise |x - w_mask(s)|^2 from ``s`` (B, m); each query stops on its own."""
         low = np.array([axis[0] for axis in self.axes_])
         high = np.array([axis[-1] for axis in self.axes_])
-        lam = np.full(len(x), 1e-3)
-        start = self._windows_at(s)
-        values, jacobian = self._evaluate(start, s, derivative=True)
+        s = s.copy()
+        values, jacobian = self._evaluate(self._windows_at(s), s, derivative=True)
         residual = x - values[:, mask]
         cost = np.sum(residual**2, axis=1)
+        lam = np.full(len(x), 1e-3)
+        active = np.arange(len(x))
         eye = np.eye(s.shape[1])
         for _ in range(self.max_iter):
-            J = jacobian[:, mask, :]
+            J = jacobian[active][:, mask, :]
             JtJ = np.einsum("bdi,bdj->bij", J, J)
-            g = np.einsum("bdi,bd->bi", J, residual)
-            damping = lam[:, None, None] * (eye * np.diagonal(JtJ, axis1=1, axis2=2)[:, None, :] + 1e-12 * eye)
-            step = np.linalg.solve(JtJ + damping, g[..., None])[..., 0]
-            trial = np.clip(s + step, low, high)
+            g = np.einsum("bdi,bd->bi", J, residual[active])
+            diagonal = np.diagonal(JtJ, axis1=1, axis2=2)[:, None, :] * eye
+            step = np.linalg.solve(JtJ + lam[active, None, None] * (diagonal + 1e-12 * eye), g[..., None])[..., 0]
+            trial = np.clip(s[active] + step, low, high)
             # A local PSOM moves its window with the search, so that s* stays central.
-            trial_start = self._windows_at(trial)
-            t_values, t_jacobian = self._evaluate(trial_start, trial, derivative=True)
-            t_residual = x - t_values[:, mask]
+            t_values, t_jacobian = self._evaluate(self._windows_at(trial), trial, derivative=True)
+            t_residual = x[active] - t_values[:, mask]
             t_cost = np.sum(t_residual**2, axis=1)
-            accept = t_cost < cost
-            s[accept], cost[accept] = trial[accept], t_cost[accept]
-            residual[accept], values[accept], jacobian[accept] = (
+            accept = t_cost < cost[active]
+            rows = active[accept]
+            s[rows], cost[rows], residual[rows], jacobian[rows] = (
+                trial[accept],
+                t_cost[accept],
                 t_residual[accept],
-                t_values[accept],
                 t_jacobian[accept],
             )
-            lam = np.where(accept, lam / 3.0, lam * 4.0)
-            if np.all((np.max(np.abs(step), axis=1) < self.tol) | (lam > 1e10)):
+            lam[active] = np.where(accept, lam[active] / 3.0, lam[active] * 4.0)
+            done = (np.max(np.abs(step), axis=1) < self.tol) | (lam[active] > 1e10) | (cost[active] < 1e-26)
+            active = active[~done]
+            if not len(active):
                 break
         return s, cost
 

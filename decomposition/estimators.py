@@ -104,6 +104,9 @@ class DirectIK(_PoseRegressor):
         Standardise each input and output column before the regressor sees it.
     memory : int or None
         On-line learning (``partial_fit``) keeps at most this many newest samples.
+    forget_radius : float, rad
+        On-line, a stored sample whose joints lie within this distance of a new sample's is
+        dropped: the newest wins.
     refit_every : float
         On-line, a memory-based regressor is refitted once the samples added since the last fit
         reach this fraction of the memory, so the cost per sample stays bounded.
@@ -115,11 +118,14 @@ class DirectIK(_PoseRegressor):
         Movements spent by ``decomposition.train``.
     """
 
-    def __init__(self, estimator=None, *, orientation="five", normalize=True, memory=None, refit_every=0.1):
+    def __init__(
+        self, estimator=None, *, orientation="five", normalize=True, memory=None, forget_radius=0.02, refit_every=0.1
+    ):
         self.estimator = estimator
         self.orientation = orientation
         self.normalize = normalize
         self.memory = memory
+        self.forget_radius = forget_radius
         self.refit_every = refit_every
 
     def _prototype(self) -> Any:
@@ -149,7 +155,13 @@ class DirectIK(_PoseRegressor):
         if self.model_.incremental:
             self.model_.partial_fit(self._inputs(X), y)
             return self
-        stored_X, stored_y = np.vstack([self.memory_[0], X]), np.vstack([self.memory_[1], y])
+        old_X, old_y = self.memory_
+        if self.forget_radius and len(old_y):
+            hits = cKDTree(old_y).query_ball_point(y, self.forget_radius)
+            stale = np.unique(np.concatenate([np.asarray(h, dtype=int) for h in hits]))
+            keep = np.setdiff1d(np.arange(len(old_y)), stale)
+            old_X, old_y = old_X[keep], old_y[keep]
+        stored_X, stored_y = np.vstack([old_X, X]), np.vstack([old_y, y])
         if self.memory is not None:
             stored_X, stored_y = stored_X[-self.memory :], stored_y[-self.memory :]
         self.memory_ = (stored_X, stored_y)

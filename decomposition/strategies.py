@@ -10,7 +10,8 @@ The strategies (paper Sec. III, Figs. 8-10) and what a budget of M movements buy
   phase 2 moves theta at nu' and teaches tau and Omega_0 from the same movements. M/2 each.
 - ``"fully-overlapped"``: arbitrary movements (random, or the ``joints`` a task visits) teach
   every component at once, on-line; called again, it continues from where it stopped.
-- ``"standard"``: random movements of all six joints for ``DirectIK``.
+- ``"standard"``: random movements of all six joints for ``DirectIK``; called again on a fitted
+  learner (random sampling), it continues on-line like the fully overlapped strategy.
 
 ``sampling="grid"`` puts the movements on regular grids instead: two 3-D grids of n^3 nodes
 for the partially overlapped strategy, one 6-D grid of n^6 for the standard one, n as large as
@@ -73,7 +74,7 @@ def _check_arguments(ik, env, strategy, movements, sampling, joints) -> None:
     if isinstance(movements, bool) or not isinstance(movements, int | np.integer):
         raise TypeError(f"movements must be an int, got {movements!r}")
     cross_point = getattr(ik, "cross_point", "nominal")
-    if strategy == "fully-overlapped" and hasattr(ik, "_records"):
+    if _continues(ik, strategy, sampling):
         least = 1
     else:
         least = minimum_movements(strategy, cross_point, sampling)
@@ -166,23 +167,36 @@ def train(
     ik, fitted.
     """
     _check_arguments(ik, env, strategy, movements, sampling, joints)
+    continued = _continues(ik, strategy, sampling)
     rng = _rng(random_state)
     mover = _Mover(env, int(movements), progress, f"{strategy} training")
     try:
         if strategy == "standard":
-            _train_standard(ik, mover, sampling, rng)
+            _train_standard(ik, mover, sampling, rng, continued)
         elif strategy == "fully-overlapped":
             _train_fully_overlapped(ik, mover, joints, rng)
         else:
             _train_offline(ik, mover, strategy, sampling, rng)
     finally:
         mover.close()
-    ik.movements_ = getattr(ik, "movements_", 0) + mover.spent if strategy == "fully-overlapped" else mover.spent
+    ik.movements_ = getattr(ik, "movements_", 0) + mover.spent if continued else mover.spent
     return ik
 
 
-def _train_standard(ik: DirectIK, mover: _Mover, sampling: str, rng) -> None:
+def _continues(ik, strategy: str, sampling: str) -> bool:
+    """On-line strategies called again on a fitted learner continue from its state."""
+    if strategy == "fully-overlapped":
+        return hasattr(ik, "_records")
+    return strategy == "standard" and sampling == "random" and hasattr(ik, "model_")
+
+
+def _train_standard(ik: DirectIK, mover: _Mover, sampling: str, rng, continued: bool) -> None:
     workspace = mover.robot.workspace
+    if continued:
+        while mover.spent < mover.budget:
+            q = workspace.sample(min(_CHUNK, mover.budget - mover.spent), rng)
+            ik.partial_fit(mover.move(q).to_array(), q)
+        return
     if sampling == "grid":
         n = int(np.floor(mover.budget ** (1 / 6) + 1e-9))
         q = _grid(workspace.low, workspace.high, n)

@@ -163,6 +163,17 @@ def test_fully_overlapped_continues_and_accumulates_movements():
     env.close()
 
 
+def test_standard_training_continues_online_when_called_again():
+    env = PumaIKEnv("paper-nn")
+    env.reset(seed=0)
+    ik = train(DirectIK(), env, strategy="standard", movements=100, random_state=0)
+    first = ik.model_
+    train(ik, env, strategy="standard", movements=60, random_state=1)
+    assert ik.movements_ == env.movements == 160
+    assert len(ik.memory_[1]) == 160 and ik.model_ is not first  # refitted on the grown memory
+    env.close()
+
+
 def test_seeded_training_is_reproducible(samples):
     def run():
         env = PumaIKEnv("paper-nn")

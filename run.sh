@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Set up a virtual environment (once) and run a job in it.
-#   ./run.sh demo    learn the PUMA 560's inverse kinematics on the env and print the precision
+#   ./run.sh demo    learn the PUMA 560's IK from its movements, decomposed vs standard, and print the precision
 #   ./run.sh test    ruff, then the test suite
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -28,7 +28,7 @@ shift || true
 case "$job" in
     demo)
         setup
-        exec "$VENV/bin/python" -m comparison.demo "$@"
+        exec "$VENV/bin/python" -m comparison paper-nn --quick --out results "$@"
         ;;
     test)
         setup

@@ -1,0 +1,148 @@
+"""``paper-psom``: Sec. IV-B, Tables II and III with the local PSOM on ``paper-psom``."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from comparison.reporting import group, markdown_table, plt
+from decomposition import DecomposedIK, DirectIK, evaluate, train
+from ik_env import PumaIKEnv
+from learners import LocalPSOM
+
+NAME = "paper-psom"
+HELP = "Sec. IV-B: Tables II and III, local PSOM (4 points per axis) on paper-psom with grid sampling"
+DEFAULT_SEEDS = 3  # query sets: grid training draws nothing at random
+# (movements) -> (position mean, sd (mm), orientation mean, sd (rad)), paper Tables III and II.
+PAPER = {
+    "decomposed": {
+        54: (57.7, 27.2, 0.420, 0.255),
+        128: (9.7, 6.0, 0.158, 0.150),
+        250: (3.0, 2.7, 0.068, 0.134),
+        432: (1.0, 0.8, 0.020, 0.029),
+        686: (0.6, 1.0, 0.015, 0.032),
+        1024: (0.2, 0.2, 0.006, 0.028),
+    },
+    "standard": {64: (591, 234, 2.145, 0.655), 729: (195, 132, 0.316, 0.253), 4096: (38, 50, 0.138, 0.163)},
+}
+QUICK = {"decomposed": (54, 128, 250), "standard": (64, 729)}
+VARIANTS = (("decomposed", "five"), ("decomposed", "matrix"), ("standard", "five"))
+
+
+def specs(options) -> list[dict]:
+    rows = []
+    for procedure, orientation in VARIANTS:
+        budgets = QUICK[procedure] if options.quick else tuple(PAPER[procedure])
+        if options.quick and orientation == "matrix":
+            continue
+        for movements in budgets:
+            for seed in range(options.seeds):
+                rows.append(
+                    {
+                        "procedure": procedure,
+                        "orientation": orientation,
+                        "movements": movements,
+                        "seed": seed,
+                        "queries": 400,
+                    }
+                )
+    return rows
+
+
+def run(spec: dict) -> dict:
+    env = PumaIKEnv("paper-psom")
+    env.reset(seed=0)
+    if spec["procedure"] == "decomposed":
+        ik = DecomposedIK(LocalPSOM(n_local=4), orientation=spec["orientation"])
+        train(ik, env, strategy="partially-overlapped", movements=spec["movements"], sampling="grid")
+    else:
+        ik = DirectIK(LocalPSOM(n_local=4), orientation=spec["orientation"])
+        train(ik, env, strategy="standard", movements=spec["movements"], sampling="grid")
+    start = time.perf_counter()
+    result = evaluate(ik, env, n_queries=spec["queries"], random_state=1 + spec["seed"])
+    seconds = time.perf_counter() - start
+    env.close()
+    return {
+        "spent": ik.movements_,
+        "position_mean_mm": result.position_mean,
+        "position_sd_mm": result.position_sd,
+        "orientation_mean_rad": result.orientation_mean,
+        "orientation_sd_rad": result.orientation_sd,
+        "seconds_per_query": seconds / spec["queries"],
+    }
+
+
+def report(rows, options, out) -> str:
+    lines = ["# Sec. IV-B: local PSOM on paper-psom, Tables II and III", ""]
+    seeds = sorted({r["seed"] for r in rows})
+    lines += [
+        f"Grid sampling (deterministic); {len(seeds)} query set(s) of {rows[0]['queries']} random queries. Our",
+        "columns: mean and sd over all queries of all sets, and the spread of the per-set means; the paper's",
+        "from one run of 400 queries.",
+        "",
+    ]
+    figure, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for (procedure, orientation), variant_rows in group(rows, "procedure", "orientation").items():
+        table = []
+        xs, pos, ori = [], [], []
+        for (movements,), cell in group(variant_rows, "movements").items():
+            paper = PAPER[procedure][movements]
+            p_means = np.array([r["position_mean_mm"] for r in cell])
+            o_means = np.array([r["orientation_mean_rad"] for r in cell])
+            p_sd = float(np.mean([r["position_sd_mm"] for r in cell]))
+            o_sd = float(np.mean([r["orientation_sd_rad"] for r in cell]))
+            ms = 1e3 * float(np.mean([r["seconds_per_query"] for r in cell]))
+            verdict = "yes" if p_means.mean() <= paper[0] and o_means.mean() <= paper[2] else "no"
+            table.append(
+                [
+                    movements,
+                    f"{p_means.mean():.3g} / {p_sd:.3g} (+- {p_means.std():.2g})",
+                    f"{paper[0]:g} / {paper[1]:g}",
+                    f"{o_means.mean():.3g} / {o_sd:.3g} (+- {o_means.std():.2g})",
+                    f"{paper[2]:g} / {paper[3]:g}",
+                    verdict if procedure == "decomposed" else "",
+                    f"{ms:.2f}",
+                ]
+            )
+            xs.append(movements)
+            pos.append(p_means.mean())
+            ori.append(o_means.mean())
+        which = (
+            "Table III (decomposed, two 3-D grids)" if procedure == "decomposed" else "Table II (standard, 6-D grid)"
+        )
+        lines += [
+            f"## {which}, {orientation}-element orientation inputs"
+            if orientation == "five"
+            else f"## {which}, full-matrix orientation inputs",
+            "",
+        ]
+        header = [
+            "movements",
+            "position mean / sd (mm)",
+            "paper",
+            "orientation mean / sd (rad)",
+            "paper",
+            "at or below the paper",
+            "ms per query",
+        ]
+        lines += [markdown_table(header, table), ""]
+        label = f"{procedure}, {orientation}"
+        axes[0].plot(xs, pos, marker="o", label=f"ours: {label}")
+        axes[1].plot(xs, ori, marker="o", label=f"ours: {label}")
+    for procedure, table in PAPER.items():
+        xs = list(table)
+        axes[0].plot(xs, [v[0] for v in table.values()], "k--", marker="x", alpha=0.6, label=f"paper: {procedure}")
+        axes[1].plot(xs, [v[2] for v in table.values()], "k--", marker="x", alpha=0.6, label=f"paper: {procedure}")
+    for ax, label in zip(axes, ("mean position error (mm)", "mean orientation error (rad)"), strict=True):
+        ax.set(xscale="log", yscale="log", xlabel="movements", ylabel=label)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].legend(fontsize=8)
+    figure.suptitle("Local PSOM on paper-psom: ours against the paper's Tables II and III")
+    figure.tight_layout()
+    figure.savefig(out / "tables_psom.png", dpi=110)
+    plt.close(figure)
+    lines += ["![errors against movements, ours and the paper's](tables_psom.png)", ""]
+    text = "\n".join(lines)
+    (out / "results.md").write_text(text)
+    return text

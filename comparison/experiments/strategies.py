@@ -1,0 +1,30 @@
+"""``strategies``: the three learning strategies side by side (1-NN, ``paper-nn``)."""
+
+from __future__ import annotations
+
+from comparison.experiments._curves import curve_specs, report_curves
+from comparison.experiments._curves import run as run  # the experiment's run function
+from comparison.learner_spec import DEFAULT_LEARNER
+
+NAME = "strategies"
+HELP = "independent, partially and fully overlapped learning (and standard) side by side: movements to each precision"
+BUDGETS = (40, 100, 280, 700, 2000, 5000, 12000)
+QUICK_BUDGETS = (40, 280, 1000)
+TARGETS = {"position": (50.0, 30.0, 20.0, 10.0), "orientation": (0.1, 0.05, 0.03, 0.02)}
+DEFAULT_SEEDS = 3
+
+
+def specs(options) -> list[dict]:
+    return curve_specs(
+        ("independent", "partially-overlapped", "fully-overlapped", "standard"),
+        QUICK_BUDGETS if options.quick else BUDGETS,
+        options.seeds,
+        workspace="paper-nn",
+        queries=200,
+        learner=DEFAULT_LEARNER,
+        params={"n_neighbors": 1},
+    )
+
+
+def report(rows, options, out) -> str:
+    return report_curves(rows, out, title="Learning strategies, 1-NN on paper-nn", targets=TARGETS)

@@ -55,9 +55,9 @@ def run_experiment(name: str, options: argparse.Namespace) -> Path:
     for attribute, default in (("learner", None), ("param", []), ("workspace", "paper-nn")):
         if not hasattr(options, attribute) and default is not None:
             setattr(options, attribute, default)
+    specs = module.specs(options)  # validates the options before anything is written
     out = options.out / name
     out.mkdir(parents=True, exist_ok=True)
-    specs = module.specs(options)
     start = time.perf_counter()
     rows = execute(
         module.run,

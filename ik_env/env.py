@@ -283,6 +283,31 @@ class PumaIKEnv(gym.Env):
     def close(self) -> None:
         self.robot.close()
 
+    def goal_observations(self, desired_goals: ArrayLike) -> dict[str, NDArray[np.float32]]:
+        """Observations of the robot as it is now, for each of several desired goals.
+
+        What a policy sees when asked for those targets; nothing moves or counts.
+
+        Parameters
+        ----------
+        desired_goals : array-like, shape (n, 12)
+            Target poses: position (m), then rotation row-major.
+
+        Returns
+        -------
+        dict of float32 arrays, each with a leading axis of n
+        """
+        goals = np.asarray(desired_goals, dtype=np.float64)
+        if goals.ndim != 2 or goals.shape[1] != 12 or not np.all(np.isfinite(goals)):
+            raise ValueError(f"desired_goals must be finite with shape (n, 12), got shape {goals.shape}")
+        single = self._observation()
+        n = len(goals)
+        return {
+            "observation": np.repeat(single["observation"][None], n, axis=0),
+            "achieved_goal": np.repeat(single["achieved_goal"][None], n, axis=0),
+            "desired_goal": goals.astype(np.float32),
+        }
+
     # --- helpers ----------------------------------------------------------------------------------
     def _observation(self) -> dict[str, NDArray[np.float32]]:
         pose = self.robot.last_pose

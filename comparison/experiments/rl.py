@@ -1,0 +1,106 @@
+"""``rl``: stable-baselines3 agents learning the IK from reward alone, beside 1-NN decomposed and standard."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+
+import ik_env
+from comparison.experiments import _curves
+from decomposition import evaluate
+from learners.policy import PolicyIK
+
+NAME = "rl"
+HELP = "SAC, TD3, PPO and SAC+HER on PumaIK-v0 (paper-nn) vs 1-NN decomposed and standard, up to 100,000 movements"
+DEFAULT_SEEDS = 3
+AGENTS = ("sac", "td3", "ppo", "sac-her")
+CHECKPOINTS = (1000, 3000, 10000, 30000, 100000)
+QUICK_CHECKPOINTS = (300, 1000)
+TARGETS = {"position": (50.0, 30.0, 20.0), "orientation": (0.1, 0.05)}
+_CURVE_PROCEDURES = ("partially-overlapped", "standard")
+
+
+def specs(options) -> list[dict]:
+    checkpoints = QUICK_CHECKPOINTS if options.quick else CHECKPOINTS
+    agents = [
+        {"procedure": agent, "checkpoints": list(checkpoints), "seed": seed, "queries": 200, "quick": options.quick}
+        for agent in AGENTS
+        for seed in range(options.seeds)
+    ]
+    supervised = _curves.curve_specs(
+        _CURVE_PROCEDURES,
+        checkpoints,
+        options.seeds,
+        workspace="paper-nn",
+        queries=200,
+        learner="sklearn.neighbors:KNeighborsRegressor",
+        params={"n_neighbors": 1},
+    )
+    return agents + supervised
+
+
+def run(spec: dict) -> dict:
+    """An agent trained once, evaluated at each checkpoint; or a supervised run (``_curves.run``)."""
+    if spec["procedure"] not in AGENTS:
+        return _curves.run(spec)
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from learners.rl import make_agent
+
+    gym.register_envs(ik_env)
+    env = gym.make("PumaIK-v0", workspace="paper-nn")
+    env.reset(seed=spec["seed"])
+    probe = gym.make("PumaIK-v0", workspace="paper-nn")  # builds query observations; never moves
+    overrides = {"learning_starts": 100} if spec["quick"] and spec["procedure"] != "ppo" else {}
+    if spec["quick"] and spec["procedure"] == "ppo":
+        overrides = {"n_steps": 256}
+    model = make_agent(spec["procedure"], env, seed=spec["seed"], hyperparams=overrides)
+    results: dict[str, list] = {"movements": [], "position_mean_mm": [], "orientation_mean_rad": []}
+
+    class Checkpoints(BaseCallback):
+        def _on_step(self) -> bool:
+            if self.num_timesteps in spec["checkpoints"]:
+                result = evaluate(
+                    PolicyIK(self.model, probe), probe, n_queries=spec["queries"], random_state=100_000 + spec["seed"]
+                )
+                results["movements"].append(env.unwrapped.movements)
+                results["position_mean_mm"].append(result.position_mean)
+                results["orientation_mean_rad"].append(result.orientation_mean)
+            return self.num_timesteps < max(spec["checkpoints"])
+
+    model.learn(total_timesteps=max(spec["checkpoints"]), callback=Checkpoints())
+    env.close()
+    probe.close()
+    return {"curve": results}
+
+
+def _as_curve_rows(rows: list[dict]) -> list[dict]:
+    """Agent rows (one per training run, a curve each) as one row per checkpoint."""
+    flat = []
+    for row in rows:
+        if "curve" not in row:
+            flat.append(row)
+            continue
+        curve = row["curve"]
+        for i, movements in enumerate(curve["movements"]):
+            flat.append(
+                {
+                    "procedure": row["procedure"],
+                    "movements": movements,
+                    "seed": row["seed"],
+                    "queries": row["queries"],
+                    "position_mean_mm": curve["position_mean_mm"][i],
+                    "orientation_mean_rad": curve["orientation_mean_rad"][i],
+                }
+            )
+    return flat
+
+
+def report(rows, options, out) -> str:
+    _curves.LABELS.update({"sac": "SAC", "td3": "TD3", "ppo": "PPO", "sac-her": "SAC + HER"})
+    return _curves.report_curves(
+        _as_curve_rows(rows),
+        out,
+        title="Reinforcement learning from reward alone vs 1-NN, PumaIK-v0 on paper-nn",
+        targets=TARGETS,
+        ratio_of=None,
+    )

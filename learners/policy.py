@@ -1,0 +1,45 @@
+"""``PolicyIK``: a trained stable-baselines3 policy answering IK queries like any other learner."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = ["PolicyIK"]
+
+
+class PolicyIK:
+    """IK answers from a goal-conditioned policy: the deterministic action for each query pose.
+
+    Parameters
+    ----------
+    model : stable-baselines3 model (or anything with ``predict(obs, deterministic=True)``)
+        Trained on a ``PumaIK`` env's dict observations.
+    env : gymnasium.Env
+        A ``PumaIK`` env with the workspace the policy was trained on; it builds the observations
+        (the robot's current state, each query as the desired goal) and is never moved.
+
+    Attributes
+    ----------
+    movements_ : int
+        The movements the policy was trained with (``model.num_timesteps``), for reports.
+    """
+
+    def __init__(self, model: Any, env: Any) -> None:
+        if not callable(getattr(model, "predict", None)):
+            raise TypeError(f"model must have predict(observation, deterministic=...), got {type(model).__name__}")
+        if not callable(getattr(env.unwrapped, "goal_observations", None)):
+            raise TypeError(f"env must be a PumaIK env, got {type(env.unwrapped).__name__}")
+        self.model = model
+        self.env = env
+        self.movements_ = int(getattr(model, "num_timesteps", -1))
+
+    def predict(self, X: ArrayLike) -> NDArray[np.float64]:
+        """Joints (n, 6) rad for query poses X (n, 12)."""
+        robot = self.env.unwrapped
+        observations = robot.goal_observations(X)
+        actions, _ = self.model.predict(observations, deterministic=True)
+        actions = np.clip(np.asarray(actions, dtype=np.float64).reshape(len(observations["desired_goal"]), 6), -1, 1)
+        return robot.workspace.to_joints(actions)

@@ -1,0 +1,50 @@
+"""Stable-baselines3 baselines: each agent trains briefly on the env; PolicyIK answers like a learner."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from decomposition import evaluate
+from learners.policy import PolicyIK
+from learners.rl import ALGORITHMS, hyperparameters, make_agent
+
+
+@pytest.mark.parametrize("algorithm", ALGORITHMS)
+def test_each_agent_trains_and_answers_queries(algorithm):
+    env = gym.make("PumaIK-v0", workspace="paper-nn")
+    env.reset(seed=0)
+    quick = {"n_steps": 64, "batch_size": 32} if algorithm == "ppo" else {"learning_starts": 50, "batch_size": 32}
+    model = make_agent(algorithm, env, seed=0, hyperparams=quick)
+    model.learn(total_timesteps=200)
+    assert env.unwrapped.movements >= 200  # every step is one counted movement
+    probe = gym.make("PumaIK-v0", workspace="paper-nn")
+    ik = PolicyIK(model, probe)
+    poses = probe.unwrapped.true_pose(probe.unwrapped.workspace.sample(7, np.random.default_rng(0))).to_array()
+    joints = ik.predict(poses)
+    assert joints.shape == (7, 6) and np.all(np.isfinite(joints))
+    assert probe.unwrapped.movements == 0  # answering moves nothing
+    assert np.isfinite(evaluate(ik, probe, n_queries=20, random_state=1).position_mean)
+    env.close()
+    probe.close()
+
+
+def test_hyperparameters_are_plain_data_per_env_and_workspace():
+    for algorithm in ALGORITHMS:
+        settings = hyperparameters(algorithm, "PumaIK-v0", "paper-nn")
+        assert all(isinstance(v, int | float | str | list) for v in settings.values())
+    assert hyperparameters("sac", "PumaIKReach-v0", "full") == hyperparameters("sac", "NoSuchEnv", "x")  # defaults
+    with pytest.raises(ValueError, match="algorithm must be one of"):
+        hyperparameters("dqn")
+
+
+def test_policy_ik_rejects_what_is_not_a_policy_or_env():
+    env = gym.make("PumaIK-v0")
+    with pytest.raises(TypeError, match="model must have predict"):
+        PolicyIK(object(), env)
+    with pytest.raises(TypeError, match="PumaIK env"):
+        PolicyIK(make_agent("ppo", env, seed=0, hyperparams={"n_steps": 64}), gym.make("Pendulum-v1"))
+    with pytest.raises(ValueError, match=r"desired_goals must be finite with shape \(n, 12\)"):
+        env.unwrapped.goal_observations(np.zeros((3, 11)))
+    env.close()

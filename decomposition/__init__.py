@@ -12,6 +12,7 @@
 
 from decomposition.cross_point import (
     nominal_offset,
+    offset_from_fixed_arm,
     offset_from_samples,
     offset_from_sensed,
     offset_from_three_observations,
@@ -30,6 +31,7 @@ __all__ = [
     "evaluate",
     "minimum_movements",
     "nominal_offset",
+    "offset_from_fixed_arm",
     "offset_from_samples",
     "offset_from_sensed",
     "offset_from_three_observations",

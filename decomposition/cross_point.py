@@ -112,6 +112,35 @@ def offset_from_three_observations(position, rotation) -> tuple[NDArray[np.float
     return offset, x_star
 
 
+def offset_from_fixed_arm(position, rotation) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Least-squares t and X* from poses observed with the arm joints fixed and the wrist moving.
+
+    With theta fixed the cross-point does not move, so X_i = X* + Omega_i t for every
+    observation: six unknowns, linear. It needs at least three observations whose
+    orientations differ about two axes (the paper's three steps are the minimum) and averages
+    sensor noise over all of them.
+
+    Parameters
+    ----------
+    position : ndarray, shape (n, 3), m
+    rotation : ndarray, shape (n, 3, 3)
+
+    Returns
+    -------
+    offset : ndarray, shape (3,), m
+    cross_point : ndarray, shape (3,), m
+    """
+    p, R = np.asarray(position, dtype=np.float64), np.asarray(rotation, dtype=np.float64)
+    n = len(p)
+    design = np.zeros((3 * n, 6))
+    design[:, :3] = np.tile(np.eye(3), (n, 1))
+    design[:, 3:] = R.reshape(3 * n, 3)
+    solution, _, rank, _ = np.linalg.lstsq(design, p.reshape(-1), rcond=None)
+    if rank < 6:
+        raise ValueError(f"the {n} wrist movements do not determine the cross-point (rank {rank} of 6)")
+    return solution[3:], solution[:3]
+
+
 def offset_from_samples(joints, position, rotation) -> NDArray[np.float64]:
     """Least-squares t from arbitrary (joints, pose) samples of a rigid arm.
 

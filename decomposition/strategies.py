@@ -26,7 +26,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from tqdm.auto import tqdm
 
-from decomposition.cross_point import nominal_offset, offset_from_sensed, offset_from_three_observations
+from decomposition.cross_point import (
+    nominal_offset,
+    offset_from_fixed_arm,
+    offset_from_sensed,
+    offset_from_three_observations,
+)
 from decomposition.estimators import DecomposedIK, DirectIK
 from ik_env import Pose
 
@@ -212,13 +217,21 @@ def _references(ik: DecomposedIK, workspace) -> tuple[NDArray, NDArray]:
     return theta0, nu_ref
 
 
-def _offset(ik: DecomposedIK, robot, pose: Pose, first_three: NDArray | None) -> NDArray:
-    """t from the configured source; ``first_three`` are the cross-point steps' observations."""
+def _offset(ik: DecomposedIK, robot, pose: Pose) -> NDArray:
+    """t from the configured source; ``pose`` holds phase 1's observations, all at theta_0.
+
+    Estimated: the phase starts with the paper's three observations (nu_3, then nu_2 stepped
+    alone), which determine the cross-point; when the phase has more movements, all at theta_0,
+    one least-squares fit over all of them gives the same point without noise and averages
+    sensor noise with it.
+    """
     if ik.cross_point == "nominal":
         return nominal_offset(ik.nominal_geometry or robot.nominal_geometry)
     if ik.cross_point == "sensed":
         return offset_from_sensed(pose.position, pose.rotation, pose.cross_point)
-    return offset_from_three_observations(pose.position[first_three], pose.rotation[first_three])[0]
+    if len(pose) == 3:
+        return offset_from_three_observations(pose.position, pose.rotation)[0]
+    return offset_from_fixed_arm(pose.position, pose.rotation)[0]
 
 
 def _tau_inputs(ik: DecomposedIK, pose: Pose, offset: NDArray) -> NDArray:
@@ -255,7 +268,7 @@ def _train_offline(ik: DecomposedIK, mover: _Mover, strategy: str, sampling: str
     # Phase 1: nu moves at theta_0. Its movement (theta_0, nu') is Omega_0's reference.
     q_nu = _with(theta0, phase_nu)
     pose_nu = mover.move(q_nu)
-    offset = _offset(ik, robot, pose_nu, np.arange(3) if estimated else None)
+    offset = _offset(ik, robot, pose_nu)
     reference_row = int(np.argmin(np.linalg.norm(phase_nu - nu_prime, axis=1)))
     omega_ref = pose_nu.rotation[reference_row]
     # Phase 2: theta moves at nu'.

@@ -23,6 +23,7 @@ from ik_env.kinematics import (
     project_to_so3,
     rotation_from_rotvec,
     trig_basis,
+    trig_basis_jacobian,
 )
 from ik_env.workspace import WORKSPACE_NAMES, Workspace, make_workspace
 
@@ -44,6 +45,7 @@ __all__ = [
     "project_to_so3",
     "rotation_from_rotvec",
     "trig_basis",
+    "trig_basis_jacobian",
 ]
 
 # id -> (constructor arguments, time limit). One IK query per episode, or reaching until success.

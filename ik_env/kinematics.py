@@ -212,26 +212,61 @@ def rotation_from_rotvec(rotvec: ArrayLike) -> NDArray[np.float64]:
     return Rotation.from_rotvec(np.array(rotvec, dtype=np.float64).reshape(-1, 3)).as_matrix()
 
 
-def trig_basis(joints: ArrayLike) -> NDArray[np.float64]:
-    """Tensor-product basis of {1, cos q_i, sin q_i} over the columns of ``joints``.
+def _harmonics(q: NDArray, degree: int) -> tuple[NDArray, NDArray]:
+    """Per-joint factors [1, cos q, sin q, ..., cos dq, sin dq] and their derivatives, (n, m, 2d+1)."""
+    k = np.arange(1, degree + 1)
+    angle = q[:, :, None] * k
+    values = np.concatenate(
+        [np.ones((*q.shape, 1)), np.stack([np.cos(angle), np.sin(angle)], -1).reshape(*q.shape, -1)], -1
+    )
+    slopes = np.stack([-k * np.sin(angle), k * np.cos(angle)], -1).reshape(*q.shape, -1)
+    return values, np.concatenate([np.zeros((*q.shape, 1)), slopes], -1)
 
-    Every entry of the pose of a chain of revolute joints is a linear combination of these
-    3^m products, whatever the link lengths, twists, encoder offsets or tool.
+
+def _check_basis_input(joints: ArrayLike, degree: int) -> NDArray[np.float64]:
+    q = np.asarray(joints, dtype=np.float64)
+    if q.ndim != 2:
+        raise ValueError(f"joints must have shape (n, m), got shape {q.shape}")
+    if isinstance(degree, bool) or not isinstance(degree, int | np.integer) or degree < 1:
+        raise ValueError(f"degree must be an int >= 1, got {degree!r}")
+    return q
+
+
+def trig_basis(joints: ArrayLike, degree: int = 1) -> NDArray[np.float64]:
+    """Tensor-product basis of {1, cos q_i, sin q_i} (and higher harmonics) over the joints.
+
+    Every entry of the pose of a chain of revolute joints is a linear combination of the
+    ``degree=1`` products, whatever the link lengths, twists, encoder offsets or tool.
 
     Parameters
     ----------
     joints : array-like, shape (n, m), rad
+    degree : int
+        Harmonics per joint: {1, cos kq, sin kq for k = 1..degree}.
 
     Returns
     -------
-    ndarray, shape (n, 3**m)
+    ndarray, shape (n, (2 degree + 1)**m)
         Columns ordered with the first joint's factor varying slowest.
     """
-    q = np.asarray(joints, dtype=np.float64)
-    if q.ndim != 2:
-        raise ValueError(f"joints must have shape (n, m), got shape {q.shape}")
+    q = _check_basis_input(joints, degree)
+    values, _ = _harmonics(q, degree)
     basis = np.ones((len(q), 1))
-    for column in q.T:
-        factors = np.stack([np.ones_like(column), np.cos(column), np.sin(column)], axis=1)
-        basis = (basis[:, :, None] * factors[:, None, :]).reshape(len(q), -1)
+    for j in range(q.shape[1]):
+        basis = (basis[:, :, None] * values[:, j, None, :]).reshape(len(q), -1)
     return basis
+
+
+def trig_basis_jacobian(joints: ArrayLike, degree: int = 1) -> NDArray[np.float64]:
+    """d trig_basis / d joints, shape (n, (2 degree + 1)**m, m)."""
+    q = _check_basis_input(joints, degree)
+    values, slopes = _harmonics(q, degree)
+    n, m = q.shape
+    out = np.empty((n, (2 * degree + 1) ** m, m))
+    for mu in range(m):
+        basis = np.ones((n, 1))
+        for j in range(m):
+            factor = slopes[:, j] if j == mu else values[:, j]
+            basis = (basis[:, :, None] * factor[:, None, :]).reshape(n, -1)
+        out[:, :, mu] = basis
+    return out

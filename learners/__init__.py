@@ -1,15 +1,34 @@
-"""Learners that scikit-learn lacks: the PSOM and the local PSOM (Walter & Ritter).
+"""Learners that scikit-learn lacks: the PSOM and the local PSOM (Walter & Ritter), the
+kinematic basis and inversion through a forward model, and ``PolicyIK`` for RL policies.
 
-Both are scikit-learn regressors and plug into ``decomposition.DecomposedIK`` and ``DirectIK``
-with grid sampling::
+All plug into ``decomposition.DecomposedIK`` and ``DirectIK``::
 
+    from sklearn.linear_model import LinearRegression
+    from sklearn.pipeline import make_pipeline
     from decomposition import DecomposedIK, train
-    from learners import LocalPSOM
+    from learners import InverseByForward, KinematicBasis, LocalPSOM
 
     ik = DecomposedIK(LocalPSOM(n_local=4))
     train(ik, env, strategy="partially-overlapped", movements=1024, sampling="grid")
+
+    basis = make_pipeline(KinematicBasis(), LinearRegression())
+    exact = DecomposedIK(tau=InverseByForward(basis), phi0=InverseByForward(basis),
+                         omega0=basis, phi0_inverse=basis, normalize=False)
+
+The stable-baselines3 agents live in ``learners.rl`` (imported on demand: it needs torch).
 """
 
+from learners.kinematic import InverseByForward, KinematicBasis, forward_jacobian
+from learners.policy import PolicyIK
 from learners.psom import PSOM, LocalPSOM, grid_layout, lagrange_basis
 
-__all__ = ["PSOM", "LocalPSOM", "grid_layout", "lagrange_basis"]
+__all__ = [
+    "PSOM",
+    "InverseByForward",
+    "KinematicBasis",
+    "LocalPSOM",
+    "PolicyIK",
+    "forward_jacobian",
+    "grid_layout",
+    "lagrange_basis",
+]

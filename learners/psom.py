@@ -27,6 +27,8 @@ from scipy.spatial import cKDTree
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from learners._least_squares import levenberg_marquardt
+
 __all__ = ["PSOM", "LocalPSOM", "grid_layout", "lagrange_basis"]
 
 _GRIDS = ("auto", "input", "output")
@@ -224,6 +226,14 @@ class PSOM(RegressorMixin, BaseEstimator):
         s = np.atleast_2d(np.asarray(s, dtype=np.float64))
         return self._evaluate(self._windows_at(s), s, derivative=True)
 
+    def jacobian(self, X: ArrayLike) -> NDArray[np.float64]:
+        """d(output)/d(input) (n, d_out, d_in) of a forward map (grid on the input)."""
+        check_is_fitted(self)
+        if self.grid_on_ != "input":
+            raise ValueError("jacobian is defined for a PSOM whose grid is on its input (a forward map)")
+        X = np.atleast_2d(np.asarray(X, dtype=np.float64))
+        return self._evaluate(self._windows_at(X), X, derivative=True)[1][:, self.n_inputs_ :, :]
+
     # --- queries ----------------------------------------------------------------------------------
     def predict(self, X: ArrayLike) -> NDArray[np.float64]:
         """Outputs for inputs X (n, d_in): a forward evaluation or a best-match search."""
@@ -290,40 +300,15 @@ class PSOM(RegressorMixin, BaseEstimator):
 
     def _levenberg_marquardt(self, x: NDArray, mask: slice, s: NDArray) -> tuple[NDArray, NDArray]:
         """Minimise |x - w_mask(s)|^2 from ``s`` (B, m); each query stops on its own."""
+
+        def model(s: NDArray) -> tuple[NDArray, NDArray]:
+            # A local PSOM moves its window with the search, so that s* stays central.
+            values, jacobian = self._evaluate(self._windows_at(s), s, derivative=True)
+            return values[:, mask], jacobian[:, mask, :]
+
         low = np.array([axis[0] for axis in self.axes_])
         high = np.array([axis[-1] for axis in self.axes_])
-        s = s.copy()
-        values, jacobian = self._evaluate(self._windows_at(s), s, derivative=True)
-        residual = x - values[:, mask]
-        cost = np.sum(residual**2, axis=1)
-        lam = np.full(len(x), 1e-3)
-        active = np.arange(len(x))
-        eye = np.eye(s.shape[1])
-        for _ in range(self.max_iter):
-            J = jacobian[active][:, mask, :]
-            JtJ = np.einsum("bdi,bdj->bij", J, J)
-            g = np.einsum("bdi,bd->bi", J, residual[active])
-            diagonal = np.diagonal(JtJ, axis1=1, axis2=2)[:, None, :] * eye
-            step = np.linalg.solve(JtJ + lam[active, None, None] * (diagonal + 1e-12 * eye), g[..., None])[..., 0]
-            trial = np.clip(s[active] + step, low, high)
-            # A local PSOM moves its window with the search, so that s* stays central.
-            t_values, t_jacobian = self._evaluate(self._windows_at(trial), trial, derivative=True)
-            t_residual = x[active] - t_values[:, mask]
-            t_cost = np.sum(t_residual**2, axis=1)
-            accept = t_cost < cost[active]
-            rows = active[accept]
-            s[rows], cost[rows], residual[rows], jacobian[rows] = (
-                trial[accept],
-                t_cost[accept],
-                t_residual[accept],
-                t_jacobian[accept],
-            )
-            lam[active] = np.where(accept, lam[active] / 3.0, lam[active] * 4.0)
-            done = (np.max(np.abs(step), axis=1) < self.tol) | (lam[active] > 1e10) | (cost[active] < 1e-26)
-            active = active[~done]
-            if not len(active):
-                break
-        return s, cost
+        return levenberg_marquardt(model, x, s, low, high, max_iter=self.max_iter, tol=self.tol)
 
     # --- on-line refinement ------------------------------------------------------------------------
     def partial_fit(self, X: ArrayLike, y: ArrayLike) -> PSOM:

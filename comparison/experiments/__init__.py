@@ -3,8 +3,8 @@
 ``add_arguments(parser)`` for its own options. Adding an experiment is adding a module here.
 """
 
-from comparison.experiments import learners, paper_nn, paper_psom, relearn, rl, strategies
+from comparison.experiments import exact, learners, paper_nn, paper_psom, relearn, rl, strategies
 
-EXPERIMENTS = {module.NAME: module for module in (paper_nn, paper_psom, strategies, relearn, learners, rl)}
+EXPERIMENTS = {module.NAME: module for module in (paper_nn, paper_psom, strategies, relearn, learners, rl, exact)}
 
 __all__ = ["EXPERIMENTS"]

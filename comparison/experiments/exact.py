@@ -1,0 +1,189 @@
+"""``exact``: structure-aware learners (kinematic basis + inversion through forward models) on ``paper-psom``."""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.linear_model import LinearRegression
+from sklearn.pipeline import make_pipeline
+
+from comparison.experiments.relearn import PERTURBATIONS
+from comparison.reporting import group, markdown_table, plt
+from decomposition import DecomposedIK, DirectIK, evaluate, train
+from ik_env import PumaIKEnv
+from learners import InverseByForward, KinematicBasis
+
+NAME = "exact"
+HELP = "kinematic-basis learners that identify each component exactly, decomposed vs direct, with and without noise"
+DEFAULT_SEEDS = 3
+DECOMPOSED = (40, 56, 64, 100, 200, 400, 1000, 4000)
+DIRECT = (400, 729, 800, 1000, 2000, 4000)
+QUICK_DECOMPOSED, QUICK_DIRECT = (40, 64, 200), (800,)
+NOISE = {"noise-free": (0.0, 0.0), "noisy": (1e-4, 1e-3)}  # position m, orientation rad (sd)
+RELEARN_BUDGETS = (40, 48, 56, 64, 80, 100)
+TARGET = (0.01, 1e-4)  # mm, rad: the issue's targets
+
+
+def decomposed_ik() -> DecomposedIK:
+    """The recommended high-precision set-up: exact forward components, inverted numerically."""
+    basis = make_pipeline(KinematicBasis(), LinearRegression())
+    return DecomposedIK(
+        tau=InverseByForward(basis), phi0=InverseByForward(basis), omega0=basis, phi0_inverse=basis, normalize=False
+    )
+
+
+def direct_ik() -> DirectIK:
+    """The same basis over all six joints (729 terms), for a like-for-like direct comparison."""
+    return DirectIK(InverseByForward(make_pipeline(KinematicBasis(), LinearRegression())), normalize=False)
+
+
+def specs(options) -> list[dict]:
+    rows = []
+    for noise in NOISE:
+        for procedure, budgets in (
+            ("decomposed", QUICK_DECOMPOSED if options.quick else DECOMPOSED),
+            ("direct", QUICK_DIRECT if options.quick else DIRECT),
+        ):
+            rows += [
+                {"part": "precision", "procedure": procedure, "noise": noise, "movements": m, "seed": s}
+                for m in budgets
+                for s in range(options.seeds)
+            ]
+    kinds = ("encoder shift",) if options.quick else tuple(PERTURBATIONS)
+    rows += [
+        {"part": "relearn", "procedure": "decomposed", "noise": "noise-free", "kind": kind, "movements": m, "seed": s}
+        for kind in kinds
+        for m in (RELEARN_BUDGETS[-3:] if options.quick else RELEARN_BUDGETS)
+        for s in range(options.seeds)
+    ]
+    return rows
+
+
+def run(spec: dict) -> dict:
+    position_noise, orientation_noise = NOISE[spec["noise"]]
+    schedule = [(0, PERTURBATIONS[spec["kind"]])] if spec["part"] == "relearn" else None
+    env = PumaIKEnv(
+        "paper-psom", position_noise=position_noise, orientation_noise=orientation_noise, perturbations=schedule
+    )
+    env.reset(seed=spec["seed"])
+    if spec["procedure"] == "decomposed":
+        ik = train(
+            decomposed_ik(),
+            env,
+            strategy="partially-overlapped",
+            movements=spec["movements"],
+            random_state=spec["seed"],
+        )
+    else:
+        ik = train(direct_ik(), env, strategy="standard", movements=spec["movements"], random_state=spec["seed"])
+    result = evaluate(ik, env, n_queries=400, random_state=1 + spec["seed"])
+    env.close()
+    p, o = result.position_mm, result.orientation_rad
+    return {
+        "position_mean_mm": float(p.mean()),
+        "position_median_mm": float(np.median(p)),
+        "position_p95_mm": float(np.percentile(p, 95)),
+        "position_max_mm": float(p.max()),
+        "orientation_mean_rad": float(o.mean()),
+        "orientation_median_rad": float(np.median(o)),
+        "orientation_p95_rad": float(np.percentile(o, 95)),
+        "orientation_max_rad": float(o.max()),
+    }
+
+
+def _cell(rows, key) -> str:
+    values = np.array([r[key] for r in rows])
+    return f"{values.mean():.3g}"
+
+
+def report(rows, options, out) -> str:
+    lines = ["# Structure-aware learners on paper-psom: the kinematic basis, exact from a few dozen movements", ""]
+    lines += [
+        "Decomposed: tau and phi_0 are `InverseByForward(make_pipeline(KinematicBasis(), LinearRegression()))`,",
+        "Omega_0 and phi_0^-1 the pipeline itself (27 terms each), `normalize=False`, partially overlapped random",
+        "movements.",
+        "Direct: the same over all six joints (729 terms). 400 queries; the mean over "
+        f"{len({r['seed'] for r in rows})} seed(s) of each statistic. Noisy: sensor noise of sd 0.1 mm per",
+        "coordinate and 0.001 rad per rotation-vector component.",
+        "",
+    ]
+    precision = [r for r in rows if r["part"] == "precision"]
+    figure, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for (noise,), noise_rows in group(precision, "noise").items():
+        table = []
+        for (procedure, movements), cell in group(noise_rows, "procedure", "movements").items():
+            table.append(
+                [procedure, movements]
+                + [_cell(cell, f"position_{s}_mm") for s in ("mean", "median", "p95", "max")]
+                + [_cell(cell, f"orientation_{s}_rad") for s in ("mean", "median", "p95", "max")]
+            )
+        header = [
+            "procedure",
+            "movements",
+            "pos mean (mm)",
+            "median",
+            "95%",
+            "max",
+            "ori mean (rad)",
+            "median",
+            "95%",
+            "max",
+        ]
+        lines += [f"## {noise}", "", markdown_table(header, table), ""]
+        for (procedure,), proc_rows in group(noise_rows, "procedure").items():
+            by = group(proc_rows, "movements")
+            xs = [m for (m,) in by]
+            style = "-" if noise == "noise-free" else "--"
+            axes[0].plot(
+                xs,
+                [np.mean([r["position_mean_mm"] for r in c]) for c in by.values()],
+                style,
+                marker="o",
+                label=f"{procedure}, {noise}",
+            )
+            axes[1].plot(
+                xs,
+                [np.mean([r["orientation_mean_rad"] for r in c]) for c in by.values()],
+                style,
+                marker="o",
+                label=f"{procedure}, {noise}",
+            )
+    for ax, label, target in zip(
+        axes, ("mean position error (mm)", "mean orientation error (rad)"), TARGET, strict=True
+    ):
+        ax.axhline(target, color="k", ls=":", lw=1)
+        ax.set(xscale="log", yscale="log", xlabel="movements", ylabel=label)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].legend(fontsize=8)
+    figure.suptitle("Kinematic basis on paper-psom (dotted: 0.01 mm and 1e-4 rad)")
+    figure.tight_layout()
+    figure.savefig(out / "exact.png", dpi=110)
+    plt.close(figure)
+    lines += ["![errors against movements](exact.png)", ""]
+
+    relearn = [r for r in rows if r["part"] == "relearn"]
+    if relearn:
+        table = []
+        for (kind,), kind_rows in group(relearn, "kind").items():
+            reached = [
+                m
+                for (m,), c in group(kind_rows, "movements").items()
+                if np.mean([r["position_mean_mm"] for r in c]) <= TARGET[0]
+                and np.mean([r["orientation_mean_rad"] for r in c]) <= TARGET[1]
+            ]
+            cells = [
+                f"{m}: {_cell(c, 'position_mean_mm')} mm / {_cell(c, 'orientation_mean_rad')} rad"
+                for (m,), c in group(kind_rows, "movements").items()
+            ]
+            table.append([kind, min(reached) if reached else "not within the budgets", "; ".join(cells)])
+        lines += [
+            "## Relearning after a perturbation",
+            "",
+            "The perturbed robot relearns by running the partially overlapped strategy again (from scratch: the",
+            "basis needs no old data). Movements needed to be back at 0.01 mm and 1e-4 rad:",
+            "",
+            markdown_table(["perturbation", "movements", "mean errors at each budget"], table),
+            "",
+        ]
+    text = "\n".join(lines)
+    (out / "results.md").write_text(text)
+    return text

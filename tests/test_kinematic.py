@@ -1,0 +1,116 @@
+"""The kinematic basis and inversion through a forward model."""
+
+import numpy as np
+import pytest
+from sklearn.linear_model import LinearRegression
+from sklearn.neighbors import KNeighborsRegressor
+from sklearn.pipeline import make_pipeline
+
+from ik_env import PUMA560, Perturbation, cross_point, forward_kinematics, make_workspace, trig_basis
+from learners import PSOM, InverseByForward, KinematicBasis, forward_jacobian
+
+PERTURBED = PUMA560.perturbed(
+    Perturbation(
+        joint_offset=[0.03, -0.02, 0.05, 0, 0, 0], a=[0, 0.01, -0.005, 0, 0, 0], alpha=[0.01, 0, -0.02, 0, 0, 0]
+    )
+)
+
+
+def _arm(rng, n):
+    return make_workspace("paper-psom", PUMA560).sample(n, rng)[:, :3]
+
+
+@pytest.mark.parametrize("geometry", [PUMA560, PERTURBED], ids=["nominal", "perturbed"])
+def test_basis_identifies_a_three_joint_sub_chain_from_40_samples(geometry, rng):
+    theta = _arm(rng, 40)
+    joints = np.hstack([theta, np.zeros((40, 3))])
+    model = make_pipeline(KinematicBasis(), LinearRegression()).fit(theta, cross_point(geometry, joints))
+    rotation = make_pipeline(KinematicBasis(), LinearRegression()).fit(
+        theta, forward_kinematics(geometry, joints).rotation.reshape(-1, 9)
+    )
+    test = _arm(rng, 500)
+    test_joints = np.hstack([test, np.zeros((500, 3))])
+    assert np.max(np.abs(model.predict(test) - cross_point(geometry, test_joints))) < 1e-9
+    assert (
+        np.max(np.abs(rotation.predict(test) - forward_kinematics(geometry, test_joints).rotation.reshape(-1, 9)))
+        < 1e-9
+    )
+
+
+def test_basis_shape_harmonics_and_jacobian(rng):
+    q = rng.uniform(-2, 2, size=(5, 3))
+    assert KinematicBasis().fit_transform(q).shape == (5, 27)
+    assert KinematicBasis(degree=2).fit_transform(q).shape == (5, 125)
+    basis = KinematicBasis(degree=2).fit(q)
+    jacobian = basis.jacobian(q)
+    h = 1e-6
+    for mu in range(3):
+        step = np.zeros(3)
+        step[mu] = h
+        numeric = (trig_basis(q + step, 2) - trig_basis(q - step, 2)) / (2 * h)
+        np.testing.assert_allclose(jacobian[:, :, mu], numeric, atol=1e-7)
+    with pytest.raises(ValueError, match="degree must be an int >= 1"):
+        KinematicBasis(degree=0).fit(q)
+    with pytest.raises(ValueError, match="expecting 3 features"):
+        basis.transform(q[:, :2])
+
+
+def _planar_arm(y):
+    """A 2-link planar arm's hand position: exactly in the span of the degree-1 basis."""
+    return np.stack(
+        [np.cos(y[:, 0]) + 0.5 * np.cos(y[:, 0] + y[:, 1]), np.sin(y[:, 0]) + 0.5 * np.sin(y[:, 0] + y[:, 1])], 1
+    )
+
+
+def test_inverse_by_forward_inverts_a_known_function_to_its_noise_level(rng):
+    y = rng.uniform([0.2, 0.3], [1.2, 2.0], size=(300, 2))  # one elbow branch
+    noise = 1e-3
+    inverse = InverseByForward().fit(_planar_arm(y) + rng.normal(0, noise, (300, 2)), y)
+    assert inverse.noise_level_ == pytest.approx(noise * np.sqrt(2), rel=0.2)
+    truth = rng.uniform([0.3, 0.4], [1.1, 1.9], size=(100, 2))
+    answer = inverse.predict(_planar_arm(truth))
+    reached = np.linalg.norm(_planar_arm(answer) - _planar_arm(truth), axis=1)
+    assert np.median(reached) < noise and np.max(reached) < 5 * noise  # at the noise level, not above
+
+
+def test_inverse_without_an_analytic_jacobian_never_ends_worse_than_its_start(rng):
+    y = rng.uniform([0.2, 0.3], [1.2, 2.0], size=(200, 2))
+    inverse = InverseByForward(KNeighborsRegressor(n_neighbors=3)).fit(_planar_arm(y), y)
+    assert inverse._jacobian is None  # finite differences
+    queries = _planar_arm(rng.uniform([0.3, 0.4], [1.1, 1.9], size=(50, 2)))
+    _, nearest = inverse._tree.query(queries)
+    start_residual = np.linalg.norm(inverse.forward_.predict(y[nearest]) - queries, axis=1)
+    residual = np.linalg.norm(inverse.forward_.predict(inverse.predict(queries)) - queries, axis=1)
+    assert np.all(residual <= start_residual + 1e-12)
+
+
+def test_inverse_of_an_exact_forward_model_is_exact(rng):
+    theta = _arm(rng, 60)
+    joints = np.hstack([theta, np.zeros((60, 3))])
+    inverse = InverseByForward().fit(cross_point(PUMA560, joints), theta)  # tau, through X*(theta)
+    test = _arm(rng, 50)
+    found = inverse.predict(cross_point(PUMA560, np.hstack([test, np.zeros((50, 3))])))
+    reached = cross_point(PUMA560, np.hstack([found, np.zeros((50, 3))]))
+    assert np.max(np.linalg.norm(reached - cross_point(PUMA560, np.hstack([test, np.zeros((50, 3))])), axis=1)) < 1e-9
+
+
+def test_forward_jacobians_known_and_unknown(rng):
+    theta = rng.uniform(-1, 1, size=(30, 3))
+    pipeline = make_pipeline(KinematicBasis(), LinearRegression()).fit(theta, np.sin(theta))
+    assert forward_jacobian(pipeline)(theta[:2]).shape == (2, 3, 3)
+    assert forward_jacobian(KNeighborsRegressor().fit(theta, theta)) is None
+    grid = np.stack(np.meshgrid(*[np.linspace(-1, 1, 4)] * 2, indexing="ij"), -1).reshape(-1, 2)
+    psom = PSOM().fit(grid, _planar_arm(grid))
+    assert forward_jacobian(psom)(grid[:3]).shape == (3, 2, 2)
+
+
+def test_inverse_by_forward_rejects_what_it_cannot_handle(rng):
+    with pytest.raises(TypeError, match="forward_estimator must have fit and predict"):
+        InverseByForward(object()).fit(np.zeros((5, 2)), np.zeros((5, 2)))
+    with pytest.raises(ValueError, match="n_starts must be an int >= 1"):
+        InverseByForward(n_starts=0).fit(np.zeros((5, 2)), np.zeros((5, 2)))
+    with pytest.raises(ValueError, match="NaN"):
+        InverseByForward().fit(np.full((5, 2), np.nan), np.zeros((5, 2)))
+    inverse = InverseByForward().fit(rng.normal(size=(40, 3)), rng.uniform(-1, 1, size=(40, 2)))
+    with pytest.raises(ValueError, match="expecting 3 features"):
+        inverse.predict(np.zeros((2, 4)))

@@ -19,6 +19,7 @@ import time
 
 import numpy as np
 import pybullet
+from _timing import best_seconds
 
 from ik_env import PUMA560, Perturbation, PumaIKEnv
 from ik_env.urdf import urdf_text
@@ -27,15 +28,6 @@ from ik_env.urdf import urdf_text
 def _rss_mb() -> float:
     with open("/proc/self/statm") as file:
         return int(file.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
-
-
-def _best(function, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def bare_loop_seconds(q: np.ndarray, repeats: int) -> float:
@@ -58,7 +50,7 @@ def bare_loop_seconds(q: np.ndarray, repeats: int) -> float:
                 pybullet.resetJointState(body, joint, value, physicsClientId=client)
             pybullet.getLinkState(body, flange, computeForwardKinematics=1, physicsClientId=client)
 
-    seconds = _best(loop, repeats)
+    seconds = best_seconds(loop, repeats)
     pybullet.disconnect(physicsClientId=client)
     return seconds
 
@@ -75,8 +67,8 @@ def main(argv: list[str] | None = None) -> None:
     q = env.workspace.sample(args.movements, np.random.default_rng(0))
 
     bare = bare_loop_seconds(q, args.repeats)
-    single = _best(lambda: [env.move(row) for row in q], args.repeats)
-    batched = _best(lambda: env.move(q), args.repeats)
+    single = best_seconds(lambda: [env.move(row) for row in q], args.repeats)
+    batched = best_seconds(lambda: env.move(q), args.repeats)
     n = args.movements
     print(f"movements per run: {n}, best of {args.repeats}")
     print(f"bare PyBullet loop     {1e6 * bare / n:7.2f} us/movement")

@@ -8,21 +8,12 @@ than 3x the direct 1-NN (one 8-input lookup). Both learn from the same number of
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
+from _timing import best_seconds
 
 from decomposition import DecomposedIK, DirectIK, train
 from ik_env import PumaIKEnv
-
-
-def best_seconds(function, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def main(argv: list[str] | None = None) -> None:

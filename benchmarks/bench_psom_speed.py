@@ -8,22 +8,13 @@ at 4096 nodes in a bounded time, which the docs report.
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
+from _timing import best_seconds
 
 from decomposition import DecomposedIK, DirectIK, train
 from ik_env import PumaIKEnv
 from learners import LocalPSOM
-
-
-def best(function, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -44,7 +35,7 @@ def main(argv: list[str] | None = None) -> None:
                 movements=movements,
                 sampling="grid",
             )
-            seconds = best(lambda ik=ik: ik.predict(queries), args.repeats)
+            seconds = best_seconds(lambda ik=ik: ik.predict(queries), args.repeats)
             print(
                 f"  decomposed, {orientation:>6} inputs, {movements:>5} movements: "
                 f"{1e3 * seconds / args.queries:.3f} ms a query (target < 1)"
@@ -52,7 +43,7 @@ def main(argv: list[str] | None = None) -> None:
     for movements in (729, 4096):
         env.reset(seed=0)
         ik = train(DirectIK(LocalPSOM(4)), env, strategy="standard", movements=movements, sampling="grid")
-        seconds = best(lambda ik=ik: ik.predict(queries), 1)
+        seconds = best_seconds(lambda ik=ik: ik.predict(queries), 1)
         print(
             f"  standard, 6-D grid, {movements:>5} movements: {seconds:.1f} s for the batch, "
             f"{1e3 * seconds / args.queries:.1f} ms a query"

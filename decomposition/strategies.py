@@ -275,22 +275,17 @@ def _train_offline(ik: DecomposedIK, mover: _Mover, strategy: str, sampling: str
     q_theta = _with(phase_theta, nu_prime)
     pose_theta = mover.move(q_theta)
     omega0_labels = omega_ref @ np.swapaxes(pose_theta.rotation, 1, 2)
-    identity_nu = np.broadcast_to(np.eye(3), (len(q_nu), 3, 3))
+
+    def record(q, pose, labels=None, **roles):
+        if labels is None:  # at theta_0 Omega_0 is I; for tau-only records it is never used
+            labels = np.broadcast_to(np.eye(3), (len(q), 3, 3))
+        return ik._new_records(q, pose.rotation, _tau_inputs(ik, pose, offset), labels, **roles)
+
     parts = [
-        ik._new_records(
-            q_nu,
-            pose_nu.rotation,
-            _tau_inputs(ik, pose_nu, offset),
-            identity_nu,
-            known=True,
-            tau=False,
-            omega0=False,
-            nu=True,
-        ),
-        ik._new_records(
+        record(q_nu, pose_nu, known=True, tau=False, omega0=False, nu=True),
+        record(
             q_theta,
-            pose_theta.rotation,
-            _tau_inputs(ik, pose_theta, offset),
+            pose_theta,
             omega0_labels,
             known=True,
             tau=strategy == "partially-overlapped",
@@ -299,20 +294,7 @@ def _train_offline(ik: DecomposedIK, mover: _Mover, strategy: str, sampling: str
         ),
     ]
     if len(phase_tau):
-        pose_tau = mover.move(phase_tau)
-        identity_tau = np.broadcast_to(np.eye(3), (len(phase_tau), 3, 3))
-        parts.append(
-            ik._new_records(
-                phase_tau,
-                pose_tau.rotation,
-                _tau_inputs(ik, pose_tau, offset),
-                identity_tau,
-                known=False,
-                tau=True,
-                omega0=False,
-                nu=False,
-            )
-        )
+        parts.append(record(phase_tau, mover.move(phase_tau), known=False, tau=True, omega0=False, nu=False))
     records = {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
     ik._fit_records(records, tool_offset=offset, theta0=theta0, nu_ref=nu_prime)
 

@@ -81,9 +81,10 @@ class InverseByForward(RegressorMixin, BaseEstimator):
     argmin_y |f(y) - x|^2 for each query: Levenberg-Marquardt vectorised over the batch, with
     the analytic Jacobian where the forward estimator provides one (``forward_jacobian``) and
     central finite differences otherwise, started at the y of the nearest training sample and
-    restarted from the next nearest ones until the residual is at the forward model's noise
-    level; a query still above it gets a last try with ``scipy.optimize.least_squares``. The
-    answer stays inside the box of the training y (widened by ``margin``) unless ``bounded=False``.
+    restarted from other near ones, with y apart from the starts before, until the residual is
+    at the forward model's noise level; a query still above it gets a last try with
+    ``scipy.optimize.least_squares``. The answer stays inside the box of the training y (widened
+    by ``margin``) unless ``bounded=False``.
 
     Parameters
     ----------
@@ -107,7 +108,7 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         residual is within 3x this (or 1e-9 of the scale of X) has found the answer.
     """
 
-    def __init__(self, forward_estimator=None, *, n_starts=4, bounded=True, margin=0.25, max_iter=50, tol=1e-12):
+    def __init__(self, forward_estimator=None, *, n_starts=8, bounded=True, margin=0.25, max_iter=50, tol=1e-12):
         self.forward_estimator = forward_estimator
         self.n_starts = n_starts
         self.bounded = bounded
@@ -157,13 +158,33 @@ class InverseByForward(RegressorMixin, BaseEstimator):
             columns.append((self._forward(Y + shift) - self._forward(Y - shift)) / (2 * h))
         return values, np.stack(columns, axis=2)
 
+    def _starts(self, X: NDArray) -> NDArray:
+        """Training rows to start from, per query (n, n_starts): the nearest in X, then the next
+        nearest whose y lies a tenth of the training box away from every start before, since a
+        multivalued inverse puts its other solutions' basins next to each other in X."""
+        pool = min(8 * self.n_starts, len(self._Y))
+        _, candidates = self._tree.query(X, k=pool)
+        candidates = candidates.reshape(len(X), pool)
+        k = min(self.n_starts, pool)
+        chosen = np.repeat(candidates[:, :1], k, axis=1)
+        count = np.ones(len(X), dtype=int)
+        apart = 0.1 * np.linalg.norm(np.ptp(self._Y, axis=0))
+        for c in range(1, pool):
+            y = self._Y[candidates[:, c]]
+            far = np.ones(len(X), dtype=bool)
+            for j in range(k):
+                far &= (np.linalg.norm(y - self._Y[chosen[:, j]], axis=1) >= apart) | (j >= count)
+            take = far & (count < k)
+            chosen[take, count[take]] = candidates[take, c]
+            count[take] += 1
+        return chosen
+
     def predict(self, X: ArrayLike) -> NDArray[np.float64]:
         """y for each query x (n, d_in): the solution of f(y) = x nearest the training data."""
         check_is_fitted(self)
         X = validate_data(self, X, reset=False, dtype=np.float64)
-        k = min(self.n_starts, len(self._Y))
-        _, nearest = self._tree.query(X, k=k)
-        nearest = nearest.reshape(len(X), k)
+        nearest = self._starts(X)
+        k = nearest.shape[1]
         best = self._Y[nearest[:, 0]].copy()
         best_cost = np.full(len(X), np.inf)
         pending = np.arange(len(X))

@@ -125,7 +125,7 @@ class PSOM(RegressorMixin, BaseEstimator):
     grid_on_ : {"input", "output"}
     """
 
-    def __init__(self, *, grid="auto", n_local=None, max_iter=30, tol=1e-10, n_restarts=2, learning_rate=0.1):
+    def __init__(self, *, grid="auto", n_local=None, max_iter=30, tol=1e-10, n_restarts=6, learning_rate=0.1):
         self.grid = grid
         self.n_local = n_local
         self.max_iter = max_iter
@@ -342,7 +342,7 @@ class LocalPSOM(PSOM):
     an even ``n_local`` s* ends in a central interval where the grid allows.
     """
 
-    def __init__(self, n_local=4, *, grid="auto", max_iter=30, tol=1e-10, n_restarts=2, learning_rate=0.1):
+    def __init__(self, n_local=4, *, grid="auto", max_iter=30, tol=1e-10, n_restarts=6, learning_rate=0.1):
         super().__init__(
             grid=grid, n_local=n_local, max_iter=max_iter, tol=tol, n_restarts=n_restarts, learning_rate=learning_rate
         )

@@ -33,7 +33,7 @@ from decomposition.cross_point import (
     offset_from_three_observations,
 )
 from decomposition.estimators import DecomposedIK, DirectIK
-from ik_env import Pose
+from ik_env import Pose, project_to_so3
 
 __all__ = ["SAMPLINGS", "STRATEGIES", "minimum_movements", "train"]
 
@@ -297,6 +297,14 @@ def _train_offline(ik: DecomposedIK, mover: _Mover, strategy: str, sampling: str
         parts.append(record(phase_tau, mover.move(phase_tau), known=False, tau=True, omega0=False, nu=False))
     records = {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
     ik._fit_records(records, tool_offset=offset, theta0=theta0, nu_ref=nu_prime)
+    # Omega_0's labels all hang on one observation, Omega(theta_0, nu'); phi_0^-1, fitted on every
+    # phase-1 movement, estimates it too. A memory-based learner gives back the observation itself;
+    # a smooth one averages the sensor noise out of it, so relabel with its estimate.
+    estimate = project_to_so3(ik.phi0_inverse_.predict(nu_prime[None]))[0]
+    if not np.allclose(estimate, omega_ref, rtol=0, atol=1e-12):
+        phase2 = np.flatnonzero(records["omega0"])
+        records["labels"][phase2] = estimate @ np.swapaxes(records["rotation"][phase2], 1, 2)
+        ik._fit_records(records, tool_offset=offset, theta0=theta0, nu_ref=nu_prime)
 
 
 def _train_fully_overlapped(ik: DecomposedIK, mover: _Mover, joints, rng) -> None:

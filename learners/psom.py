@@ -290,7 +290,12 @@ class PSOM(RegressorMixin, BaseEstimator):
             else:
                 better = cost < best_cost[pending]
                 best_s[pending[better]], best_cost[pending[better]] = s[better], cost[better]
-            pending = pending[np.sqrt(best_cost[pending]) > self._poor]
+            if attempt == 0:
+                # An inverse query fixing more components than the grid has axes (five or nine
+                # orientation elements) rarely matches exactly: the interpolated manifold misses
+                # the true one. Poor is then well above the batch's typical miss.
+                limit = max(self._poor, 3.0 * float(np.median(np.sqrt(cost))))
+            pending = pending[np.sqrt(best_cost[pending]) > limit]
             if not len(pending):
                 break
         values, _ = self._evaluate(self._windows_at(best_s), best_s, derivative=False)

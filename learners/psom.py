@@ -294,7 +294,7 @@ class PSOM(RegressorMixin, BaseEstimator):
                 # An inverse query fixing more components than the grid has axes (five or nine
                 # orientation elements) rarely matches exactly: the interpolated manifold misses
                 # the true one. Poor is then well above the batch's typical miss.
-                limit = max(self._poor, 3.0 * float(np.median(np.sqrt(cost))))
+                limit = max(self._poor, 1.5 * float(np.median(np.sqrt(cost))))
             pending = pending[np.sqrt(best_cost[pending]) > limit]
             if not len(pending):
                 break

@@ -122,3 +122,18 @@ def precision_curves(
     coarsest = min(float(np.max(c)) for c in curves.values())
     levels = np.geomspace(coarsest, finest, points)
     return levels, {name: np.array([movements_for(movements, c, p) for p in levels]) for name, c in curves.items()}
+
+
+def log_axes(ax, xlabel: str, ylabel: str | None = None) -> None:
+    """Log-log axes with a light grid, the style of every plot here."""
+    ax.set(xscale="log", yscale="log", xlabel=xlabel)
+    if ylabel is not None:
+        ax.set_ylabel(ylabel)
+    ax.grid(True, which="both", alpha=0.3)
+
+
+def save_figure(figure, path: Path) -> None:
+    """Lay out, write as PNG and release ``figure``."""
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)

@@ -12,7 +12,16 @@ from typing import Any
 import numpy as np
 
 from comparison.learner_spec import make_regressor
-from comparison.reporting import group, markdown_table, mean_sd, movements_for, plt, precision_curves
+from comparison.reporting import (
+    group,
+    log_axes,
+    markdown_table,
+    mean_sd,
+    movements_for,
+    plt,
+    precision_curves,
+    save_figure,
+)
 from decomposition import DecomposedIK, DirectIK, evaluate, train
 from ik_env import PumaIKEnv
 
@@ -23,6 +32,10 @@ LABELS = {
     "independent": "decomposed, independent",
     "partially-overlapped": "decomposed, partially overlapped",
     "fully-overlapped": "decomposed, fully overlapped",
+    "sac": "SAC",
+    "td3": "TD3",
+    "ppo": "PPO",
+    "sac-her": "SAC + HER",
 }
 _ERRORS = (("position_mean_mm", "position", "mm"), ("orientation_mean_rad", "orientation", "rad"))
 
@@ -95,13 +108,10 @@ def report_curves(
         for procedure, (budgets, stats) in curves.items():
             mean, sd = stats[key][:, 0], stats[key][:, 1]
             ax.errorbar(budgets, mean, yerr=sd, marker="o", ms=3, capsize=2, label=LABELS.get(procedure, procedure))
-        ax.set(xscale="log", yscale="log", xlabel="movements", ylabel=f"mean {label} error ({unit})")
-        ax.grid(True, which="both", alpha=0.3)
+        log_axes(ax, "movements", f"mean {label} error ({unit})")
     axes[0].legend()
     figure.suptitle(title)
-    figure.tight_layout()
-    figure.savefig(out / f"{names['errors']}.png", dpi=110)
-    plt.close(figure)
+    save_figure(figure, out / f"{names['errors']}.png")
     lines += [f"![error against movements]({names['errors']}.png)", ""]
 
     header = ["movements"] + [f"{LABELS.get(p, p)} {label} ({unit})" for p in curves for _, label, unit in _ERRORS]
@@ -156,27 +166,20 @@ def report_curves(
             points = [(p, float(v)) for (kind, p), pair in paper.items() if kind == label for v in pair]
             if points:
                 ax.plot(*zip(*points, strict=True), "kx", ms=8, label="paper (decomposed, standard)")
-        ax.set(xscale="log", yscale="log", xlabel=f"{label} precision ({unit})", ylabel="movements needed")
+        log_axes(ax, f"{label} precision ({unit})", "movements needed")
         ax.set_title(f"Movements needed for a {label} precision", fontsize=10)
         ax.invert_xaxis()
-        ax.grid(True, which="both", alpha=0.3)
         ax.legend()
         name = names.get(f"needed_{label}", f"movements_for_{label}")
-        figure.tight_layout()
-        figure.savefig(out / f"{name}.png", dpi=110)
-        plt.close(figure)
+        save_figure(figure, out / f"{name}.png")
         lines += [f"![movements needed for each {label} precision]({name}.png)", ""]
         if ratio_of:
             figure, ax = plt.subplots(figsize=(5.5, 4.2))
             ax.plot(levels, needed[ratio_of[0]] / needed[ratio_of[1]], marker=".")
-            ax.set(xscale="log", yscale="log", xlabel=f"{label} precision ({unit})")
-            ax.set_ylabel(f"movements {LABELS[ratio_of[0]]} / {LABELS[ratio_of[1]]}")
+            log_axes(ax, f"{label} precision ({unit})", f"movements {LABELS[ratio_of[0]]} / {LABELS[ratio_of[1]]}")
             ax.invert_xaxis()
-            ax.grid(True, which="both", alpha=0.3)
             name = names.get(f"ratio_{label}", f"ratio_{label}")
-            figure.tight_layout()
-            figure.savefig(out / f"{name}.png", dpi=110)
-            plt.close(figure)
+            save_figure(figure, out / f"{name}.png")
             lines += [f"![ratio of movements, {label}]({name}.png)", ""]
     text = "\n".join(lines)
     (out / "results.md").write_text(text)

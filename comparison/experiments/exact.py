@@ -7,7 +7,7 @@ from sklearn.linear_model import LinearRegression
 from sklearn.pipeline import make_pipeline
 
 from comparison.experiments.relearn import PERTURBATIONS
-from comparison.reporting import group, markdown_table, plt
+from comparison.reporting import group, log_axes, markdown_table, plt, save_figure
 from decomposition import DecomposedIK, DirectIK, evaluate, train
 from ik_env import PumaIKEnv
 from learners import InverseByForward, KinematicBasis
@@ -133,31 +133,17 @@ def report(rows, options, out) -> str:
             by = group(proc_rows, "movements")
             xs = [m for (m,) in by]
             style = "-" if noise == "noise-free" else "--"
-            axes[0].plot(
-                xs,
-                [np.mean([r["position_mean_mm"] for r in c]) for c in by.values()],
-                style,
-                marker="o",
-                label=f"{procedure}, {noise}",
-            )
-            axes[1].plot(
-                xs,
-                [np.mean([r["orientation_mean_rad"] for r in c]) for c in by.values()],
-                style,
-                marker="o",
-                label=f"{procedure}, {noise}",
-            )
+            for ax, key in zip(axes, ("position_mean_mm", "orientation_mean_rad"), strict=True):
+                means = [np.mean([r[key] for r in c]) for c in by.values()]
+                ax.plot(xs, means, style, marker="o", label=f"{procedure}, {noise}")
     for ax, label, target in zip(
         axes, ("mean position error (mm)", "mean orientation error (rad)"), TARGET, strict=True
     ):
         ax.axhline(target, color="k", ls=":", lw=1)
-        ax.set(xscale="log", yscale="log", xlabel="movements", ylabel=label)
-        ax.grid(True, which="both", alpha=0.3)
+        log_axes(ax, "movements", label)
     axes[0].legend(fontsize=8)
     figure.suptitle("Kinematic basis on paper-psom (dotted: 0.01 mm and 1e-4 rad)")
-    figure.tight_layout()
-    figure.savefig(out / "exact.png", dpi=110)
-    plt.close(figure)
+    save_figure(figure, out / "exact.png")
     lines += ["![errors against movements](exact.png)", ""]
 
     relearn = [r for r in rows if r["part"] == "relearn"]

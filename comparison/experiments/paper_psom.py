@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 
-from comparison.reporting import group, markdown_table, plt
+from comparison.reporting import group, log_axes, markdown_table, plt, save_figure
 from decomposition import DecomposedIK, DirectIK, evaluate, train
 from ik_env import PumaIKEnv
 from learners import LocalPSOM
@@ -135,13 +135,10 @@ def report(rows, options, out) -> str:
         axes[0].plot(xs, [v[0] for v in table.values()], "k--", marker="x", alpha=0.6, label=f"paper: {procedure}")
         axes[1].plot(xs, [v[2] for v in table.values()], "k--", marker="x", alpha=0.6, label=f"paper: {procedure}")
     for ax, label in zip(axes, ("mean position error (mm)", "mean orientation error (rad)"), strict=True):
-        ax.set(xscale="log", yscale="log", xlabel="movements", ylabel=label)
-        ax.grid(True, which="both", alpha=0.3)
+        log_axes(ax, "movements", label)
     axes[0].legend(fontsize=8)
     figure.suptitle("Local PSOM on paper-psom: ours against the paper's Tables II and III")
-    figure.tight_layout()
-    figure.savefig(out / "tables_psom.png", dpi=110)
-    plt.close(figure)
+    save_figure(figure, out / "tables_psom.png")
     lines += ["![errors against movements, ours and the paper's](tables_psom.png)", ""]
     text = "\n".join(lines)
     (out / "results.md").write_text(text)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from comparison.reporting import group, markdown_table, plt
+from comparison.reporting import group, markdown_table, plt, save_figure
 from decomposition import DecomposedIK, DirectIK, check_omega0, evaluate, train
 from ik_env import Perturbation, PumaIKEnv
 
@@ -143,9 +143,7 @@ def report(rows, options, out) -> str:
             ax.set(yscale="log", xlabel="movements", ylabel=f"mean {unit}", title=kind if row == 0 else None)
             ax.grid(True, which="both", alpha=0.3)
     axes[0, 0].legend(fontsize=8)
-    figure.tight_layout()
-    figure.savefig(out / "relearn.png", dpi=110)
-    plt.close(figure)
+    save_figure(figure, out / "relearn.png")
     header = [
         "perturbation",
         "learner",

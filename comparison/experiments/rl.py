@@ -96,7 +96,6 @@ def _as_curve_rows(rows: list[dict]) -> list[dict]:
 
 
 def report(rows, options, out) -> str:
-    _curves.LABELS.update({"sac": "SAC", "td3": "TD3", "ppo": "PPO", "sac-her": "SAC + HER"})
     return _curves.report_curves(
         _as_curve_rows(rows),
         out,

@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 from comparison.experiments import EXPERIMENTS
-from comparison.reporting import write_raw
+from comparison.reporting import write_raw, write_report
 from comparison.runner import BACKENDS, execute
 
 __all__ = ["main", "run_experiment"]
@@ -46,14 +46,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def run_experiment(name: str, options: argparse.Namespace) -> Path:
-    """Run one experiment with ``options``; returns its output folder."""
+    """Run one experiment with ``options`` and write its files; returns its output folder.
+
+    The files: ``results.json`` and ``results.csv`` (the rows), the report's figures as PNG and
+    its text as ``results.md``, which is also printed.
+    """
     module = EXPERIMENTS[name]
     seeds = options.seeds if options.seeds is not None else (1 if options.quick else module.DEFAULT_SEEDS)
     if seeds < 1:
         raise SystemExit(f"--seeds must be at least 1, got {seeds}")
     options = argparse.Namespace(**{**vars(options), "seeds": seeds})
-    for attribute, default in (("learner", None), ("param", []), ("workspace", "paper-nn")):
-        if not hasattr(options, attribute) and default is not None:
+    for attribute, default in (("param", []), ("workspace", "paper-nn")):
+        if not hasattr(options, attribute):
             setattr(options, attribute, default)
     specs = module.specs(options)  # validates the options before anything is written
     out = options.out / name
@@ -70,8 +74,9 @@ def run_experiment(name: str, options: argparse.Namespace) -> Path:
     recorded = {k: v for k, v in vars(options).items() if k not in ("out",)}
     recorded["seconds"] = round(time.perf_counter() - start, 1)
     write_raw(out, name, recorded, rows)
-    text = module.report(rows, options, out)
-    print(text)
+    report = module.report(rows, options)
+    write_report(out, report)
+    print(report.markdown)
     print(f"\n{name}: {len(rows)} runs in {recorded['seconds']} s; results in {out}", file=sys.stderr)
     return out
 

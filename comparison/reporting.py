@@ -1,8 +1,9 @@
 """Writing an experiment's results: raw rows, tables, plots.
 
-Every experiment writes ``results.json`` (rows, options, seeds and package versions),
-``results.csv`` (the rows), PNG plots and ``results.md``, a Markdown report that puts our
-numbers beside the paper's where it has them.
+For every experiment the CLI writes the raw rows with `write_raw` (``results.json``: rows,
+options, seeds and package versions; ``results.csv``: the rows), then with `write_report` the
+`Report` the experiment returns: its figures as PNG files and its Markdown text, which puts our
+numbers beside the paper's where it has them, as ``results.md``.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import csv
 import json
 import platform
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
@@ -20,9 +22,12 @@ import matplotlib
 matplotlib.use("Agg")  # files only; no display is assumed
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 __all__ = [
+    "Report",
     "group",
+    "log_axes",
     "markdown_table",
     "mean_sd",
     "movements_for",
@@ -30,6 +35,7 @@ __all__ = [
     "plt",
     "precision_curves",
     "write_raw",
+    "write_report",
 ]
 
 _PACKAGES = ("puma-ik-decomposition", "numpy", "scipy", "scikit-learn", "gymnasium", "pybullet", "joblib", "torch")
@@ -74,6 +80,37 @@ def write_raw(out: Path, experiment: str, options: dict[str, Any], rows: list[di
         for row in rows:
             writer.writerow({k: _plain(v) for k, v in row.items()})
     return [json_path, csv_path]
+
+
+@dataclass(frozen=True)
+class Report:
+    """What an experiment's ``report`` returns; the CLI writes it with `write_report`.
+
+    Attributes
+    ----------
+    markdown : str
+        The text of ``results.md``; it links each figure as ``NAME.png``.
+    figures : dict of str to matplotlib.figure.Figure
+        The figures by file name without ``.png``, written in this order.
+    """
+
+    markdown: str
+    figures: dict[str, Figure] = field(default_factory=dict)
+
+
+def write_report(out: Path, report: Report) -> list[Path]:
+    """Write each figure as ``NAME.png`` (laid out, then closed) and ``results.md``; returns their paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, figure in report.figures.items():
+        path = out / f"{name}.png"
+        figure.tight_layout()
+        figure.savefig(path, dpi=110)
+        plt.close(figure)
+        paths.append(path)
+    path = out / "results.md"
+    path.write_text(report.markdown)
+    return [*paths, path]
 
 
 def markdown_table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
@@ -130,10 +167,3 @@ def log_axes(ax, xlabel: str, ylabel: str | None = None) -> None:
     if ylabel is not None:
         ax.set_ylabel(ylabel)
     ax.grid(True, which="both", alpha=0.3)
-
-
-def save_figure(figure, path: Path) -> None:
-    """Lay out, write as PNG and release ``figure``."""
-    figure.tight_layout()
-    figure.savefig(path, dpi=110)
-    plt.close(figure)

@@ -8,8 +8,13 @@
     ik = DecomposedIK(KNeighborsRegressor(n_neighbors=1))
     train(ik, env, strategy="partially-overlapped", movements=400, random_state=0)
     print(evaluate(ik, env, n_queries=200, random_state=1))
+
+``train`` runs a strategy (``strategies``): it moves the robot by the strategy's stages and
+hands the observed ``Records`` to the estimator's ``fit_records`` / ``partial_fit_records``.
 """
 
+from decomposition._base import orientation_features
+from decomposition._component import clone_regressor
 from decomposition.cross_point import (
     nominal_offset,
     offset_from_fixed_arm,
@@ -17,9 +22,13 @@ from decomposition.cross_point import (
     offset_from_sensed,
     offset_from_three_observations,
 )
-from decomposition.estimators import DecomposedIK, DirectIK, orientation_features
+from decomposition.decomposed import DecomposedIK
+from decomposition.direct import DirectIK
 from decomposition.evaluation import Evaluation, check_omega0, evaluate
-from decomposition.strategies import SAMPLINGS, STRATEGIES, minimum_movements, train
+from decomposition.labels import relabel
+from decomposition.records import Memory, Records
+from decomposition.strategies import SAMPLINGS, STRATEGIES, Stage, Strategy
+from decomposition.training import as_generator, minimum_movements, train
 
 __all__ = [
     "SAMPLINGS",
@@ -27,7 +36,13 @@ __all__ = [
     "DecomposedIK",
     "DirectIK",
     "Evaluation",
+    "Memory",
+    "Records",
+    "Stage",
+    "Strategy",
+    "as_generator",
     "check_omega0",
+    "clone_regressor",
     "evaluate",
     "minimum_movements",
     "nominal_offset",
@@ -36,5 +51,6 @@ __all__ = [
     "offset_from_sensed",
     "offset_from_three_observations",
     "orientation_features",
+    "relabel",
     "train",
 ]

@@ -8,6 +8,8 @@ constant vector in the gripper frame (paper eq. 1). Three ways to get t:
   shortest segment between the two axes.
 - ``offset_from_sensed``: least squares over poses observed with a cross-point sensor.
 - ``nominal_offset``: from a geometry's flange distance d_6 and tool, spending nothing.
+
+``offset_from_records`` picks among them for a learner's records.
 """
 
 from __future__ import annotations
@@ -15,12 +17,15 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from decomposition.records import Records
 from ik_env import DHGeometry, rotation_from_rotvec, trig_basis
 
 __all__ = [
     "axis_of_rotation_step",
     "closest_point_between_lines",
     "nominal_offset",
+    "offset_from_fixed_arm",
+    "offset_from_records",
     "offset_from_samples",
     "offset_from_sensed",
     "offset_from_three_observations",
@@ -187,3 +192,38 @@ def offset_from_samples(joints, position, rotation) -> NDArray[np.float64]:
         residual, np.asarray(position).reshape(-1) - span @ (span.T @ np.asarray(position).reshape(-1)), rcond=None
     )
     return t
+
+
+def offset_from_records(records: Records, source: str, nominal_geometry: DHGeometry) -> NDArray[np.float64]:
+    """The offset t (3,) m for a learner's records, from the source it is configured with.
+
+    Parameters
+    ----------
+    records : Records
+    source : {"estimated", "sensed", "nominal"}
+        ``"estimated"``: from the movements that hold the arm at theta_0 (the wrist alone moves,
+        so the cross-point stays put): the paper's three determine it, more of them one
+        least-squares fit (which averages sensor noise); with none, by least squares over the
+        arbitrary samples. ``"sensed"``: from the records' cross-points. ``"nominal"``: from
+        ``nominal_geometry``.
+    nominal_geometry : DHGeometry
+
+    Returns
+    -------
+    ndarray, shape (3,), m
+    """
+    pose = records.pose
+    if source == "nominal":
+        return nominal_offset(nominal_geometry)
+    if source == "sensed":
+        if pose.cross_point is None:
+            raise ValueError("cross_point='sensed' needs cross_points (n, 3) in m, from a cross-point sensor")
+        return offset_from_sensed(pose.position, pose.rotation, pose.cross_point)
+    arm = np.flatnonzero(records.held == "arm")
+    if len(arm) == 3:
+        return offset_from_three_observations(pose.position[arm], pose.rotation[arm])[0]
+    if len(arm) > 3:
+        return offset_from_fixed_arm(pose.position[arm], pose.rotation[arm])[0]
+    if len(arm):
+        raise ValueError(f"cross_point='estimated' needs 3 or more movements of the wrist alone, got {len(arm)}")
+    return offset_from_samples(records.joints, pose.position, pose.rotation)

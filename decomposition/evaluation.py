@@ -1,4 +1,9 @@
-"""The paper's measurement protocol (DESIGN section 3), on uncounted true poses."""
+"""The paper's measurement protocol, on uncounted true poses.
+
+A query is the pose of a joint vector drawn uniformly in the workspace (so it is reachable);
+the learner's answer is executed on the true robot and its position error (mm) and geodesic
+orientation error (rad) against the query are reported, mean and standard deviation.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +13,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ik_env import geodesic_angle, project_to_so3
+from decomposition.training import as_generator
+from ik_env import as_robot, geodesic_angle, project_to_so3
 
 __all__ = ["Evaluation", "check_omega0", "evaluate"]
 
@@ -65,18 +71,18 @@ class Evaluation:
 
 
 def evaluate(
-    ik: Any, env, *, n_queries: int = 200, random_state: int | np.random.Generator | None = None
+    ik: Any, robot: Any, *, n_queries: int = 200, random_state: int | np.random.Generator | None = None
 ) -> Evaluation:
     """Query ``ik`` with reachable poses and measure its answers on the true robot.
 
     A query is the pose of a joint vector drawn uniformly in the workspace; the answer is
-    executed with ``env.unwrapped.true_pose`` (noise-free, not counted as movements).
+    executed with ``robot.true_pose`` (noise-free for the simulated robot, not counted as movements).
 
     Parameters
     ----------
     ik : object with ``predict(X (n, 12)) -> (n, 6)``
-    env : gymnasium.Env
-        A ``PumaIK`` env.
+    robot : ik_env.Robot or gymnasium.Env
+        A ``PumaIK`` env or any object implementing the ``ik_env.Robot`` protocol.
     n_queries : int
         The paper uses 200 (nearest neighbour) and 400 (PSOM).
     random_state : int, Generator or None
@@ -87,8 +93,8 @@ def evaluate(
     """
     if isinstance(n_queries, bool) or not isinstance(n_queries, int | np.integer) or n_queries < 1:
         raise ValueError(f"n_queries must be a positive int, got {n_queries!r}")
-    robot = env.unwrapped
-    rng = random_state if isinstance(random_state, np.random.Generator) else np.random.default_rng(random_state)
+    robot = as_robot(robot)
+    rng = as_generator(random_state)
     queries = robot.true_pose(robot.workspace.sample(int(n_queries), rng))
     answers = np.asarray(ik.predict(queries.to_array()), dtype=np.float64)
     if answers.shape != (n_queries, 6) or not np.all(np.isfinite(answers)):
@@ -101,7 +107,9 @@ def evaluate(
     )
 
 
-def check_omega0(ik: Any, env, *, n_checks: int = 5, random_state: int | np.random.Generator | None = None) -> float:
+def check_omega0(
+    ik: Any, robot: Any, *, n_checks: int = 5, random_state: int | np.random.Generator | None = None
+) -> float:
     """Measure Omega_0 on the robot, spending ``n_checks + 1`` movements.
 
     With nu held at nu', Omega_0(theta) Omega(theta, nu') must equal Omega(theta_0, nu'); this
@@ -109,18 +117,26 @@ def check_omega0(ik: Any, env, *, n_checks: int = 5, random_state: int | np.rand
     links only, a small value says Omega_0 is still right and its learning can be suspended
     (``ik.set_params(learn_omega0=False)``, paper Sec. III-C).
 
+    Parameters
+    ----------
+    ik : DecomposedIK
+        Fitted.
+    robot : ik_env.Robot or gymnasium.Env
+    n_checks : int
+    random_state : int, Generator or None
+
     Returns
     -------
     float
         Mean angle (rad) between Omega_0(theta) Omega(theta, nu') and Omega(theta_0, nu').
     """
-    robot = env.unwrapped
-    rng = random_state if isinstance(random_state, np.random.Generator) else np.random.default_rng(random_state)
+    robot = as_robot(robot)
+    rng = as_generator(random_state)
     theta = robot.workspace.sample(n_checks, rng)[:, :3]
     q = np.vstack([np.hstack([ik.theta0_, ik.nu_ref_]), np.hstack([theta, np.broadcast_to(ik.nu_ref_, (n_checks, 3))])])
     pose = robot.move(q)
 
-    omega0 = project_to_so3(ik.omega0_.predict(theta))
+    omega0 = project_to_so3(np.asarray(ik.omega0_.predict(theta), dtype=np.float64).reshape(n_checks, 3, 3))
     return float(
         np.mean(geodesic_angle(omega0 @ pose.rotation[1:], np.broadcast_to(pose.rotation[0], (n_checks, 3, 3))))
     )

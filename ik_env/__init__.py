@@ -1,12 +1,15 @@
 """The robot world: a PyBullet-simulated PUMA 560 with perturbable geometry, as Gymnasium envs.
 
-Importing the package registers the envs listed in ``ENV_IDS``::
+Three objects: a robot (the ``Robot`` protocol; ``SimulatedRobot`` is the PyBullet one), a
+task (``IKTask``: targets, errors, success, reward) and the env that joins them
+(``PumaIKEnv``). Importing the package registers the envs listed in ``ENV_IDS``::
 
     import gymnasium as gym
     import ik_env
 
     env = gym.make("PumaIK-v0", workspace="paper-psom")
-    pose = env.unwrapped.move(env.unwrapped.workspace.center)
+    robot = env.unwrapped.robot  # or ik_env.as_robot(env)
+    pose = robot.move(robot.workspace.center)
 """
 
 from gymnasium.envs.registration import register, registry
@@ -15,6 +18,7 @@ from ik_env.env import PumaIKEnv
 from ik_env.geometry import PUMA560, DHGeometry, Perturbation
 from ik_env.kinematics import (
     Pose,
+    as_joints,
     cross_point,
     forward_kinematics,
     geodesic_angle,
@@ -25,6 +29,9 @@ from ik_env.kinematics import (
     trig_basis,
     trig_basis_jacobian,
 )
+from ik_env.protocol import Robot, as_robot
+from ik_env.robot import SimulatedRobot
+from ik_env.task import IKTask
 from ik_env.workspace import WORKSPACE_NAMES, Workspace, make_workspace
 
 __all__ = [
@@ -32,10 +39,15 @@ __all__ = [
     "PUMA560",
     "WORKSPACE_NAMES",
     "DHGeometry",
+    "IKTask",
     "Perturbation",
     "Pose",
     "PumaIKEnv",
+    "Robot",
+    "SimulatedRobot",
     "Workspace",
+    "as_joints",
+    "as_robot",
     "cross_point",
     "forward_kinematics",
     "geodesic_angle",

@@ -1,4 +1,9 @@
-"""``PumaIKEnv``: the goal-conditioned Gymnasium env around the simulated PUMA 560."""
+"""``PumaIKEnv``: the goal-conditioned Gymnasium env, the junction of a robot and a task.
+
+``env.unwrapped.robot`` (a :class:`ik_env.SimulatedRobot`) moves and observes;
+``env.unwrapped.task`` (an :class:`ik_env.IKTask`) draws targets and scores poses; the env
+turns the two into Gymnasium's reset, step, observations and rewards.
+"""
 
 from __future__ import annotations
 
@@ -11,20 +16,14 @@ from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
 from ik_env.geometry import PUMA560, DHGeometry, Perturbation
-from ik_env.kinematics import Pose, geodesic_angle
+from ik_env.kinematics import Pose
 from ik_env.robot import SimulatedRobot
-from ik_env.workspace import Workspace, make_workspace
+from ik_env.task import IKTask
+from ik_env.workspace import Workspace
 
 __all__ = ["PumaIKEnv"]
 
 _MODES = ("query", "reach")
-_REWARD_TYPES = ("dense", "sparse")
-
-
-def _positive(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value) or value <= 0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return float(value)
 
 
 class PumaIKEnv(gym.Env):
@@ -38,7 +37,13 @@ class PumaIKEnv(gym.Env):
     the agent's answer. In ``"reach"`` mode the agent may move until it succeeds or the time
     limit ends the episode. The robot's geometry can be perturbed on a schedule of movement
     indices, also in the middle of an episode. Every step is one movement of the robot, and
-    ``env.unwrapped.move`` lets supervised learners command joints directly; both count.
+    ``env.unwrapped.robot.move`` (or ``env.unwrapped.move``) lets supervised learners command
+    joints directly; both count.
+
+    The env joins ``robot`` (:class:`ik_env.SimulatedRobot`: moving, observing, counting,
+    perturbations, noise) and ``task`` (:class:`ik_env.IKTask`: targets, errors, success,
+    reward). Its ``move``, ``true_pose``, ``perturb``, ``workspace``, ``movements`` and
+    ``geometry`` delegate to the robot, so the env itself is an :class:`ik_env.Robot` too.
 
     ## Action Space
 
@@ -64,6 +69,8 @@ class PumaIKEnv(gym.Env):
     position error (m) and ``e_o`` the geodesic orientation error (rad) between achieved and
     desired goal. ``"sparse"``: 0 on success (both errors within their tolerances), -1 otherwise.
     ``compute_reward`` is vectorised, so HER can relabel goals. The terms are in ``info``.
+    Reward and ``info["is_success"]`` are judged on the float32 goals of the observation, so
+    HER's relabelled rewards match the ones the env gave.
 
     ## Starting State
 
@@ -134,28 +141,33 @@ class PumaIKEnv(gym.Env):
         """
         if mode not in _MODES:
             raise ValueError(f"mode must be one of {list(_MODES)}, got {mode!r}")
-        if reward_type not in _REWARD_TYPES:
-            raise ValueError(f"reward_type must be one of {list(_REWARD_TYPES)}, got {reward_type!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         if not isinstance(geometry, DHGeometry):
             raise TypeError(f"geometry must be an ik_env.DHGeometry, got {type(geometry).__name__}")
         self.mode = mode
-        self.reward_type = reward_type
-        self.position_weight = _positive("position_weight", position_weight)
-        self.orientation_weight = _positive("orientation_weight", orientation_weight)
-        self.position_tolerance = _positive("position_tolerance", position_tolerance)
-        self.orientation_tolerance = _positive("orientation_tolerance", orientation_tolerance)
         self.render_mode = render_mode
-        self.workspace = make_workspace(workspace, geometry)
         self.robot = SimulatedRobot(
             geometry,
-            self.workspace.center,
+            workspace=workspace,
             perturbations=perturbations,
             position_noise=position_noise,
             orientation_noise=orientation_noise,
             cross_point_sensor=cross_point_sensor,
+            rng=self.np_random,  # one noise stream, whether the env or the learner moves the robot
         )
+        try:
+            self.task = IKTask(
+                self.robot,
+                reward_type=reward_type,
+                position_weight=position_weight,
+                orientation_weight=orientation_weight,
+                position_tolerance=position_tolerance,
+                orientation_tolerance=orientation_tolerance,
+            )
+        except (TypeError, ValueError):
+            self.robot.close()  # a half-built env is never closed by its caller
+            raise
         self.action_space = spaces.Box(-1.0, 1.0, shape=(6,), dtype=np.float32)
         # Positions cannot leave the reach sphere; the margin absorbs perturbations and noise.
         bound = np.ceil(2.0 * geometry.reach + 1.0)
@@ -173,24 +185,54 @@ class PumaIKEnv(gym.Env):
                 "desired_goal": goal,
             }
         )
-        self._target = self.robot.true_pose(self.workspace.center).to_array()[0]
 
-    # --- the robot, for learners that command joints ----------------------------------------
-    def move(self, q: ArrayLike) -> Pose:
-        """Execute commanded joints ``q`` (6,) or (n, 6) rad; each row is one counted movement.
+    # --- the robot, for learners that command joints: thin delegations to ``self.robot`` ----------
+    @property
+    def np_random(self) -> np.random.Generator:
+        """The env's generator: targets and sensor noise; ``robot.np_random`` is the same object."""
+        return super().np_random
 
-        Returns the observed ``Pose`` (noisy where sensor noise is on; ``cross_point`` with the
-        cross-point sensor). Joints outside the joint limits raise ``ValueError`` and nothing moves.
+    @np_random.setter
+    def np_random(self, value: np.random.Generator) -> None:
+        # Gymnasium lets users (and wrappers) replace the generator; the robot must follow.
+        self.robot.np_random = value
+        gym.Env.np_random.fset(self, value)
+
+    def move(self, joints: ArrayLike, rng: np.random.Generator | None = None) -> Pose:
+        """Execute commanded joints (6,) or (n, 6) rad; each row is one counted movement.
+
+        Parameters
+        ----------
+        joints : array-like, shape (6,) or (n, 6), rad
+        rng : numpy.random.Generator, optional
+            Source of sensor noise; ``env.np_random`` when None.
+
+        Returns
+        -------
+        Pose
+            Observed poses, shape (n, ...): noisy where sensor noise is on, ``cross_point`` with
+            the cross-point sensor. Joints outside the joint limits raise ``ValueError`` and
+            nothing moves.
         """
-        return self.robot.move(q, self.np_random)
+        return self.robot.move(joints, self.np_random if rng is None else rng)
 
     def perturb(self, perturbation: Perturbation) -> None:
         """Add ``perturbation`` to the true geometry now."""
         self.robot.perturb(perturbation)
 
-    def true_pose(self, q: ArrayLike) -> Pose:
-        """Noise-free pose of joints ``q`` (n, 6) on the current robot; not counted (evaluation only)."""
-        return self.robot.true_pose(q)
+    def true_pose(self, joints: ArrayLike) -> Pose:
+        """Noise-free pose (n, ...) of joints (6,) or (n, 6) rad on the current robot; not counted."""
+        return self.robot.true_pose(joints)
+
+    @property
+    def workspace(self) -> Workspace:
+        """The joint box (rad) that targets are drawn from and actions map onto."""
+        return self.robot.workspace
+
+    @property
+    def cross_point_sensor(self) -> bool:
+        """Whether observations and ``move`` report the measured cross-point."""
+        return self.robot.cross_point_sensor
 
     @property
     def movements(self) -> int:
@@ -215,6 +257,8 @@ class PumaIKEnv(gym.Env):
     # --- Gymnasium API ------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
+        # super().reset replaces the generator without the setter when seeded.
+        self.robot.np_random = self.np_random
         if seed is not None:
             self.robot.restart()
         options = dict(options or {})
@@ -222,19 +266,10 @@ class PumaIKEnv(gym.Env):
         target_pose = options.pop("target_pose", None)
         if options:
             raise ValueError(f"options may hold 'target_joints' or 'target_pose', got unknown keys {sorted(options)}")
-        if target_joints is not None and target_pose is not None:
-            raise ValueError("options may give target_joints or target_pose, not both")
-        if target_pose is not None:
-            pose = np.asarray(target_pose, dtype=np.float64)
-            if pose.shape != (12,) or not np.all(np.isfinite(pose)):
-                raise ValueError(f"options['target_pose'] must be a finite (12,) pose array, got shape {pose.shape}")
-            self._target = pose.copy()
-        else:
-            if target_joints is None:
-                target_joints = self.workspace.sample(1, self.np_random)
-            self._target = self.robot.true_pose(target_joints).to_array()[0]
+        self.task.reset(self.np_random, target_joints=target_joints, target_pose=target_pose)
         observation = self._observation()
-        return observation, self._info(self.robot.last_pose)
+        success = self.task.is_success(observation["achieved_goal"], observation["desired_goal"])
+        return observation, self._info(self.robot.last_pose, bool(success))
 
     def step(self, action: ArrayLike):
         a = np.asarray(action, dtype=np.float64)
@@ -242,13 +277,14 @@ class PumaIKEnv(gym.Env):
             raise ValueError(f"action must be a finite array of shape (6,), got {np.asarray(action).tolist()!r}")
         pose = self.robot.move(self.workspace.to_joints(a), self.np_random, name="joints of action")
         observation = self._observation()
-        reward = float(self.compute_reward(observation["achieved_goal"], observation["desired_goal"], {}))
-        info = self._info(pose)
-        terminated = True if self.mode == "query" else bool(info["is_success"])
-        return observation, reward, terminated, False, info
+        # The reward HER recomputes from stored goals, so it is judged on the float32 observation.
+        reward, success = self.task.score(observation["achieved_goal"], observation["desired_goal"])
+        info = self._info(pose, bool(success))
+        terminated = True if self.mode == "query" else info["is_success"]
+        return observation, float(reward), terminated, False, info
 
     def compute_reward(self, achieved_goal: ArrayLike, desired_goal: ArrayLike, info: Any) -> NDArray[np.float64]:
-        """Reward of achieved against desired goals, vectorised over leading axes.
+        """The task's reward (:meth:`ik_env.IKTask.compute_reward`), vectorised for HER.
 
         Parameters
         ----------
@@ -260,20 +296,7 @@ class PumaIKEnv(gym.Env):
         -------
         ndarray, shape () or (batch,)
         """
-        position_error, orientation_error = self._errors(achieved_goal, desired_goal)
-        if self.reward_type == "sparse":
-            success = (position_error <= self.position_tolerance) & (orientation_error <= self.orientation_tolerance)
-            return success.astype(np.float64) - 1.0
-        return -(self.position_weight * position_error + self.orientation_weight * orientation_error)
-
-    @staticmethod
-    def _errors(achieved_goal: ArrayLike, desired_goal: ArrayLike) -> tuple[NDArray, NDArray]:
-        a = np.asarray(achieved_goal, dtype=np.float64)
-        d = np.asarray(desired_goal, dtype=np.float64)
-        shape = np.broadcast_shapes(a.shape, d.shape)[:-1]
-        position_error = np.linalg.norm(a[..., :3] - d[..., :3], axis=-1)
-        orientation_error = geodesic_angle(a[..., 3:].reshape(-1, 3, 3), d[..., 3:].reshape(-1, 3, 3)).reshape(shape)
-        return position_error, orientation_error
+        return self.task.compute_reward(achieved_goal, desired_goal, info)
 
     def render(self) -> NDArray[np.uint8] | None:
         if self.render_mode == "rgb_array":
@@ -318,24 +341,18 @@ class PumaIKEnv(gym.Env):
         return {
             "observation": np.concatenate(parts).astype(np.float32),
             "achieved_goal": achieved.astype(np.float32),
-            "desired_goal": self._target.astype(np.float32),
+            "desired_goal": self.task.goal.astype(np.float32),
         }
 
-    def _info(self, pose: Pose) -> dict[str, Any]:
+    def _info(self, pose: Pose, success: bool) -> dict[str, Any]:
         achieved = pose.to_array()[-1]
-        position_error, orientation_error = self._errors(achieved, self._target)
-        position_error, orientation_error = float(position_error), float(orientation_error)
         info = {
             "pose": achieved,
             "joints": self.robot.joints.copy(),
             "movements": self.robot.movements,
-            "position_error": position_error,
-            "orientation_error": orientation_error,
-            "reward_position": -self.position_weight * position_error,
-            "reward_orientation": -self.orientation_weight * orientation_error,
-            "is_success": bool(
-                position_error <= self.position_tolerance and orientation_error <= self.orientation_tolerance
-            ),
+            # Errors at full precision; success as judged with the reward, on the observed goals.
+            **self.task.terms(achieved, self.task.goal),
+            "is_success": success,
             "perturbation": self.robot.perturbation,
         }
         if pose.cross_point is not None:

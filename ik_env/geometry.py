@@ -203,15 +203,12 @@ class DHGeometry:
         return float(np.sum(np.abs(self.a)) + np.sum(np.abs(self.d)) + np.linalg.norm(self.tool_translation))
 
 
-_DEG = np.pi / 180.0
-
 PUMA560 = DHGeometry(
-    alpha=np.array([-90.0, 0.0, 90.0, -90.0, 90.0, 0.0]) * _DEG,
+    alpha=np.radians([-90.0, 0.0, 90.0, -90.0, 90.0, 0.0]),
     a=[0.0, 0.4318, -0.02032, 0.0, 0.0, 0.0],
     d=[0.0, 0.14909, 0.0, 0.43307, 0.0, 0.05625],
-    joint_limits=np.array(
+    joint_limits=np.radians(
         [[-160.0, 160.0], [-225.0, 45.0], [-45.0, 225.0], [-110.0, 170.0], [-100.0, 100.0], [-266.0, 266.0]]
-    )
-    * _DEG,
+    ),
 )
 """The nominal PUMA 560 (Fu, Gonzalez & Lee 1987), no tool: the gripper point is the flange."""

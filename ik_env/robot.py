@@ -1,8 +1,8 @@
 """The simulated robot as learners see it: commanded joints in, observed poses out, counted.
 
-``SimulatedRobot`` wraps the PyBullet body with what the body does not know: encoder offsets
-and the tool (applied in software, no reload needed), the movement counter, the schedule of
-perturbations keyed by movement index, and sensor noise.
+``SimulatedRobot`` implements :class:`ik_env.Robot`. It wraps the PyBullet body with what the
+body does not know: encoder offsets and the tool (applied in software, no reload needed), the
+movement counter, the schedule of perturbations keyed by movement index, and sensor noise.
 """
 
 from __future__ import annotations
@@ -12,13 +12,12 @@ from collections.abc import Iterable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ik_env.geometry import DHGeometry, Perturbation
+from ik_env.geometry import PUMA560, DHGeometry, Perturbation
 from ik_env.kinematics import Pose, as_joints, forward_kinematics, rotation_from_rotvec
 from ik_env.simulation import BulletArm
+from ik_env.workspace import Workspace, make_workspace
 
 __all__ = ["SimulatedRobot", "validate_schedule"]
-
-_DEG = np.pi / 180.0
 
 
 def validate_schedule(perturbations: Iterable[tuple[int, Perturbation]] | None) -> tuple[tuple[int, Perturbation], ...]:
@@ -59,15 +58,33 @@ def validate_schedule(perturbations: Iterable[tuple[int, Perturbation]] | None) 
     return tuple(sorted(schedule, key=lambda entry: entry[0]))
 
 
+def _generator(rng: np.random.Generator | int | None) -> np.random.Generator:
+    """``rng`` as a generator: itself, seeded with it (int >= 0), or freshly seeded (None)."""
+    if isinstance(rng, np.random.Generator):
+        return rng
+    if rng is None:
+        return np.random.default_rng()
+    if isinstance(rng, bool) or not isinstance(rng, int | np.integer):
+        raise TypeError(f"rng must be a numpy.random.Generator, an int seed or None, got {type(rng).__name__}")
+    if rng < 0:
+        raise ValueError(f"rng as a seed must be >= 0, got {rng!r}")
+    return np.random.default_rng(int(rng))
+
+
 class SimulatedRobot:
     """A PUMA-like arm in PyBullet with a movement counter and a perturbation schedule.
+
+    Implements :class:`ik_env.Robot`; the ``PumaIK`` envs hold one as ``env.unwrapped.robot``.
 
     Parameters
     ----------
     nominal_geometry : DHGeometry
         The robot as built; perturbations are added to it.
-    home : ndarray, shape (6,), rad
-        Commanded joints at start and after :meth:`restart`.
+    workspace : {"paper-nn", "paper-psom", "full"}, (low, high) or Workspace
+        Joint box (rad) that strategies and evaluation sample from, resolved by
+        :func:`ik_env.make_workspace`; it must lie inside the joint limits.
+    home : array-like, shape (6,), rad, optional
+        Commanded joints at start and after :meth:`restart`; the workspace centre by default.
     perturbations : sequence of (int, Perturbation), optional
         Schedule, see :func:`validate_schedule`.
     position_noise : float, m
@@ -77,34 +94,78 @@ class SimulatedRobot:
         observed orientation.
     cross_point_sensor : bool
         Whether :meth:`move` also reports the measured cross-point.
+    rng : numpy.random.Generator, int or None
+        Source of sensor noise when :meth:`move` is given none: a generator (used, not
+        copied), a seed, or None for a fresh unpredictable one. Kept as :attr:`np_random`.
+
+    Attributes
+    ----------
+    workspace : Workspace
+        The resolved joint box.
+    geometry : DHGeometry
+        The true, current geometry: nominal plus :attr:`perturbation`.
+    perturbation : Perturbation
+        The total perturbation in force.
+    movements : int
+        Movements executed since construction or the last :meth:`restart`.
+    joints : ndarray, shape (6,), rad
+        The joints last commanded.
     """
 
     def __init__(
         self,
-        nominal_geometry: DHGeometry,
-        home: NDArray[np.float64],
+        nominal_geometry: DHGeometry = PUMA560,
         *,
+        workspace: str | tuple[ArrayLike, ArrayLike] | Workspace = "paper-nn",
+        home: ArrayLike | None = None,
         perturbations: Iterable[tuple[int, Perturbation]] | None = None,
         position_noise: float = 0.0,
         orientation_noise: float = 0.0,
         cross_point_sensor: bool = False,
+        rng: np.random.Generator | int | None = None,
     ) -> None:
+        # Everything is checked before the PyBullet client exists, so bad input leaks nothing.
+        if not isinstance(nominal_geometry, DHGeometry):
+            raise TypeError(f"nominal_geometry must be an ik_env.DHGeometry, got {type(nominal_geometry).__name__}")
         for name, value in (("position_noise", position_noise), ("orientation_noise", orientation_noise)):
-            if not isinstance(value, int | float) or not np.isfinite(value) or value < 0:
+            if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value) or value < 0:
                 raise ValueError(f"{name} must be a finite standard deviation >= 0, got {value!r}")
         self.nominal_geometry = nominal_geometry
+        self.workspace = make_workspace(workspace, nominal_geometry)
         self.schedule = validate_schedule(perturbations)
         self.position_noise = float(position_noise)
         self.orientation_noise = float(orientation_noise)
         self.cross_point_sensor = bool(cross_point_sensor)
-        self._home = as_joints(home, "home")[0]
+        self.np_random = _generator(rng)
+        home_joints = self.check_joints(self.workspace.center if home is None else home, "home")
+        if len(home_joints) != 1:
+            raise ValueError(f"home must be one joint vector of shape (6,), got shape {np.shape(home)}")
+        self._home = home_joints[0].copy()
         self.geometry = nominal_geometry
         self._arm = BulletArm(nominal_geometry)
         self.restart()
 
+    @property
+    def np_random(self) -> np.random.Generator:
+        """Source of sensor noise for :meth:`move` calls that pass no ``rng``.
+
+        An env assigns its own ``np_random`` here, so moving the robot directly or through the
+        env draws from one stream. :meth:`restart` leaves it alone.
+        """
+        return self._np_random
+
+    @np_random.setter
+    def np_random(self, value: np.random.Generator) -> None:
+        if not isinstance(value, np.random.Generator):
+            raise TypeError(f"np_random must be a numpy.random.Generator, got {type(value).__name__}")
+        self._np_random = value
+
     # --- state -------------------------------------------------------------------------
     def restart(self) -> None:
-        """Undo every perturbation, zero the counter, re-arm the schedule, go home (uncounted)."""
+        """Undo every perturbation, zero the counter, re-arm the schedule, go home (uncounted).
+
+        ``np_random`` is not reseeded: that is the caller's (the env reseeds on ``reset(seed=...)``).
+        """
         self.movements = 0
         self._next_scheduled = 0
         self._set_perturbation(Perturbation())
@@ -147,9 +208,10 @@ class SimulatedRobot:
         if not inside.all():
             as_joints(q, name)  # names a non-finite entry first
             row, joint = np.argwhere(~inside)[0]
+            low, high = np.degrees(limits[joint])
             raise ValueError(
-                f"{name}[{row}, {joint}] = {q[row, joint]:.6g} rad ({q[row, joint] / _DEG:.2f} deg) is outside the "
-                f"joint limits [{limits[joint, 0] / _DEG:.0f}, {limits[joint, 1] / _DEG:.0f}] deg of joint {joint + 1}"
+                f"{name}[{row}, {joint}] = {q[row, joint]:.6g} rad ({np.degrees(q[row, joint]):.2f} deg) is outside "
+                f"the joint limits [{low:.0f}, {high:.0f}] deg of joint {joint + 1}"
             )
         return q
 
@@ -160,7 +222,7 @@ class SimulatedRobot:
         ----------
         joints : array-like, shape (6,) or (n, 6), rad
         rng : numpy.random.Generator, optional
-            Source of sensor noise; needed only when noise is on.
+            Source of sensor noise; :attr:`np_random` when None.
         name : str
             Argument name quoted in error messages.
 
@@ -171,8 +233,10 @@ class SimulatedRobot:
             the cross-point sensor.
         """
         q = self.check_joints(joints, name)
-        if (self.position_noise or self.orientation_noise) and not isinstance(rng, np.random.Generator):
-            raise TypeError("rng must be a numpy.random.Generator when sensor noise is on")
+        if rng is None:
+            rng = self.np_random
+        elif not isinstance(rng, np.random.Generator):
+            raise TypeError(f"rng must be a numpy.random.Generator or None, got {type(rng).__name__}")
         n = len(q)
         chunks = []
         start = 0
@@ -202,7 +266,7 @@ class SimulatedRobot:
         pose, row = self._last
         return pose[row]
 
-    def _observe(self, position, rotation, cross, rng) -> Pose:
+    def _observe(self, position: NDArray, rotation: NDArray, cross: NDArray, rng: np.random.Generator) -> Pose:
         if self.position_noise:
             position = position + rng.normal(0.0, self.position_noise, position.shape)
             cross = cross + rng.normal(0.0, self.position_noise, cross.shape)
@@ -211,7 +275,10 @@ class SimulatedRobot:
         return Pose(position, rotation, cross if self.cross_point_sensor else None)
 
     def true_pose(self, joints: ArrayLike) -> Pose:
-        """Noise-free pose of the current true geometry, uncounted (for evaluation only)."""
+        """Noise-free pose (n, ...) of joints (6,) or (n, 6) rad on the current true geometry.
+
+        Not counted and not limited to the joint limits: for evaluation only.
+        """
         return forward_kinematics(self.geometry, as_joints(joints, "q"))
 
     def image(self, width: int = 320, height: int = 240) -> NDArray[np.uint8]:

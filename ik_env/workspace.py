@@ -11,7 +11,6 @@ from ik_env.geometry import DHGeometry
 
 __all__ = ["WORKSPACE_NAMES", "Workspace", "make_workspace"]
 
-_DEG = np.pi / 180.0
 _PSOM_DEG = np.array([[-150, -10], [-215, -100], [-35, 80], [-110, 170], [-100, 100], [-100, 100]], dtype=float)
 _PSOM_CENTRE_DEG = _PSOM_DEG.mean(axis=1)
 
@@ -73,8 +72,8 @@ class Workspace:
         return (np.asarray(joints, dtype=np.float64) - self.center) / self.half_width
 
     def __repr__(self) -> str:
-        low = np.round(self.low / _DEG, 2).tolist()
-        high = np.round(self.high / _DEG, 2).tolist()
+        low = np.round(np.degrees(self.low), 2).tolist()
+        high = np.round(np.degrees(self.high), 2).tolist()
         return f"Workspace(name={self.name!r}, low_deg={low}, high_deg={high})"
 
 
@@ -97,9 +96,9 @@ def make_workspace(workspace: str | tuple[ArrayLike, ArrayLike] | Workspace, geo
         box = workspace
     elif isinstance(workspace, str):
         if workspace == "paper-psom":
-            box = Workspace(_PSOM_DEG[:, 0] * _DEG, _PSOM_DEG[:, 1] * _DEG, workspace)
+            box = Workspace(np.radians(_PSOM_DEG[:, 0]), np.radians(_PSOM_DEG[:, 1]), workspace)
         elif workspace == "paper-nn":
-            box = Workspace((_PSOM_CENTRE_DEG - 15.0) * _DEG, (_PSOM_CENTRE_DEG + 15.0) * _DEG, workspace)
+            box = Workspace(np.radians(_PSOM_CENTRE_DEG - 15.0), np.radians(_PSOM_CENTRE_DEG + 15.0), workspace)
         elif workspace == "full":
             box = Workspace(limits[:, 0], limits[:, 1], workspace)
         else:
@@ -121,6 +120,6 @@ def make_workspace(workspace: str | tuple[ArrayLike, ArrayLike] | Workspace, geo
         raise ValueError(f"workspace needs finite low < high in every joint, got {box!r}")
     if np.any(box.low < limits[:, 0]) or np.any(box.high > limits[:, 1]):
         raise ValueError(
-            f"workspace must lie inside the joint limits {np.round(limits / _DEG).tolist()} deg, got {box!r}"
+            f"workspace must lie inside the joint limits {np.round(np.degrees(limits)).tolist()} deg, got {box!r}"
         )
     return box

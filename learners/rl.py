@@ -2,7 +2,8 @@
 
 Hyperparameters are plain data in ``learners/hyperparams/<algorithm>.toml``, keyed by env id
 and workspace, each file saying why. Every env step is one movement of the robot, counted like
-the supervised learners' movements. stable-baselines3 (and torch) are imported only here.
+the supervised learners' movements. stable-baselines3 (and torch) are imported when an agent is
+made, so importing this module, as the ``rl`` experiment does for `ALGORITHMS`, stays cheap.
 """
 
 from __future__ import annotations
@@ -20,7 +21,19 @@ _FOLDER = Path(__file__).parent / "hyperparams"
 
 
 def hyperparameters(algorithm: str, env_id: str = "PumaIK-v0", workspace: str = "paper-nn") -> dict[str, Any]:
-    """The settings for ``algorithm`` on ``env_id`` and ``workspace``: the file's defaults, then its entry."""
+    """The settings for ``algorithm`` on ``env_id`` and ``workspace``.
+
+    Parameters
+    ----------
+    algorithm : {"sac", "td3", "ppo", "sac-her"}
+    env_id : str
+    workspace : str
+
+    Returns
+    -------
+    dict
+        The file's ``[default]`` table, updated with its ``["env_id".workspace]`` table if any.
+    """
     if algorithm not in ALGORITHMS:
         raise ValueError(f"algorithm must be one of {list(ALGORITHMS)}, got {algorithm!r}")
     with (_FOLDER / f"{algorithm.replace('-', '_')}.toml").open("rb") as file:

@@ -2,14 +2,18 @@
 
 import csv
 import json
+import types
 
 import numpy as np
 import pytest
+from matplotlib.figure import Figure
 
 from comparison.cli import build_parser, main
-from comparison.experiments import EXPERIMENTS, paper_nn
+from comparison.experiment import check_experiment
+from comparison.experiments import EXPERIMENTS, exact, paper_nn, relearn
 from comparison.learner_spec import make_regressor, parse_params
-from comparison.reporting import movements_for
+from comparison.perturbations import PERTURBATIONS
+from comparison.reporting import Report, movements_for, plt
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -53,6 +57,95 @@ def test_paper_nn_quick_writes_consistent_results(tmp_path, capsys):
     first = by[("partially-overlapped", 40)]
     assert f"{first['position_mean_mm']:.2f}" in report
     assert report in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("name", EXPERIMENTS)
+def test_every_registered_experiment_satisfies_the_protocol(name):
+    module = EXPERIMENTS[name]
+    assert check_experiment(module) is module and module.NAME == name
+
+
+def test_the_protocol_check_names_the_module_and_what_it_lacks():
+    broken = types.ModuleType("comparison.experiments.broken")
+    broken.NAME = 3
+    broken.DEFAULT_SEEDS = 1
+    broken.run = lambda spec: {}
+    broken.report = lambda rows, options, out: ""  # the old signature, which wrote the files itself
+    broken.add_arguments = lambda: None
+    with pytest.raises(TypeError, match=r"comparison\.experiments\.broken is not an Experiment") as error:
+        check_experiment(broken)
+    message = str(error.value)
+    for problem in (
+        "NAME must be str, got int",
+        "lacks HELP (str)",
+        "lacks specs(options)",
+        "report cannot be called as report(rows, options)",
+        "add_arguments cannot be called as add_arguments(parser)",
+    ):
+        assert problem in message
+    assert "DEFAULT_SEEDS" not in message and "run(spec)" not in message
+
+
+def _curve_rows(procedures, budgets):
+    """Rows as ``_curves.run`` returns them, errors falling with the budget."""
+    return [
+        {
+            "procedure": procedure,
+            "movements": m,
+            "seed": 0,
+            "queries": 10,
+            "position_mean_mm": 1e4 / m * (1 + i),
+            "orientation_mean_rad": 10 / m * (1 + i),
+        }
+        for i, procedure in enumerate(procedures)
+        for m in budgets
+    ]
+
+
+def test_report_returns_the_text_and_figures_and_writes_nothing(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    rows = _curve_rows(("partially-overlapped", "standard"), (40, 100, 280, 700))
+    report = paper_nn.report(rows, build_parser().parse_args(["paper-nn"]))
+    assert isinstance(report, Report)
+    assert list(report.figures) == [
+        "error_vs_movements",
+        "fig3_movements_for_position",
+        "fig5_ratio_position",
+        "fig4_movements_for_orientation",
+        "fig6_ratio_orientation",
+    ]
+    for name, figure in report.figures.items():
+        assert isinstance(figure, Figure) and f"]({name}.png)" in report.markdown
+    assert report.markdown.startswith("# Sec. IV-A") and not list(tmp_path.iterdir())
+    for figure in report.figures.values():
+        plt.close(figure)
+
+
+def test_the_cli_writes_every_file_of_an_experiment(tmp_path, capsys, monkeypatch):
+    figure, ax = plt.subplots()
+    ax.plot([0, 1], [1, 0])
+    fake = types.ModuleType("fake")
+    fake.NAME, fake.HELP, fake.DEFAULT_SEEDS = "fake", "a stand-in", 2
+    fake.specs = lambda options: [{"seed": seed, "x": 10 * seed} for seed in range(options.seeds)]
+    fake.run = lambda spec: {"y": spec["x"] + 1}
+    fake.report = lambda rows, options: Report(f"# fake\n\n{len(rows)} rows\n\n![a line](line.png)\n", {"line": figure})
+    monkeypatch.setitem(EXPERIMENTS, "fake", check_experiment(fake))
+    main(["fake", "--out", str(tmp_path), "--backend", "sequential", "--no-progress"])
+    out = tmp_path / "fake"
+    assert sorted(path.name for path in out.iterdir()) == ["line.png", "results.csv", "results.json", "results.md"]
+    assert (out / "results.md").read_text() == "# fake\n\n2 rows\n\n![a line](line.png)\n"
+    assert (out / "results.md").read_text() in capsys.readouterr().out
+    assert (out / "line.png").read_bytes().startswith(PNG_SIGNATURE)
+    assert not plt.fignum_exists(figure.number)  # closed once written
+    document = json.loads((out / "results.json").read_text())
+    assert document["experiment"] == "fake" and document["seeds"] == [0, 1] and document["options"]["seeds"] == 2
+    assert document["rows"] == [{"seed": 0, "x": 0, "y": 1}, {"seed": 1, "x": 10, "y": 11}]
+    with (out / "results.csv").open() as file:
+        assert list(csv.DictReader(file)) == [{"seed": "0", "x": "0", "y": "1"}, {"seed": "1", "x": "10", "y": "11"}]
+
+
+def test_relearn_and_exact_share_the_perturbations():
+    assert relearn.PERTURBATIONS is PERTURBATIONS and exact.PERTURBATIONS is PERTURBATIONS
 
 
 def test_help_lists_every_experiment():

@@ -170,7 +170,7 @@ def test_standard_training_continues_online_when_called_again():
     first = ik.model_
     train(ik, env, strategy="standard", movements=60, random_state=1)
     assert ik.movements_ == env.movements == 160
-    assert len(ik.memory_[1]) == 160 and ik.model_ is not first  # refitted on the grown memory
+    assert len(ik.memory_["y"]) == 160 and ik.model_ is not first  # refitted on the grown memory
     env.close()
 
 
@@ -304,19 +304,24 @@ def test_nested_parameters_tune_every_component(samples):
     assert "estimator__n_neighbors" in ik.get_params() and "tau__n_neighbors" in ik.get_params()
     search = GridSearchCV(ik, {"estimator__n_neighbors": [1, 3], "tau__n_neighbors": [1, 2]}, cv=2).fit(X, q)
     assert set(search.best_params_) == {"estimator__n_neighbors", "tau__n_neighbors"}
-    assert search.best_estimator_.tau_.regressor.n_neighbors == search.best_params_["tau__n_neighbors"]
+    fitted_tau = search.best_estimator_.tau_.regressor_[-1]  # standardised: TransformedTargetRegressor(pipeline)
+    assert fitted_tau.n_neighbors == search.best_params_["tau__n_neighbors"]
 
 
 @pytest.mark.parametrize(
     ("make", "match", "error"),
     [
-        (lambda: DecomposedIK(estimator=object()), "estimator must be a regressor.*no fit and no predict", TypeError),
-        (lambda: DecomposedIK(phi0=KNeighborsRegressor().fit), "phi0 must be a regressor", TypeError),
-        (lambda: DirectIK(estimator="knn"), "estimator must be a regressor", TypeError),
-        (lambda: DecomposedIK(cross_point="guessed"), "cross_point must be one of", ValueError),
-        (lambda: DecomposedIK(orientation="euler"), "orientation must be one of", ValueError),
+        (
+            lambda: DecomposedIK(estimator=object()),
+            "'estimator' parameter.*implementing 'fit' and 'predict'",
+            TypeError,
+        ),
+        (lambda: DecomposedIK(phi0=KNeighborsRegressor().fit), "'phi0' parameter", TypeError),
+        (lambda: DirectIK(estimator="knn"), "'estimator' parameter", TypeError),
+        (lambda: DecomposedIK(cross_point="guessed"), "'cross_point' parameter", ValueError),
+        (lambda: DecomposedIK(orientation="euler"), "'orientation' parameter", ValueError),
         (lambda: DecomposedIK(theta0=[0.0, 1.0]), r"theta0 must be a finite array of shape \(3,\)", ValueError),
-        (lambda: DecomposedIK(neighbours=0), "neighbours must be an int", ValueError),
+        (lambda: DecomposedIK(neighbours=0), "'neighbours' parameter", ValueError),
     ],
 )
 def test_bad_estimator_arguments_fail_at_fit(make, match, error, samples):
@@ -354,7 +359,7 @@ def test_bad_train_arguments():
         train(DirectIK(), env, strategy="standard", movements=100, sampling="sobol")
     with pytest.raises(ValueError, match="sampling='grid' works with"):
         train(DecomposedIK(), env, strategy="fully-overlapped", movements=100, sampling="grid")
-    with pytest.raises(ValueError, match="joints= is for strategy 'fully-overlapped'"):
+    with pytest.raises(ValueError, match=r"joints= is for strategies \['fully-overlapped'\]"):
         train(DecomposedIK(), env, strategy="independent", movements=100, joints=np.zeros((5, 6)))
     with pytest.raises(TypeError, match="movements must be an int"):
         train(DirectIK(), env, strategy="standard", movements=100.0)

@@ -1,4 +1,4 @@
-"""The Gymnasium env: registration, checkers, determinism, rewards, schedules, bad input."""
+"""The Gymnasium env and its task: registration, checkers, determinism, rewards, schedules, bad input."""
 
 import warnings
 
@@ -8,7 +8,16 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import ik_env
-from ik_env import ENV_IDS, PUMA560, WORKSPACE_NAMES, Perturbation, PumaIKEnv, forward_kinematics
+from ik_env import (
+    ENV_IDS,
+    PUMA560,
+    WORKSPACE_NAMES,
+    IKTask,
+    Perturbation,
+    PumaIKEnv,
+    SimulatedRobot,
+    forward_kinematics,
+)
 
 sb3_env_checker = pytest.importorskip("stable_baselines3.common.env_checker")
 
@@ -115,6 +124,108 @@ def test_compute_reward_is_vectorised_for_her():
     sparse.close()
 
 
+def test_the_env_joins_a_simulated_robot_and_a_task():
+    env = gym.make("PumaIKReach-v0", workspace="paper-psom", reward_type="sparse", position_tolerance=0.02)
+    robot, task = env.unwrapped.robot, env.unwrapped.task
+    assert isinstance(robot, SimulatedRobot) and isinstance(task, IKTask)
+    assert task.robot is robot and task.reward_type == "sparse" and task.position_tolerance == 0.02
+    assert env.unwrapped.workspace is robot.workspace and robot.workspace.name == "paper-psom"
+    obs, _ = env.reset(seed=0)
+    np.testing.assert_array_equal(obs["desired_goal"], task.goal.astype(np.float32))
+    env.close()
+
+
+@pytest.mark.parametrize("reward_type", ["dense", "sparse"])
+def test_step_reward_and_success_are_the_tasks_on_many_goals(reward_type):
+    # Answers at growing distance from the target, so both outcomes occur and some lie near the tolerances.
+    env = PumaIKEnv("paper-psom", reward_type=reward_type, position_noise=1e-3, orientation_noise=1e-2)
+    env.reset(seed=0)
+    rng = np.random.default_rng(5)
+    achieved, desired, rewards, successes = [], [], [], []
+    for scale in np.geomspace(1e-4, 0.3, 300):
+        target = env.workspace.sample(1, rng)[0]
+        env.reset(options={"target_joints": target})
+        action = env.workspace.to_action(target) + rng.normal(0.0, scale, 6)
+        obs, reward, terminated, _, info = env.step(np.clip(action, -1, 1).astype(np.float32))
+        assert reward == float(env.task.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
+        assert info["is_success"] == bool(env.task.is_success(obs["achieved_goal"], obs["desired_goal"]))
+        assert terminated  # query mode
+        achieved.append(obs["achieved_goal"])
+        desired.append(obs["desired_goal"])
+        rewards.append(reward)
+        successes.append(info["is_success"])
+    successes = np.array(successes)
+    assert 30 < successes.sum() < 270
+    # HER relabels in batches: the vectorised reward is the per-step one.
+    np.testing.assert_array_equal(env.compute_reward(np.array(achieved), np.array(desired), None), rewards)
+    if reward_type == "sparse":
+        np.testing.assert_array_equal(rewards, successes - 1.0)
+    env.close()
+
+
+def test_info_reward_terms_sum_to_the_dense_reward():
+    env = PumaIKEnv("paper-nn", position_weight=3.0, orientation_weight=0.5)
+    env.reset(seed=2)
+    _, reward, _, _, info = env.step(np.full(6, 0.5, dtype=np.float32))
+    assert info["reward_position"] == pytest.approx(-3.0 * info["position_error"])
+    assert info["reward_orientation"] == pytest.approx(-0.5 * info["orientation_error"])
+    assert reward == pytest.approx(info["reward_position"] + info["reward_orientation"], abs=1e-5)
+    env.close()
+
+
+def test_the_robot_draws_noise_from_the_envs_generator():
+    def noisy(via_robot):
+        env = gym.make("PumaIK-v0", position_noise=1e-3, orientation_noise=1e-3)
+        env.reset(seed=3)
+        assert env.unwrapped.robot.np_random is env.unwrapped.np_random
+        q = env.unwrapped.workspace.sample(5, np.random.default_rng(0))
+        poses = [env.unwrapped.robot.move(q) if via_robot else env.unwrapped.move(q) for _ in range(3)]
+        env.close()
+        return np.concatenate([pose.to_array() for pose in poses])
+
+    np.testing.assert_array_equal(noisy(via_robot=True), noisy(via_robot=False))
+    # A generator given to the env (here through its wrappers) reaches the robot too.
+    env = gym.make("PumaIK-v0")
+    replacement = np.random.default_rng(1)
+    env.np_random = replacement
+    assert env.unwrapped.np_random is replacement and env.unwrapped.robot.np_random is replacement
+    env.close()
+
+
+def test_task_scores_batches_and_broadcasts():
+    robot = SimulatedRobot(workspace="paper-nn")
+    task = IKTask(robot, reward_type="dense")
+    goals = robot.true_pose(robot.workspace.sample(6, np.random.default_rng(0))).to_array()
+    position_error, orientation_error = task.errors(goals.reshape(2, 3, 12), goals[0])
+    assert position_error.shape == orientation_error.shape == (2, 3)
+    assert position_error[0, 0] == 0.0 and orientation_error[0, 0] < 1e-7
+    reward, success = task.score(goals, goals[0])
+    assert reward.shape == success.shape == (6,) and success[0] and not success[1:].any()
+    np.testing.assert_array_equal(reward, task.compute_reward(goals, goals[0], None))
+    assert task.compute_reward(goals[1], goals[0], {}).shape == ()
+    with pytest.raises(ValueError, match="achieved_goal must be pose arrays"):
+        task.errors(goals[:, :11], goals)
+    with pytest.raises(ValueError, match="achieved_goal and desired_goal must broadcast"):
+        task.errors(goals[:4], goals)
+    robot.close()
+
+
+def test_task_draws_targets_from_the_robots_workspace():
+    robot = SimulatedRobot(workspace="paper-psom")
+    task = IKTask(robot)
+    np.testing.assert_array_equal(task.goal, robot.true_pose(robot.workspace.center).to_array()[0])
+    q = robot.workspace.sample(1, np.random.default_rng(3))
+    goal = task.reset(np.random.default_rng(3))
+    np.testing.assert_array_equal(goal, robot.true_pose(q).to_array()[0])
+    assert task.goal is goal
+    np.testing.assert_array_equal(task.reset(None, target_pose=goal + 1.0), goal + 1.0)
+    with pytest.raises(ValueError, match="target_joints must be one joint vector"):
+        task.reset(None, target_joints=np.zeros((2, 6)))
+    with pytest.raises(TypeError, match=r"robot must implement ik_env\.Robot"):
+        IKTask(object())
+    robot.close()
+
+
 def test_cross_point_sensor_reports_the_measured_wrist_centre():
     env = PumaIKEnv("paper-psom", cross_point_sensor=True)
     obs, info = env.reset(seed=0)
@@ -147,6 +258,7 @@ def test_render_gives_an_rgb_picture():
         ({"position_noise": -1.0}, ValueError, "position_noise"),
         ({"orientation_noise": float("nan")}, ValueError, "orientation_noise"),
         ({"position_tolerance": 0.0}, ValueError, "position_tolerance"),
+        ({"orientation_weight": True}, ValueError, "orientation_weight"),
         ({"render_mode": "human"}, ValueError, "render_mode"),
         ({"geometry": "puma"}, TypeError, "DHGeometry"),
     ],
@@ -181,7 +293,8 @@ def test_bad_actions_are_rejected_and_the_env_stays_usable(action, match):
         ({"target": np.zeros(6)}, "unknown keys"),
         ({"target_pose": np.zeros(11)}, "target_pose"),
         ({"target_pose": np.zeros(12), "target_joints": np.zeros(6)}, "not both"),
-        ({"target_joints": np.full(6, np.nan)}, "finite"),
+        ({"target_joints": np.full(6, np.nan)}, "target_joints must be finite"),
+        ({"target_joints": np.zeros(7)}, r"target_joints must have shape \(6,\)"),
     ],
 )
 def test_bad_reset_options(options, match):

@@ -1,11 +1,18 @@
 """Stable-baselines3 baselines: each agent trains briefly on the env; PolicyIK answers like a learner."""
 
+import subprocess
+import sys
+import tomllib
+from argparse import Namespace
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
 
 pytest.importorskip("stable_baselines3")
 
+import learners.rl
 from decomposition import evaluate
 from learners.policy import PolicyIK
 from learners.rl import ALGORITHMS, hyperparameters, make_agent
@@ -37,6 +44,26 @@ def test_hyperparameters_are_plain_data_per_env_and_workspace():
     assert hyperparameters("sac", "PumaIKReach-v0", "full") == hyperparameters("sac", "NoSuchEnv", "x")  # defaults
     with pytest.raises(ValueError, match="algorithm must be one of"):
         hyperparameters("dqn")
+
+
+def test_no_env_entry_restates_the_default():
+    for path in sorted(Path(learners.rl.__file__).with_name("hyperparams").glob("*.toml")):
+        with path.open("rb") as file:
+            table = tomllib.load(file)
+        default = table.pop("default")
+        for env_id, workspaces in table.items():
+            for workspace, entry in workspaces.items():
+                restated = {k for k, v in entry.items() if default.get(k) == v}
+                assert not restated, f"{path.name} [{env_id!r}.{workspace}] restates [default]: {restated}"
+
+
+def test_the_rl_experiment_runs_every_algorithm_and_imports_no_torch():
+    from comparison.experiments import rl
+
+    agents = [s["procedure"] for s in rl.specs(Namespace(quick=True, seeds=1)) if "checkpoints" in s]
+    assert agents == list(ALGORITHMS)
+    code = "import sys, comparison.cli, learners.rl; sys.exit('torch' in sys.modules)"
+    assert subprocess.run([sys.executable, "-c", code], capture_output=True).returncode == 0
 
 
 def test_policy_ik_rejects_what_is_not_a_policy_or_env():

@@ -1,10 +1,16 @@
-"""The experiments: each a module with ``NAME``, ``HELP``, ``DEFAULT_SEEDS``, ``specs(options)``,
-``run(spec)`` (one independent, seeded run) and ``report(rows, options, out)``; optionally
-``add_arguments(parser)`` for its own options. Adding an experiment is adding a module here.
+"""The experiments: each a module satisfying `comparison.experiment.Experiment` (``NAME``,
+``HELP``, ``DEFAULT_SEEDS``, ``specs(options)``, ``run(spec)`` for one independent, seeded run
+and ``report(rows, options)`` returning a `~comparison.reporting.Report`; optionally
+``add_arguments(parser)`` for its own options). Adding an experiment is adding a module here;
+each is checked against the protocol as it is registered.
 """
 
+from comparison.experiment import Experiment, check_experiment
 from comparison.experiments import exact, learners, paper_nn, paper_psom, relearn, rl, strategies
 
-EXPERIMENTS = {module.NAME: module for module in (paper_nn, paper_psom, strategies, relearn, learners, rl, exact)}
+EXPERIMENTS: dict[str, Experiment] = {
+    experiment.NAME: experiment
+    for experiment in map(check_experiment, (paper_nn, paper_psom, strategies, relearn, learners, rl, exact))
+}
 
 __all__ = ["EXPERIMENTS"]

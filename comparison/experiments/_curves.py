@@ -6,13 +6,13 @@ on the paper's protocol: ``paper-nn``, ``strategies`` and ``learners``.
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from comparison.learner_spec import make_regressor
 from comparison.reporting import (
+    Report,
     group,
     log_axes,
     markdown_table,
@@ -20,7 +20,6 @@ from comparison.reporting import (
     movements_for,
     plt,
     precision_curves,
-    save_figure,
 )
 from decomposition import DecomposedIK, DirectIK, evaluate, train
 from ik_env import PumaIKEnv
@@ -83,15 +82,14 @@ def _mean_curves(rows):
 
 def report_curves(
     rows: list[dict[str, Any]],
-    out: Path,
     *,
     title: str,
     targets: dict[str, tuple[float, ...]],
     paper: dict[tuple[str, float], tuple[str, str]] | None = None,
     figure_names: dict[str, str] | None = None,
     ratio_of: tuple[str, str] | None = None,
-) -> str:
-    """Plots and the Markdown report of learning curves; returns the Markdown text.
+) -> Report:
+    """The Markdown report of learning curves and its plots.
 
     ``targets`` lists, per error ("position", "orientation"), the precisions to tabulate;
     ``paper`` maps (error, precision) to the paper's movements for (decomposed, standard);
@@ -102,6 +100,7 @@ def report_curves(
     seeds = sorted({r["seed"] for r in rows})
     queries = rows[0]["queries"]
     lines = [f"# {title}", "", f"{len(seeds)} seed(s), {queries} queries each; mean +- sd over seeds.", ""]
+    figures = {}
 
     figure, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     for ax, (key, label, unit) in zip(axes, _ERRORS, strict=True):
@@ -111,7 +110,7 @@ def report_curves(
         log_axes(ax, "movements", f"mean {label} error ({unit})")
     axes[0].legend()
     figure.suptitle(title)
-    save_figure(figure, out / f"{names['errors']}.png")
+    figures[names["errors"]] = figure
     lines += [f"![error against movements]({names['errors']}.png)", ""]
 
     header = ["movements"] + [f"{LABELS.get(p, p)} {label} ({unit})" for p in curves for _, label, unit in _ERRORS]
@@ -171,7 +170,7 @@ def report_curves(
         ax.invert_xaxis()
         ax.legend()
         name = names.get(f"needed_{label}", f"movements_for_{label}")
-        save_figure(figure, out / f"{name}.png")
+        figures[name] = figure
         lines += [f"![movements needed for each {label} precision]({name}.png)", ""]
         if ratio_of:
             figure, ax = plt.subplots(figsize=(5.5, 4.2))
@@ -179,8 +178,6 @@ def report_curves(
             log_axes(ax, f"{label} precision ({unit})", f"movements {LABELS[ratio_of[0]]} / {LABELS[ratio_of[1]]}")
             ax.invert_xaxis()
             name = names.get(f"ratio_{label}", f"ratio_{label}")
-            save_figure(figure, out / f"{name}.png")
+            figures[name] = figure
             lines += [f"![ratio of movements, {label}]({name}.png)", ""]
-    text = "\n".join(lines)
-    (out / "results.md").write_text(text)
-    return text
+    return Report("\n".join(lines), figures)

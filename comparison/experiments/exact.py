@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from argparse import Namespace
+
 import numpy as np
 from sklearn.linear_model import LinearRegression
 from sklearn.pipeline import make_pipeline
 
-from comparison.experiments.relearn import PERTURBATIONS
-from comparison.reporting import group, log_axes, markdown_table, plt, save_figure
+from comparison.perturbations import PERTURBATIONS
+from comparison.reporting import Report, group, log_axes, markdown_table, plt
 from decomposition import DecomposedIK, DirectIK, evaluate, train
 from ik_env import PumaIKEnv
 from learners import InverseByForward, KinematicBasis
@@ -20,7 +22,7 @@ DIRECT = (400, 729, 800, 1000, 2000, 4000)
 QUICK_DECOMPOSED, QUICK_DIRECT = (40, 64, 200), (800,)
 NOISE = {"noise-free": (0.0, 0.0), "noisy": (1e-4, 1e-3)}  # position m, orientation rad (sd)
 RELEARN_BUDGETS = (40, 48, 56, 64, 80, 100)
-TARGET = (0.01, 1e-4)  # mm, rad: the targets
+TARGET = (0.01, 1e-4)  # mm, rad: what counts as exact here, well below the paper's best (0.2 mm, 0.006 rad)
 
 
 def decomposed_ik() -> DecomposedIK:
@@ -36,7 +38,7 @@ def direct_ik() -> DirectIK:
     return DirectIK(InverseByForward(make_pipeline(KinematicBasis(), LinearRegression())), normalize=False)
 
 
-def specs(options) -> list[dict]:
+def specs(options: Namespace) -> list[dict]:
     rows = []
     for noise in NOISE:
         for procedure, budgets in (
@@ -95,7 +97,7 @@ def _cell(rows, key) -> str:
     return f"{values.mean():.3g}"
 
 
-def report(rows, options, out) -> str:
+def report(rows: list[dict], options: Namespace) -> Report:
     lines = ["# Structure-aware learners on paper-psom: the kinematic basis, exact from a few dozen movements", ""]
     lines += [
         "Decomposed: tau and phi_0 are `InverseByForward(make_pipeline(KinematicBasis(), LinearRegression()))`,",
@@ -143,7 +145,6 @@ def report(rows, options, out) -> str:
         log_axes(ax, "movements", label)
     axes[0].legend(fontsize=8)
     figure.suptitle("Kinematic basis on paper-psom (dotted: 0.01 mm and 1e-4 rad)")
-    save_figure(figure, out / "exact.png")
     lines += ["![errors against movements](exact.png)", ""]
 
     relearn = [r for r in rows if r["part"] == "relearn"]
@@ -170,6 +171,4 @@ def report(rows, options, out) -> str:
             markdown_table(["perturbation", "movements", "mean errors at each budget"], table),
             "",
         ]
-    text = "\n".join(lines)
-    (out / "results.md").write_text(text)
-    return text
+    return Report("\n".join(lines), {"exact": figure})

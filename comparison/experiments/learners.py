@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from argparse import ArgumentParser, Namespace
+
 from comparison.experiments._curves import curve_specs, report_curves
 from comparison.experiments._curves import run as run  # the experiment's run function
 from comparison.learner_spec import DEFAULT_LEARNER, make_regressor, parse_params
+from comparison.reporting import Report
 
 NAME = "learners"
 HELP = "decomposed vs standard for any regressor: --learner module:Class --param name=value"
@@ -14,13 +17,13 @@ TARGETS = {"position": (50.0, 20.0, 10.0), "orientation": (0.1, 0.04, 0.02)}
 DEFAULT_SEEDS = 3
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: ArgumentParser) -> None:
     parser.add_argument("--learner", default=DEFAULT_LEARNER, help="module:Class of a regressor (default: %(default)s)")
     parser.add_argument("--param", action="append", default=[], help="name=value for the regressor; repeatable")
     parser.add_argument("--workspace", default="paper-nn", help="paper-nn, paper-psom or full (default: %(default)s)")
 
 
-def specs(options) -> list[dict]:
+def specs(options: Namespace) -> list[dict]:
     params = parse_params(options.param)
     make_regressor(options.learner, params)  # fail now, not in a worker
     return curve_specs(
@@ -34,11 +37,10 @@ def specs(options) -> list[dict]:
     )
 
 
-def report(rows, options, out) -> str:
+def report(rows: list[dict], options: Namespace) -> Report:
     params = ", ".join(f"{k}={v!r}" for k, v in rows[0]["params"].items())
     return report_curves(
         rows,
-        out,
         title=f"{rows[0]['learner']}({params}) on {rows[0]['workspace']}, decomposed vs standard",
         targets=TARGETS,
         ratio_of=("standard", "partially-overlapped"),

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from argparse import Namespace
+
 from comparison.experiments._curves import curve_specs, report_curves
 from comparison.experiments._curves import run as run  # the experiment's run function
 from comparison.learner_spec import DEFAULT_LEARNER
+from comparison.reporting import Report
 
 NAME = "paper-nn"
 HELP = "Sec. IV-A: 1-NN, decomposed (partially overlapped) vs standard on paper-nn, 40 to 45000 movements (Figs. 3-6)"
@@ -28,7 +31,7 @@ FIGURES = {
 DEFAULT_SEEDS = 5
 
 
-def specs(options) -> list[dict]:
+def specs(options: Namespace) -> list[dict]:
     budgets = QUICK_BUDGETS if options.quick else BUDGETS
     return curve_specs(
         ("partially-overlapped", "standard"),
@@ -41,10 +44,9 @@ def specs(options) -> list[dict]:
     )
 
 
-def report(rows, options, out) -> str:
+def report(rows: list[dict], options: Namespace) -> Report:
     return report_curves(
         rows,
-        out,
         title="Sec. IV-A: nearest neighbour on paper-nn, decomposed vs standard",
         targets=TARGETS,
         paper=PAPER,

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import time
+from argparse import Namespace
 
 import numpy as np
 
-from comparison.reporting import group, log_axes, markdown_table, plt, save_figure
+from comparison.reporting import Report, group, log_axes, markdown_table, plt
 from decomposition import DecomposedIK, DirectIK, evaluate, train
 from ik_env import PumaIKEnv
 from learners import LocalPSOM
@@ -30,7 +31,7 @@ QUICK = {"decomposed": (54, 128, 250), "standard": (64, 729)}
 VARIANTS = (("decomposed", "five"), ("decomposed", "matrix"), ("standard", "five"))
 
 
-def specs(options) -> list[dict]:
+def specs(options: Namespace) -> list[dict]:
     rows = []
     for procedure, orientation in VARIANTS:
         budgets = QUICK[procedure] if options.quick else tuple(PAPER[procedure])
@@ -73,7 +74,7 @@ def run(spec: dict) -> dict:
     }
 
 
-def report(rows, options, out) -> str:
+def report(rows: list[dict], options: Namespace) -> Report:
     lines = ["# Sec. IV-B: local PSOM on paper-psom, Tables II and III", ""]
     seeds = sorted({r["seed"] for r in rows})
     lines += [
@@ -138,8 +139,5 @@ def report(rows, options, out) -> str:
         log_axes(ax, "movements", label)
     axes[0].legend(fontsize=8)
     figure.suptitle("Local PSOM on paper-psom: ours against the paper's Tables II and III")
-    save_figure(figure, out / "tables_psom.png")
     lines += ["![errors against movements, ours and the paper's](tables_psom.png)", ""]
-    text = "\n".join(lines)
-    (out / "results.md").write_text(text)
-    return text
+    return Report("\n".join(lines), {"tables_psom": figure})

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+from argparse import Namespace
+
 import numpy as np
 
-from comparison.reporting import group, markdown_table, plt, save_figure
+from comparison.perturbations import PERTURBATIONS
+from comparison.reporting import Report, group, markdown_table, plt
 from decomposition import DecomposedIK, DirectIK, check_omega0, evaluate, train
-from ik_env import Perturbation, PumaIKEnv
+from ik_env import PumaIKEnv
 
 NAME = "relearn"
 HELP = (
@@ -14,17 +17,11 @@ HELP = (
     "decomposed vs standard"
 )
 DEFAULT_SEEDS = 3
-PERTURBATIONS = {
-    "encoder shift": Perturbation(joint_offset=[0.04, 0.05, -0.04, 0.03, 0.0, 0.0]),
-    "link length": Perturbation(a=[0.0, 0.03, 0.0, 0.0, 0.0, 0.0], d=[0.0, 0.0, 0.0, -0.02, 0.0, 0.0]),
-    "bent gripper": Perturbation(tool_translation=[0.02, 0.0, 0.03], tool_rotation=[0.0, 0.12, 0.0]),
-    "last links": Perturbation(alpha=[0.0, 0.0, 0.0, 0.0, 0.06, 0.0], d=[0.0, 0.0, 0.0, 0.0, 0.0, 0.03]),
-}
 LEARNERS = ("decomposed", "decomposed, Omega_0 suspended", "standard")
 OMEGA0_SLACK = 1.5  # Omega_0 counts as still accurate if the change left its error within this factor
 
 
-def specs(options) -> list[dict]:
+def specs(options: Namespace) -> list[dict]:
     before, after, every = (600, 900, 150) if options.quick else (3000, 6000, 500)
     kinds = ("encoder shift", "bent gripper") if options.quick else tuple(PERTURBATIONS)
     return [
@@ -92,7 +89,7 @@ def _recovery(movements, errors, change_row: int) -> tuple[float, float, float]:
     return float(pre), float(post), needed
 
 
-def report(rows, options, out) -> str:
+def report(rows: list[dict], options: Namespace) -> Report:
     before = rows[0]["before"]
     lines = ["# Relearning after a perturbation (fully overlapped on-line learning, 1-NN, paper-nn)", ""]
     lines += [
@@ -143,7 +140,6 @@ def report(rows, options, out) -> str:
             ax.set(yscale="log", xlabel="movements", ylabel=f"mean {unit}", title=kind if row == 0 else None)
             ax.grid(True, which="both", alpha=0.3)
     axes[0, 0].legend(fontsize=8)
-    save_figure(figure, out / "relearn.png")
     header = [
         "perturbation",
         "learner",
@@ -164,6 +160,4 @@ def report(rows, options, out) -> str:
         "(inf: not within the run).",
         "",
     ]
-    text = "\n".join(lines)
-    (out / "results.md").write_text(text)
-    return text
+    return Report("\n".join(lines), {"relearn": figure})

@@ -2,28 +2,31 @@
 
 from __future__ import annotations
 
+from argparse import Namespace
+
 import gymnasium as gym
 
 import ik_env
 from comparison.experiments import _curves
+from comparison.reporting import Report
 from decomposition import evaluate
 from learners.policy import PolicyIK
+from learners.rl import ALGORITHMS, make_agent  # stable-baselines3 is imported by make_agent only
 
 NAME = "rl"
 HELP = "SAC, TD3, PPO and SAC+HER on PumaIK-v0 (paper-nn) vs 1-NN decomposed and standard, up to 100,000 movements"
 DEFAULT_SEEDS = 3
-AGENTS = ("sac", "td3", "ppo", "sac-her")
 CHECKPOINTS = (1000, 3000, 10000, 30000, 100000)
 QUICK_CHECKPOINTS = (300, 1000)
 TARGETS = {"position": (50.0, 30.0, 20.0), "orientation": (0.1, 0.05)}
 _CURVE_PROCEDURES = ("partially-overlapped", "standard")
 
 
-def specs(options) -> list[dict]:
+def specs(options: Namespace) -> list[dict]:
     checkpoints = QUICK_CHECKPOINTS if options.quick else CHECKPOINTS
     agents = [
         {"procedure": agent, "checkpoints": list(checkpoints), "seed": seed, "queries": 200, "quick": options.quick}
-        for agent in AGENTS
+        for agent in ALGORITHMS
         for seed in range(options.seeds)
     ]
     supervised = _curves.curve_specs(
@@ -40,19 +43,17 @@ def specs(options) -> list[dict]:
 
 def run(spec: dict) -> dict:
     """An agent trained once, evaluated at each checkpoint; or a supervised run (``_curves.run``)."""
-    if spec["procedure"] not in AGENTS:
+    if spec["procedure"] not in ALGORITHMS:
         return _curves.run(spec)
     from stable_baselines3.common.callbacks import BaseCallback
-
-    from learners.rl import make_agent
 
     gym.register_envs(ik_env)
     env = gym.make("PumaIK-v0", workspace="paper-nn")
     env.reset(seed=spec["seed"])
     probe = gym.make("PumaIK-v0", workspace="paper-nn")  # builds query observations; never moves
-    overrides = {"learning_starts": 100} if spec["quick"] and spec["procedure"] != "ppo" else {}
-    if spec["quick"] and spec["procedure"] == "ppo":
-        overrides = {"n_steps": 256}
+    overrides = {}
+    if spec["quick"]:  # a few hundred movements: PPO updates more often, the off-policy agents learn sooner
+        overrides = {"n_steps": 256} if spec["procedure"] == "ppo" else {"learning_starts": 100}
     model = make_agent(spec["procedure"], env, seed=spec["seed"], hyperparams=overrides)
     results: dict[str, list] = {"movements": [], "position_mean_mm": [], "orientation_mean_rad": []}
 
@@ -95,10 +96,9 @@ def _as_curve_rows(rows: list[dict]) -> list[dict]:
     return flat
 
 
-def report(rows, options, out) -> str:
+def report(rows: list[dict], options: Namespace) -> Report:
     return _curves.report_curves(
         _as_curve_rows(rows),
-        out,
         title="Reinforcement learning from reward alone vs 1-NN, PumaIK-v0 on paper-nn",
         targets=TARGETS,
         ratio_of=None,

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from argparse import Namespace
+
 from comparison.experiments._curves import curve_specs, report_curves
 from comparison.experiments._curves import run as run  # the experiment's run function
 from comparison.learner_spec import DEFAULT_LEARNER
+from comparison.reporting import Report
 
 NAME = "strategies"
 HELP = "independent, partially and fully overlapped learning (and standard) side by side: movements to each precision"
@@ -14,7 +17,7 @@ TARGETS = {"position": (50.0, 30.0, 20.0, 10.0), "orientation": (0.1, 0.05, 0.03
 DEFAULT_SEEDS = 3
 
 
-def specs(options) -> list[dict]:
+def specs(options: Namespace) -> list[dict]:
     return curve_specs(
         ("independent", "partially-overlapped", "fully-overlapped", "standard"),
         QUICK_BUDGETS if options.quick else BUDGETS,
@@ -26,5 +29,5 @@ def specs(options) -> list[dict]:
     )
 
 
-def report(rows, options, out) -> str:
-    return report_curves(rows, out, title="Learning strategies, 1-NN on paper-nn", targets=TARGETS)
+def report(rows: list[dict], options: Namespace) -> Report:
+    return report_curves(rows, title="Learning strategies, 1-NN on paper-nn", targets=TARGETS)

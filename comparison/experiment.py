@@ -1,0 +1,100 @@
+"""What an experiment module defines, checked when ``comparison.experiments`` registers it.
+
+A module satisfies a protocol through its module-level names, so `Experiment` describes a
+module. The CLI runs ``specs``, spreads the runs over ``run``, writes the raw rows and then the
+`~comparison.reporting.Report` that ``report`` returns; an experiment writes no file itself.
+"""
+
+from __future__ import annotations
+
+import argparse
+import inspect
+import typing
+from types import ModuleType
+from typing import Any, Protocol
+
+from comparison.reporting import Report
+
+__all__ = ["OPTIONAL", "Experiment", "check_experiment"]
+
+
+class Experiment(Protocol):
+    """An experiment module: the names it must define.
+
+    It may also define ``add_arguments(parser)``, which adds the experiment's own options to
+    its ``argparse`` sub-parser (see `OPTIONAL`); a protocol member cannot be optional.
+
+    Attributes
+    ----------
+    NAME : str
+        The sub-command, e.g. ``"paper-nn"``, and the name of the output folder.
+    HELP : str
+        One line for ``--help``.
+    DEFAULT_SEEDS : int
+        Seeds when ``--seeds`` is not given (1 with ``--quick``).
+    """
+
+    NAME: str
+    HELP: str
+    DEFAULT_SEEDS: int
+
+    def specs(self, options: argparse.Namespace) -> list[dict[str, Any]]:
+        """Every independent run's parameters, its seed included.
+
+        Raises ``ValueError`` on options it cannot use, before anything runs or is written.
+        """
+
+    def run(self, spec: dict[str, Any]) -> dict[str, Any]:
+        """One run, a function of ``spec`` alone, so that runs can go to other processes or machines."""
+
+    def report(self, rows: list[dict[str, Any]], options: argparse.Namespace) -> Report:
+        """The Markdown report and its figures from the rows (each a spec with what ``run`` returned)."""
+
+
+OPTIONAL = {"add_arguments": ("parser",)}
+"""Functions an experiment may define, with the arguments they are called with."""
+
+
+def _methods(protocol: type) -> dict[str, tuple[str, ...]]:
+    """The protocol's functions, with their arguments after ``self``."""
+    return {
+        name: tuple(inspect.signature(function).parameters)[1:]
+        for name, function in vars(protocol).items()
+        if inspect.isfunction(function) and not name.startswith("_")
+    }
+
+
+def _callable_with(function: Any, arguments: tuple[str, ...]) -> bool:
+    if not callable(function):
+        return False
+    try:
+        inspect.signature(function).bind(*arguments)
+    except TypeError:
+        return False
+    return True
+
+
+def check_experiment(module: ModuleType) -> Experiment:
+    """``module``, once it is checked to satisfy `Experiment`.
+
+    Raises
+    ------
+    TypeError
+        Naming the module and every name it lacks or defines wrongly.
+    """
+    problems = []
+    for name, kind in typing.get_type_hints(Experiment).items():
+        if not hasattr(module, name):
+            problems.append(f"lacks {name} ({kind.__name__})")
+        elif not isinstance(getattr(module, name), kind):
+            problems.append(f"{name} must be {kind.__name__}, got {type(getattr(module, name)).__name__}")
+    for name, arguments in {**_methods(Experiment), **OPTIONAL}.items():
+        call = f"{name}({', '.join(arguments)})"
+        if not hasattr(module, name):
+            if name not in OPTIONAL:
+                problems.append(f"lacks {call}")
+        elif not _callable_with(getattr(module, name), arguments):
+            problems.append(f"{name} cannot be called as {call}")
+    if problems:
+        raise TypeError(f"experiment module {module.__name__} is not an Experiment: {'; '.join(problems)}")
+    return typing.cast(Experiment, module)

@@ -1,0 +1,83 @@
+"""What both IK estimators share: pose inputs, parameter checks, scoring and tags."""
+
+from __future__ import annotations
+
+from numbers import Integral, Real
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from sklearn.base import BaseEstimator, MetaEstimatorMixin, RegressorMixin
+from sklearn.neighbors import KNeighborsRegressor
+from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+from ik_env import orientation_five
+
+__all__ = ["ORIENTATIONS", "PoseRegressor", "orientation_features", "split_poses"]
+
+ORIENTATIONS = ("five", "matrix")
+
+REGRESSOR = [None, HasMethods(["fit", "predict"])]
+MEMORY_CONSTRAINTS = {
+    "orientation": [StrOptions(set(ORIENTATIONS))],
+    "normalize": ["boolean"],
+    "memory": [None, Interval(Integral, 1, None, closed="left")],
+    "forget_radius": [Interval(Real, 0, None, closed="left")],
+    "refit_every": [Interval(Real, 0, None, closed="neither")],
+}
+
+
+def orientation_features(rotation: NDArray, orientation: str) -> NDArray[np.float64]:
+    """Learner input for orientations (n, 3, 3): the paper's five elements, or all nine."""
+    if orientation == "five":
+        return orientation_five(rotation)
+    return np.asarray(rotation).reshape(-1, 9)
+
+
+def split_poses(X: NDArray) -> tuple[NDArray, NDArray]:
+    """Pose arrays (n, 12) as positions (n, 3) and rotations (n, 3, 3)."""
+    return X[:, :3], X[:, 3:].reshape(-1, 3, 3)
+
+
+def default_regressor(estimator: Any) -> Any:
+    """The user's regressor, or the paper's 1-nearest neighbour."""
+    return KNeighborsRegressor(n_neighbors=1) if estimator is None else estimator
+
+
+class PoseRegressor(RegressorMixin, MetaEstimatorMixin, BaseEstimator):
+    """Poses X (n, 12) (position in m, then the rotation row-major) -> joints (n, 6) rad."""
+
+    def _check_params(self) -> None:
+        """Every parameter against ``_parameter_constraints``, each failure a ValueError naming it."""
+        self._validate_params()
+        for name, constraints in self._parameter_constraints.items():
+            integral = any(isinstance(c, Interval) and c.type is Integral for c in constraints)
+            if integral and isinstance(getattr(self, name), bool | np.bool_):
+                raise ValueError(f"The {name!r} parameter of {type(self).__name__} must be an int, got a bool")
+
+    def _validate_training(self, X: ArrayLike, y: ArrayLike, reset: bool) -> tuple[NDArray, NDArray]:
+        X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, reset=reset, dtype=np.float64)
+        if X.shape[1] != 12:
+            raise ValueError(f"X must have 12 columns (position in m, then rotation row-major), got {X.shape[1]}")
+        if y.ndim != 2 or y.shape[1] != 6:
+            raise ValueError(f"y must be joint angles of shape (n, 6) in rad, got shape {y.shape}")
+        return X, y
+
+    def _validate_query(self, X: ArrayLike) -> NDArray:
+        check_is_fitted(self)
+        return validate_data(self, X, reset=False, dtype=np.float64)
+
+    def score(self, X: ArrayLike, y: ArrayLike, sample_weight: ArrayLike | None = None) -> float:
+        """R^2 of the predicted joints, as for any scikit-learn regressor (higher is better).
+
+        Pose errors are what matter for IK: ``decomposition.evaluate`` measures those on the robot.
+        """
+        return super().score(X, y, sample_weight=sample_weight)
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.target_tags.single_output = False
+        tags.target_tags.multi_output = True
+        tags.target_tags.required = True
+        return tags

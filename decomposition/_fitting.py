@@ -1,0 +1,167 @@
+"""How ``DecomposedIK``'s four components are fitted: from the memory of records, or on-line.
+
+From the memory: the free Omega_0 labels are solved by the label solver, then each component
+is fitted on its pairs (paper Table I). On-line, for regressors that learn incrementally: each
+component is updated with the new samples labelled by the current components (Fig. 10).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from decomposition._base import orientation_features
+from decomposition._component import check_output, fit_component, partial_fit_component
+from decomposition.labels import relabel
+from decomposition.records import Memory, Records
+from ik_env import project_to_so3
+
+__all__ = ["Components"]
+
+_IDENTITY9 = np.eye(3).reshape(1, 9)
+
+
+@dataclass(frozen=True)
+class Components:
+    """What fitting needs of the estimator: the regressors and the settings that shape their pairs.
+
+    Attributes
+    ----------
+    prototypes : dict of str to regressor
+        The unfitted regressor of each component (``tau``, ``omega0``, ``phi0``, ``phi0_inverse``).
+    normalize : bool
+    orientation : {"five", "matrix"}
+    neighbours : int
+        The label solver's neighbours.
+    """
+
+    prototypes: dict[str, Any]
+    normalize: bool
+    orientation: str
+    neighbours: int
+
+    def _fit(self, name: str, X: NDArray, Y: NDArray) -> Any:
+        return fit_component(self.prototypes[name], self.normalize, X, Y, name)
+
+    def reference_rotation(self, records: Records, nu_ref: NDArray) -> NDArray[np.float64]:
+        """Omega(theta_0, nu') (3, 3) as phi_0^-1 estimates it from the movements at theta_0.
+
+        A memory-based learner gives back the observation itself; a smooth one averages the
+        sensor noise out of it.
+        """
+        rows = (records.held == "arm") & records.nu
+        if not rows.any():
+            raise ValueError(
+                "records that hold the wrist at nu' teach Omega_0 only relative to Omega(theta_0, nu'): "
+                "some records must hold the arm at theta_0 and teach nu"
+            )
+        nu, rotation = records.joints[rows, 3:], records.pose.rotation[rows].reshape(-1, 9)
+        reference = self._fit("phi0_inverse", nu, rotation)
+        return project_to_so3(check_output(reference.predict(nu_ref[None]), 1, 9, "phi0_inverse"))[0]
+
+    def fit(self, memory: Memory, *, rounds: int, theta0: NDArray, omega0: Any = None) -> dict[str, Any]:
+        """Solve the free labels of ``memory`` in at most ``rounds`` rounds, then fit every component.
+
+        Parameters
+        ----------
+        memory : Memory
+            Columns joints, rotation, tau_input, labels, known, and the roles tau, omega0, nu.
+            Its labels are updated and its refit schedule restarted.
+        rounds : int
+        theta0 : ndarray, shape (3,), rad
+        omega0 : estimator, optional
+            A fitted Omega_0 to keep (its learning suspended); it labels the free records.
+
+        Returns
+        -------
+        dict
+            The fitted attributes ``tau_``, ``omega0_``, ``phi0_``, ``phi0_inverse_``, ``consistency_``.
+        """
+        joints, rotation, known = memory["joints"], memory["rotation"], memory["known"]
+        teaches_omega0, teaches_nu = memory["omega0"], memory["nu"]
+        theta, nu = joints[:, :3], joints[:, 3:]
+        free = ~known & (teaches_omega0 | teaches_nu)
+        labels, consistency = memory["labels"], []
+        if omega0 is not None:
+            labels = labels.copy()
+            labels[free] = project_to_so3(check_output(omega0.predict(theta[free]), int(free.sum()), 9, "omega0"))
+        elif free.sum() > self.neighbours:
+            labels, consistency = relabel(
+                joints,
+                rotation,
+                labels,
+                free=free,
+                omega0=teaches_omega0,
+                nu=teaches_nu,
+                anchored=bool((known & teaches_omega0).any()),
+                theta0=theta0,
+                neighbours=self.neighbours,
+                rounds=rounds,
+            )
+        fitted: dict[str, Any] = {"consistency_": consistency, "omega0_": omega0}
+        if omega0 is None:
+            theta_train, label_train = theta[teaches_omega0], labels[teaches_omega0].reshape(-1, 9)
+            if free.any():
+                # The bootstrap point anchors labels that are estimated; where every label is
+                # exact (off-line strategies) it adds nothing and would break a sampling grid.
+                theta_train = np.vstack([theta0[None], theta_train])
+                label_train = np.vstack([_IDENTITY9, label_train])
+            fitted["omega0_"] = self._fit("omega0", theta_train, label_train)
+        tau = memory["tau"]
+        fitted["tau_"] = self._fit("tau", memory["tau_input"][tau], theta[tau])
+        reference = labels[teaches_nu] @ rotation[teaches_nu]
+        fitted["phi0_"] = self._fit("phi0", orientation_features(reference, self.orientation), nu[teaches_nu])
+        fitted["phi0_inverse_"] = self._fit("phi0_inverse", nu[teaches_nu], reference.reshape(-1, 9))
+        memory.columns = {**memory.columns, "labels": labels}
+        memory.fitted()
+        return fitted
+
+    def update(
+        self,
+        fitted: dict[str, Any],
+        theta0: NDArray,
+        theta: NDArray,
+        nu: NDArray,
+        rotation: NDArray,
+        tau_input: NDArray,
+        learn_omega0: bool,
+    ) -> dict[str, Any]:
+        """The paper's on-line rule for incremental components, one batch of n samples.
+
+        Omega_0 learns phi_0^-1(nu_i) Omega_i^T with the known point (theta_0, I) presented
+        every time; phi_0 and phi_0^-1 learn the reference orientation Omega_0(theta_i) Omega_i.
+
+        Parameters
+        ----------
+        fitted : dict of str to estimator
+            The current components, by name.
+        theta0 : ndarray, shape (3,), rad
+        theta, nu : ndarray, shape (n, 3), rad
+        rotation : ndarray, shape (n, 3, 3)
+        tau_input : ndarray, shape (n, 3), m
+        learn_omega0 : bool
+
+        Returns
+        -------
+        dict of str to estimator
+            The updated components.
+        """
+        n = len(theta)
+        reference = project_to_so3(check_output(fitted["phi0_inverse"].predict(nu), n, 9, "phi0_inverse"))
+        targets = (reference @ np.swapaxes(rotation, 1, 2)).reshape(n, 9)
+        current = project_to_so3(check_output(fitted["omega0"].predict(theta), n, 9, "omega0")) @ rotation
+        pairs = {
+            "tau": (tau_input, theta),
+            "omega0": (np.vstack([theta0[None], theta]), np.vstack([_IDENTITY9, targets])),
+            "phi0": (orientation_features(current, self.orientation), nu),
+            "phi0_inverse": (nu, current.reshape(n, 9)),
+        }
+        if not learn_omega0:
+            del pairs["omega0"]
+        updated = dict(fitted)
+        for name, (X, Y) in pairs.items():
+            updated[name] = partial_fit_component(fitted[name], self.prototypes[name], self.normalize, X, Y, name)
+        return updated

@@ -1,0 +1,334 @@
+"""``DecomposedIK``: the paper's decomposition of the IK into four 3-input component learners.
+
+Poses X (n, 12) (position in m, then the rotation row-major) map to joints (n, 6) rad, with
+theta = joints 1-3 and nu = joints 4-6 (paper Sec. II, Table I):
+
+- tau: X* -> theta, the position IK of the cross-point X* = X - DeltaX(Omega);
+- Omega_0: theta -> rotation taking the gripper's orientation at (theta, nu) to (theta_0, nu);
+- phi_0: Omega -> nu, the orientation IK with theta frozen at theta_0;
+- phi_0^-1: nu -> Omega, its forward, which the fully overlapped (on-line) scheme needs.
+
+Operation (Fig. 7): theta = tau(X - Omega t); nu = phi_0(Omega_0(theta) Omega).
+"""
+
+from __future__ import annotations
+
+import copy
+from numbers import Integral
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from sklearn.utils._param_validation import Interval, StrOptions
+
+from decomposition._base import (
+    MEMORY_CONSTRAINTS,
+    REGRESSOR,
+    PoseRegressor,
+    default_regressor,
+    orientation_features,
+    split_poses,
+)
+from decomposition._component import is_incremental, predict_component
+from decomposition._fitting import Components
+from decomposition.cross_point import offset_from_records
+from decomposition.records import Memory, Records
+from ik_env import PUMA560, DHGeometry, Pose, project_to_so3
+
+__all__ = ["COMPONENTS", "CROSS_POINTS", "DecomposedIK"]
+
+CROSS_POINTS = ("estimated", "sensed", "nominal")
+COMPONENTS = ("tau", "omega0", "phi0", "phi0_inverse")
+_ROLES = {"tau": slice(0, 3), "omega0": slice(0, 3), "nu": slice(3, 6)}
+_IDENTITY = np.eye(3)
+
+
+def _vector(name: str, value: Any, length: int) -> NDArray[np.float64]:
+    array = np.asarray(value, dtype=np.float64)
+    if array.shape != (length,) or not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be a finite array of shape ({length},), got {value!r}")
+    return array
+
+
+class DecomposedIK(PoseRegressor):
+    """The paper's decomposition of the IK into four 3-input component learners.
+
+    Parameters
+    ----------
+    estimator : regressor, default 1-nearest neighbour
+        Prototype cloned into every component; any object with ``fit`` and ``predict``.
+    tau, omega0, phi0, phi0_inverse : regressor, optional
+        Override the prototype for one component.
+    cross_point : {"estimated", "sensed", "nominal"}
+        How the offset t of DeltaX(Omega) = Omega t is found: from the movements that hold the
+        arm at theta_0 (``train`` spends three, the paper's procedure), or by least squares
+        over arbitrary samples when there are none; from a cross-point sensor; or from the
+        nominal geometry, spending nothing.
+    orientation : {"five", "matrix"}
+        Orientation inputs: the paper's five rotation-matrix elements, or all nine. Rotation
+        outputs (Omega_0, phi_0^-1) are always nine elements projected onto SO(3).
+    theta0 : array-like, shape (3,), rad, optional
+        Reference arm configuration of Omega_0 and phi_0; default the workspace centre
+        (``train``) or the centre of the joint box spanned by the samples (``fit``).
+    nu_ref : array-like, shape (3,), rad, optional
+        Wrist configuration nu' held while the arm moves (independent and partially overlapped
+        strategies); default as ``theta0``.
+    normalize : bool
+        Standardise each component's input and output columns; ``False`` keeps natural units.
+    nominal_geometry : DHGeometry, optional
+        Source of the nominal offset; default the robot's (``train``), else the PUMA 560.
+    learn_omega0 : bool
+        On-line, keep learning Omega_0. Set ``False`` after damage to the last links when
+        Omega_0 is still accurate (paper Sec. III-C; see ``decomposition.check_omega0``).
+    max_rounds : int
+        Fully overlapped labelling: at most this many rounds (``decomposition.labels``).
+    neighbours : int
+        Fully overlapped labelling: how many theta- and nu-neighbours each label agrees with.
+    memory : int or None
+        On-line: at most this many newest records are kept.
+    forget_radius : float, rad
+        On-line: an older record whose theta (for tau, Omega_0) or nu (for phi_0, phi_0^-1) lies
+        within this distance of a newer one's stops training those components: the newest wins.
+    refit_every : float
+        On-line: components are refitted once the new records reach this fraction of the memory.
+
+    Attributes
+    ----------
+    tau_, omega0_, phi0_, phi0_inverse_ : estimator
+        The fitted components (clones of the regressors, standardised when ``normalize``).
+    tool_offset_ : ndarray, shape (3,), m
+        t in the gripper frame.
+    theta0_, nu_ref_ : ndarray, shape (3,), rad
+    memory_ : Memory or None
+        The records kept for on-line learning; None when every component learns incrementally.
+    consistency_ : list of float
+        Fully overlapped: mean disagreement (rad) of the labels after each labelling round.
+    movements_ : int
+        Movements (samples) the current fit has learned from.
+    """
+
+    _parameter_constraints: dict = {  # noqa: RUF012 - sklearn's convention
+        **dict.fromkeys(("estimator", *COMPONENTS), REGRESSOR),
+        "cross_point": [StrOptions(set(CROSS_POINTS))],
+        "theta0": [None, "array-like"],
+        "nu_ref": [None, "array-like"],
+        "nominal_geometry": [None, DHGeometry],
+        "learn_omega0": ["boolean"],
+        "max_rounds": [Interval(Integral, 1, None, closed="left")],
+        "neighbours": [Interval(Integral, 1, None, closed="left")],
+        **MEMORY_CONSTRAINTS,
+    }
+
+    def __init__(
+        self,
+        estimator: Any = None,
+        *,
+        tau: Any = None,
+        omega0: Any = None,
+        phi0: Any = None,
+        phi0_inverse: Any = None,
+        cross_point: str = "estimated",
+        orientation: str = "five",
+        theta0: ArrayLike | None = None,
+        nu_ref: ArrayLike | None = None,
+        normalize: bool = True,
+        nominal_geometry: DHGeometry | None = None,
+        learn_omega0: bool = True,
+        max_rounds: int = 50,
+        neighbours: int = 6,
+        memory: int | None = None,
+        forget_radius: float = 0.02,
+        refit_every: float = 0.1,
+    ) -> None:
+        self.estimator = estimator
+        self.tau = tau
+        self.omega0 = omega0
+        self.phi0 = phi0
+        self.phi0_inverse = phi0_inverse
+        self.cross_point = cross_point
+        self.orientation = orientation
+        self.theta0 = theta0
+        self.nu_ref = nu_ref
+        self.normalize = normalize
+        self.nominal_geometry = nominal_geometry
+        self.learn_omega0 = learn_omega0
+        self.max_rounds = max_rounds
+        self.neighbours = neighbours
+        self.memory = memory
+        self.forget_radius = forget_radius
+        self.refit_every = refit_every
+
+    # --- what strategies ask before they move the robot ------------------------------------------
+    def references(self, default: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """theta_0 and nu' (3,) rad: the parameters where given, else the halves of ``default`` (6,) rad."""
+        default = _vector("default", default, 6)
+        theta0 = default[:3] if self.theta0 is None else _vector("theta0", self.theta0, 3)
+        nu_ref = default[3:] if self.nu_ref is None else _vector("nu_ref", self.nu_ref, 3)
+        return theta0, nu_ref
+
+    def _prototype(self, name: str) -> Any:
+        override = getattr(self, name)
+        return default_regressor(self.estimator) if override is None else override
+
+    def _incremental(self) -> bool:
+        return all(is_incremental(self._prototype(name)) for name in COMPONENTS)
+
+    # --- fitting ----------------------------------------------------------------------------------
+    def fit(self, X: ArrayLike, y: ArrayLike, cross_points: ArrayLike | None = None) -> DecomposedIK:
+        """Learn from arbitrary (pose, joints) samples by the fully overlapped scheme.
+
+        Parameters
+        ----------
+        X : array-like, shape (n, 12)
+            Observed poses: position (m), then rotation row-major.
+        y : array-like, shape (n, 6), rad
+            The joints that produced them.
+        cross_points : array-like, shape (n, 3), m, optional
+            Sensed cross-points, for ``cross_point="sensed"``.
+
+        Returns
+        -------
+        self
+        """
+        return self.fit_records(self._records(X, y, cross_points, reset=True))
+
+    def fit_records(
+        self, records: Records, *, reference: ArrayLike | None = None, nominal_geometry: DHGeometry | None = None
+    ) -> DecomposedIK:
+        """Learn from a strategy's records; forgets what was learned before.
+
+        Omega_0's labels are exact where a movement held the arm at theta_0 (I) or the wrist at
+        nu' (from phi_0^-1's estimate of the reference orientation Omega(theta_0, nu')); the
+        others are solved for by the fully overlapped label solver. All or nothing: if a
+        component's fit fails, the learner is left as it was.
+
+        Parameters
+        ----------
+        records : Records
+        reference : array-like, shape (6,), rad, optional
+            (theta_0, nu') the strategy's movements used (from :meth:`references`; a grid moves
+            nu' to its nearest node); default the parameters, else the centre of the records'
+            joint box.
+        nominal_geometry : DHGeometry, optional
+            The robot's nominal geometry, for ``cross_point="nominal"``.
+        """
+        self._check_params()
+        if not isinstance(records, Records):
+            raise TypeError(f"records must be decomposition.Records, got {type(records).__name__}")
+        self._validate_training(records.pose.to_array(), records.joints, reset=True)
+        joints, pose = records.joints, records.pose
+        if reference is None:
+            theta0, nu_ref = self.references(0.5 * (joints.min(axis=0) + joints.max(axis=0)))
+        else:
+            reference = _vector("reference", reference, 6)
+            theta0, nu_ref = reference[:3], reference[3:]
+        self._check_held(records, theta0, nu_ref)
+        offset = offset_from_records(records, self.cross_point, self.nominal_geometry or nominal_geometry or PUMA560)
+        components = self._components()
+        known = (records.held == "arm") | ((records.held == "wrist") & records.omega0)
+        labels = np.broadcast_to(_IDENTITY, (len(records), 3, 3)).copy()
+        wrist = np.flatnonzero((records.held == "wrist") & records.omega0)
+        if len(wrist):
+            labels[wrist] = components.reference_rotation(records, nu_ref) @ np.swapaxes(pose.rotation[wrist], 1, 2)
+        columns = {
+            "joints": joints,
+            "rotation": pose.rotation,
+            "tau_input": self._tau_inputs(pose, offset),
+            "labels": labels,
+            "known": known,
+            "tau": records.tau,
+            "omega0": records.omega0,
+            "nu": records.nu,
+        }
+        memory = Memory(columns, locate="joints", roles=_ROLES)
+        fitted = components.fit(memory, rounds=self.max_rounds, theta0=theta0)
+        self.__dict__.update(fitted)
+        self.tool_offset_, self.theta0_, self.nu_ref_ = offset, theta0, nu_ref
+        self.memory_ = None if self._incremental() else memory
+        self.movements_ = len(records)
+        return self
+
+    def partial_fit(self, X: ArrayLike, y: ArrayLike, cross_points: ArrayLike | None = None) -> DecomposedIK:
+        """Learn on-line from new (pose, joints) samples (paper Fig. 10); the first call is ``fit``.
+
+        When every component's regressor has ``partial_fit``, each is updated with the new
+        samples labelled by the current components (the paper's on-line rule, the known point
+        (theta_0, I) presented with every update). Otherwise the records are kept in
+        ``memory_`` and the components refitted, after two labelling rounds over it, once the
+        new records reach ``refit_every`` of it, so the cost per sample stays bounded.
+        """
+        if not hasattr(self, "tau_"):
+            return self.fit(X, y, cross_points)
+        return self.partial_fit_records(self._records(X, y, cross_points, reset=False))
+
+    def partial_fit_records(self, records: Records) -> DecomposedIK:
+        """``partial_fit`` on a strategy's records (their roles are those of arbitrary movements)."""
+        if not hasattr(self, "tau_"):
+            return self.fit_records(records)
+        self._check_params()
+        self._validate_training(records.pose.to_array(), records.joints, reset=False)
+        theta, nu, rotation = records.joints[:, :3], records.joints[:, 3:], records.pose.rotation
+        tau_input = self._tau_inputs(records.pose, self.tool_offset_)
+        components = self._components()
+        if self.memory_ is None:
+            fitted = {name: getattr(self, f"{name}_") for name in COMPONENTS}
+            learned = components.update(fitted, self.theta0_, theta, nu, rotation, tau_input, self.learn_omega0)
+            self.__dict__.update({f"{name}_": value for name, value in learned.items()})
+        else:
+            labels = project_to_so3(self._ask("omega0", theta, 9))
+            n = len(records)
+            new = {"joints": records.joints, "rotation": rotation, "tau_input": tau_input, "labels": labels}
+            new.update(known=np.zeros(n, dtype=bool), tau=records.tau, omega0=records.omega0, nu=records.nu)
+            memory = copy.copy(self.memory_)  # all or nothing: kept only once every refit succeeded
+            memory.add(new, memory=self.memory, forget_radius=self.forget_radius)
+            if memory.refit_due(self.refit_every):
+                kept = None if self.learn_omega0 else self.omega0_
+                fitted = components.fit(memory, rounds=2, theta0=self.theta0_, omega0=kept)
+                fitted["consistency_"] = self.consistency_ + fitted["consistency_"]
+                self.__dict__.update(fitted)
+            self.memory_ = memory
+        self.movements_ += len(records)
+        return self
+
+    # --- internals --------------------------------------------------------------------------------
+    def _records(self, X: ArrayLike, y: ArrayLike, cross_points: ArrayLike | None, reset: bool) -> Records:
+        X, y = self._validate_training(X, y, reset=reset)
+        position, rotation = split_poses(X)
+        cross = None
+        if cross_points is not None:
+            cross = np.asarray(cross_points, dtype=np.float64)
+            if cross.shape != (len(X), 3) or not np.all(np.isfinite(cross)):
+                raise ValueError(f"cross_points must be finite with shape ({len(X)}, 3) in m, got shape {cross.shape}")
+        return Records.observed(y, Pose(position, rotation, cross))
+
+    @staticmethod
+    def _check_held(records: Records, theta0: NDArray, nu_ref: NDArray) -> None:
+        for held, part, value, name in (("arm", slice(0, 3), theta0, "theta0"), ("wrist", slice(3, 6), nu_ref, "nu'")):
+            rows = records.held == held
+            if rows.any() and not np.allclose(records.joints[rows, part], value, rtol=0, atol=1e-12):
+                raise ValueError(f"records marked held={held!r} must have their joints at {name} = {value.tolist()}")
+
+    def _tau_inputs(self, pose: Pose, offset: NDArray) -> NDArray[np.float64]:
+        if self.cross_point == "sensed" and pose.cross_point is not None:
+            return pose.cross_point
+        return pose.position - pose.rotation @ offset
+
+    def _components(self) -> Components:
+        prototypes = {name: self._prototype(name) for name in COMPONENTS}
+        return Components(prototypes, self.normalize, self.orientation, self.neighbours)
+
+    def _ask(self, name: str, X: NDArray, width: int) -> NDArray[np.float64]:
+        return predict_component(getattr(self, f"{name}_"), X, width, name)
+
+    def __sklearn_is_fitted__(self) -> bool:
+        return hasattr(self, "tau_")
+
+    # --- operation --------------------------------------------------------------------------------
+    def predict(self, X: ArrayLike) -> NDArray[np.float64]:
+        """Joints (n, 6) rad for poses X (n, 12), by the operation module (paper Fig. 7)."""
+        X = self._validate_query(X)
+        position, rotation = split_poses(X)
+        theta = self._ask("tau", position - rotation @ self.tool_offset_, 3)
+        omega0 = project_to_so3(self._ask("omega0", theta, 9))
+        nu = self._ask("phi0", orientation_features(omega0 @ rotation, self.orientation), 3)
+        return np.hstack([theta, nu])

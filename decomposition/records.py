@@ -1,0 +1,197 @@
+"""What learners learn from: records of observed movements, and the memory that keeps them.
+
+``Records`` are the movements a strategy made: the commanded joints, the observed pose and
+what each movement teaches. ``Memory`` keeps records for on-line learning under one policy,
+shared by ``DirectIK`` and ``DecomposedIK``: the newest record wins where it lands within
+``forget_radius`` of an older one, at most ``memory`` records are kept, and a refit is due
+once the records added since the last fit reach ``refit_every`` of the memory.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
+
+from ik_env import Pose, as_joints
+
+__all__ = ["HELD", "ROLES", "Memory", "Records"]
+
+ROLES = ("tau", "omega0", "nu")
+"""What a record can teach: tau, Omega_0, and (``"nu"``) phi_0 with phi_0^-1."""
+
+HELD = ("none", "arm", "wrist")
+"""Which joints a movement held at their reference: the arm at theta_0, the wrist at nu'."""
+
+
+def _flags(value: bool | ArrayLike, n: int, name: str) -> NDArray[np.bool_]:
+    flags = np.asarray(value)
+    if flags.dtype != np.bool_:
+        raise TypeError(f"Records.{name} must be a bool or a bool array, got dtype {flags.dtype}")
+    flags = np.broadcast_to(flags, (n,)) if flags.ndim == 0 else flags
+    if flags.shape != (n,):
+        raise ValueError(f"Records.{name} must have shape ({n},), got {flags.shape}")
+    return flags.copy()
+
+
+@dataclass(frozen=True)
+class Records:
+    """Observed movements and what each one teaches.
+
+    Parameters
+    ----------
+    joints : ndarray, shape (n, 6), rad
+        Commanded joints.
+    pose : Pose
+        What the robot reported for each movement (``cross_point`` where sensed).
+    tau, omega0, nu : ndarray of bool, shape (n,)
+        Which components each movement teaches: tau, Omega_0, phi_0 with phi_0^-1.
+    held : ndarray of str, shape (n,)
+        ``"arm"``: theta was held at theta_0 (Omega_0 is I there); ``"wrist"``: nu was held at
+        nu' (Omega_0's label follows from the reference orientation); ``"none"``: arbitrary.
+
+    Use :meth:`observed` to build records and :meth:`concatenate` to join them.
+    """
+
+    joints: NDArray[np.float64]
+    pose: Pose
+    tau: NDArray[np.bool_]
+    omega0: NDArray[np.bool_]
+    nu: NDArray[np.bool_]
+    held: NDArray[np.str_]
+
+    @classmethod
+    def observed(
+        cls,
+        joints: ArrayLike,
+        pose: Pose,
+        *,
+        teaches: Sequence[str] = ROLES,
+        held: str | ArrayLike = "none",
+    ) -> Records:
+        """Records of movements to ``joints`` (n, 6) rad that observed ``pose``, all alike.
+
+        Parameters
+        ----------
+        joints : array-like, shape (n, 6), rad
+        pose : Pose
+            n observations.
+        teaches : sequence of {"tau", "omega0", "nu"}
+        held : {"none", "arm", "wrist"}, or an array of them, shape (n,)
+        """
+        q = as_joints(joints, "joints")
+        if not isinstance(pose, Pose) or len(pose) != len(q):
+            raise ValueError(f"pose must be an ik_env.Pose of {len(q)} observations, got {pose!r:.80}")
+        unknown = sorted(set(teaches) - set(ROLES))
+        if unknown:
+            raise ValueError(f"teaches must name roles among {list(ROLES)}, got {unknown}")
+        n = len(q)
+        roles = {role: np.full(n, role in teaches) for role in ROLES}
+        return cls(q, pose, held=np.broadcast_to(np.asarray(held, dtype=str), (n,)).copy(), **roles)
+
+    @classmethod
+    def concatenate(cls, parts: Sequence[Records]) -> Records:
+        """One set of records from several, in order."""
+        if not parts:
+            raise ValueError("concatenate needs at least one Records")
+        crosses = [part.pose.cross_point for part in parts]
+        cross = None if any(c is None for c in crosses) else np.concatenate(crosses)
+        pose = Pose(
+            np.concatenate([part.pose.position for part in parts]),
+            np.concatenate([part.pose.rotation for part in parts]),
+            cross,
+        )
+        columns = {name: np.concatenate([getattr(part, name) for part in parts]) for name in (*ROLES, "held")}
+        return cls(np.concatenate([part.joints for part in parts]), pose, **columns)
+
+    def __post_init__(self) -> None:
+        n = len(self.joints)
+        if len(self.pose) != n:
+            raise ValueError(f"Records need one pose per movement: {n} joints, {len(self.pose)} poses")
+        for role in ROLES:
+            object.__setattr__(self, role, _flags(getattr(self, role), n, role))
+        held = np.asarray(self.held, dtype=str)
+        if held.shape != (n,) or not np.isin(held, HELD).all():
+            raise ValueError(f"Records.held must hold one of {list(HELD)} per movement, got {np.unique(held).tolist()}")
+        object.__setattr__(self, "held", held)
+
+    def __len__(self) -> int:
+        return len(self.joints)
+
+
+class Memory:
+    """Records kept for on-line learning: newest wins, capped, refitted on a schedule.
+
+    Columns are arrays of equal length (one row a record). Each role is a boolean column saying
+    whether the record still teaches it, located by part of the ``locate`` column for
+    forgetting. The policy's settings come with each call, so a learner's current parameters
+    always apply.
+
+    Parameters
+    ----------
+    columns : mapping of str to ndarray
+        The first records.
+    locate : str
+        The column (n, k) whose entries place a record, e.g. the joints.
+    roles : mapping of str to slice
+        Role column name -> the part of ``locate`` that places a record for that role.
+    """
+
+    def __init__(self, columns: Mapping[str, NDArray], *, locate: str, roles: Mapping[str, slice]) -> None:
+        self.locate = locate
+        self.roles = dict(roles)
+        self.columns = {name: np.asarray(value) for name, value in columns.items()}
+        self.since_fit = 0
+
+    def __len__(self) -> int:
+        return len(self.columns[self.locate])
+
+    def __getitem__(self, name: str) -> NDArray:
+        return self.columns[name]
+
+    def add(self, new: Mapping[str, NDArray], *, memory: int | None, forget_radius: float) -> None:
+        """Append records, retire the older ones they supersede, and cap the memory.
+
+        Parameters
+        ----------
+        new : mapping of str to ndarray
+            The new records, one array per column.
+        memory : int or None
+            Keep at most this many newest records.
+        forget_radius : float
+            An older record within this distance (Euclidean, in the units of ``locate``) of a
+            new one, for a role the new one teaches, stops teaching that role; a record left
+            teaching nothing is dropped.
+        """
+        old = len(self)
+        columns = {name: np.concatenate([self.columns[name], np.asarray(new[name])]) for name in self.columns}
+        if forget_radius and old:
+            self._forget(columns, old, float(forget_radius))
+        alive = np.logical_or.reduce([columns[role] for role in self.roles])
+        alive[old:] = True
+        columns = {name: value[alive] for name, value in columns.items()}
+        if memory is not None:
+            columns = {name: value[-memory:] for name, value in columns.items()}
+        self.columns = columns
+        self.since_fit += len(new[self.locate])
+
+    def _forget(self, columns: dict[str, NDArray], old: int, radius: float) -> None:
+        where = columns[self.locate]
+        for role, part in self.roles.items():
+            new_rows = old + np.flatnonzero(columns[role][old:])
+            if not len(new_rows):
+                continue
+            hits = cKDTree(where[:old, part]).query_ball_point(where[new_rows, part], radius)
+            stale = np.unique(np.concatenate([np.asarray(h, dtype=int) for h in hits]))
+            columns[role][stale] = False
+
+    def refit_due(self, refit_every: float) -> bool:
+        """Whether the records added since the last fit reach ``refit_every`` of those kept."""
+        return self.since_fit >= refit_every * len(self)
+
+    def fitted(self) -> None:
+        """Note that the learner has just been refitted on the memory."""
+        self.since_fit = 0

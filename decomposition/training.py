@@ -1,0 +1,156 @@
+"""``train``: move the robot by a strategy's stages and hand what it observes to the learner."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from sklearn.exceptions import NotFittedError
+from sklearn.utils.validation import check_is_fitted
+from tqdm.auto import tqdm
+
+from decomposition.records import Records
+from decomposition.strategies import SAMPLINGS, STRATEGIES, Strategy
+from ik_env import Pose, Robot, as_joints, as_robot
+
+__all__ = ["as_generator", "minimum_movements", "train"]
+
+
+def as_generator(random_state: int | np.random.Generator | None, name: str = "random_state") -> np.random.Generator:
+    """A ``numpy.random.Generator``: the one given, or one seeded with the int (fresh for None)."""
+    if isinstance(random_state, np.random.Generator):
+        return random_state
+    if random_state is None or (isinstance(random_state, int | np.integer) and not isinstance(random_state, bool)):
+        return np.random.default_rng(random_state)
+    raise TypeError(f"{name} must be an int, a numpy.random.Generator or None, got {random_state!r}")
+
+
+def _strategy(name: Any) -> Strategy:
+    if name not in STRATEGIES:
+        raise ValueError(f"strategy must be one of {list(STRATEGIES)}, got {name!r}")
+    return STRATEGIES[name]
+
+
+def minimum_movements(strategy: str, cross_point: str = "estimated", sampling: str = "random") -> int:
+    """The smallest budget ``strategy`` can start from with this cross-point source and sampling."""
+    return _strategy(strategy).minimum(cross_point, sampling)
+
+
+def _fitted(ik: Any) -> bool:
+    try:
+        check_is_fitted(ik)
+    except NotFittedError:
+        return False
+    return True
+
+
+def _check(plan: Strategy, ik: Any, robot: Robot, movements: Any, sampling: Any, joints: Any) -> bool:
+    """Validate ``train``'s arguments before anything moves; returns whether training continues."""
+    if not isinstance(ik, plan.learner):
+        others = [name for name, s in STRATEGIES.items() if isinstance(ik, s.learner)]
+        raise ValueError(
+            f"strategy {plan.name!r} trains a {plan.learner.__name__}, got {type(ik).__name__}; "
+            f"a {type(ik).__name__} takes {others}"
+        )
+    if sampling not in SAMPLINGS:
+        raise ValueError(f"sampling must be one of {list(SAMPLINGS)}, got {sampling!r}")
+    if sampling not in plan.samplings:
+        works = [name for name, s in STRATEGIES.items() if sampling in s.samplings]
+        raise ValueError(f"sampling={sampling!r} works with strategies {works}, got {plan.name!r}")
+    if joints is not None and not plan.takes_joints:
+        takers = [name for name, s in STRATEGIES.items() if s.takes_joints]
+        raise ValueError(f"joints= is for strategies {takers} (on-line learning), got {plan.name!r}")
+    if isinstance(movements, bool) or not isinstance(movements, int | np.integer):
+        raise TypeError(f"movements must be an int, got {movements!r}")
+    cross_point = getattr(ik, "cross_point", "nominal")
+    continued = plan.continues(_fitted(ik), sampling)
+    least = 1 if continued else plan.minimum(cross_point, sampling)
+    if movements < least:
+        raise ValueError(
+            f"movements={movements} is too small for strategy {plan.name!r} with sampling={sampling!r} and "
+            f"cross_point={cross_point!r}: it needs at least {least}"
+        )
+    if cross_point == "sensed" and not getattr(robot, "cross_point_sensor", False):
+        raise ValueError("cross_point='sensed' needs a robot with a cross-point sensor (cross_point_sensor=True)")
+    return continued
+
+
+class _Mover:
+    """Moves the robot within the budget: the only place training spends movements."""
+
+    def __init__(self, robot: Robot, budget: int, progress: bool, description: str) -> None:
+        self.robot = robot
+        self.budget = budget
+        self.spent = 0
+        self.bar = tqdm(total=budget, desc=description, unit="movement", disable=not progress, leave=False)
+
+    def move(self, q: NDArray) -> Pose:
+        if self.spent + len(q) > self.budget:
+            raise RuntimeError(f"internal error: a strategy asked for {self.spent + len(q)} of {self.budget} movements")
+        pose = self.robot.move(q)
+        self.spent += len(q)
+        self.bar.update(len(q))
+        return pose
+
+
+def train(
+    ik: Any,
+    robot: Any,
+    *,
+    strategy: str,
+    movements: int,
+    sampling: str = "random",
+    joints: ArrayLike | None = None,
+    random_state: int | np.random.Generator | None = None,
+    progress: bool = False,
+) -> Any:
+    """Move the robot by ``strategy``'s stages and fit ``ik`` on what it observes.
+
+    Parameters
+    ----------
+    ik : DecomposedIK or DirectIK
+        The learner; ``ik.movements_`` then counts the movements it has learned from.
+    robot : ik_env.Robot or gymnasium.Env
+        The arm that spends the movements: a ``PumaIK`` env (its ``unwrapped.robot``) or any
+        object implementing the ``ik_env.Robot`` protocol.
+    strategy : {"independent", "partially-overlapped", "fully-overlapped", "standard"}
+    movements : int
+        Budget; never exceeded.
+    sampling : {"random", "grid"}
+    joints : array-like, shape (m, 6), rad, optional
+        Fully overlapped only: the configurations to move to (a task's), in order, instead of
+        random ones; at most ``movements`` of them are used.
+    random_state : int, Generator or None
+    progress : bool
+        Show a progress bar over the movements.
+
+    Returns
+    -------
+    ik, fitted.
+    """
+    plan = _strategy(strategy)
+    arm = as_robot(robot)
+    continued = _check(plan, ik, arm, movements, sampling, joints)
+    task = None if joints is None else as_joints(joints, "joints")
+    rng = as_generator(random_state)
+    nominal = getattr(arm, "nominal_geometry", arm.geometry)
+    stages = plan.stages(
+        ik, arm.workspace, int(movements), sampling=sampling, joints=task, rng=rng, continued=continued
+    )
+    mover = _Mover(arm, int(movements), progress, f"{strategy} training")
+    collected: list[Records] = []
+    try:
+        for stage in stages:
+            pose = mover.move(stage.joints)
+            collected.append(Records.observed(stage.joints, pose, teaches=stage.teaches, held=stage.held))
+            if stage.then == "collect":
+                continue
+            records, collected = Records.concatenate(collected), []
+            if stage.then == "fit":
+                ik.fit_records(records, reference=stage.reference, nominal_geometry=nominal)
+            else:
+                ik.partial_fit_records(records)
+    finally:
+        mover.bar.close()
+    return ik

@@ -1,0 +1,223 @@
+"""``IKTask``: what the ``PumaIK`` envs ask of the robot, and how an answer is scored.
+
+The env joins two objects: a robot (an :class:`ik_env.Robot`, which moves and observes) and
+this task (which draws target poses, measures how far a pose is from its target, decides
+success and gives the reward). Goals travel as 12-column pose arrays: position (m), then the
+rotation matrix row-major.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ik_env.kinematics import as_joints, geodesic_angle
+from ik_env.protocol import Robot
+
+__all__ = ["IKTask"]
+
+_REWARD_TYPES = ("dense", "sparse")
+
+
+def _positive(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value) or value <= 0:
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return float(value)
+
+
+def _goals(value: ArrayLike, name: str) -> NDArray[np.float64]:
+    goals = np.asarray(value, dtype=np.float64)
+    if goals.ndim == 0 or goals.shape[-1] != 12:
+        raise ValueError(f"{name} must be pose arrays of shape (12,) or (..., 12), got shape {goals.shape}")
+    return goals
+
+
+class IKTask:
+    """Put the gripper at a target pose: targets, errors, success and reward.
+
+    Parameters
+    ----------
+    robot : Robot
+        Its ``workspace`` is where target joints are drawn and its ``true_pose`` turns them
+        into target poses.
+    reward_type : {"dense", "sparse"}
+        ``"dense"``: ``-(position_weight * e_p + orientation_weight * e_o)``; ``"sparse"``:
+        0 when :meth:`is_success`, -1 otherwise.
+    position_weight : float, 1/m
+        Dense weight of the position error ``e_p``.
+    orientation_weight : float, 1/rad
+        Dense weight of the geodesic orientation error ``e_o``.
+    position_tolerance : float, m
+        Success needs ``e_p`` at most this.
+    orientation_tolerance : float, rad
+        Success needs ``e_o`` at most this.
+
+    Attributes
+    ----------
+    goal : ndarray, shape (12,)
+        The current target pose; the pose of the workspace centre until :meth:`reset`.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        reward_type: str = "dense",
+        position_weight: float = 10.0,
+        orientation_weight: float = 1.0,
+        position_tolerance: float = 0.01,
+        orientation_tolerance: float = 0.05,
+    ) -> None:
+        if reward_type not in _REWARD_TYPES:
+            raise ValueError(f"reward_type must be one of {list(_REWARD_TYPES)}, got {reward_type!r}")
+        self.reward_type = reward_type
+        self.position_weight = _positive("position_weight", position_weight)
+        self.orientation_weight = _positive("orientation_weight", orientation_weight)
+        self.position_tolerance = _positive("position_tolerance", position_tolerance)
+        self.orientation_tolerance = _positive("orientation_tolerance", orientation_tolerance)
+        if not isinstance(robot, Robot):
+            raise TypeError(f"robot must implement ik_env.Robot, got {type(robot).__name__}")
+        self.robot = robot
+        self.goal = robot.true_pose(robot.workspace.center).to_array()[0]
+
+    def reset(
+        self,
+        rng: np.random.Generator,
+        *,
+        target_joints: ArrayLike | None = None,
+        target_pose: ArrayLike | None = None,
+    ) -> NDArray[np.float64]:
+        """Set a new :attr:`goal`.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            Draws the target joints uniformly in the robot's workspace (one ``uniform`` call of
+            6 numbers) when neither target is given; untouched otherwise.
+        target_joints : array-like, shape (6,), rad, optional
+            The goal is the true pose of these joints.
+        target_pose : array-like, shape (12,), optional
+            The goal itself.
+
+        Returns
+        -------
+        ndarray, shape (12,)
+            The new goal: position (m), then rotation row-major.
+        """
+        if target_joints is not None and target_pose is not None:
+            raise ValueError("give target_joints or target_pose, not both")
+        if target_pose is not None:
+            pose = np.asarray(target_pose, dtype=np.float64)
+            if pose.shape != (12,) or not np.all(np.isfinite(pose)):
+                raise ValueError(f"target_pose must be a finite (12,) pose array, got shape {pose.shape}")
+            self.goal = pose.copy()
+            return self.goal
+        if target_joints is None:
+            q = self.robot.workspace.sample(1, rng)
+        else:
+            q = as_joints(target_joints, "target_joints")
+            if len(q) != 1:
+                raise ValueError(f"target_joints must be one joint vector of shape (6,), got shape {q.shape}")
+        self.goal = self.robot.true_pose(q).to_array()[0]
+        return self.goal
+
+    @staticmethod
+    def errors(achieved_goal: ArrayLike, desired_goal: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Position error (m) and geodesic orientation error (rad) of achieved against desired goals.
+
+        Parameters
+        ----------
+        achieved_goal, desired_goal : array-like, shape (12,) or (..., 12)
+            Pose arrays; leading axes broadcast.
+
+        Returns
+        -------
+        position_error, orientation_error : ndarray, shape of the broadcast leading axes
+        """
+        a = _goals(achieved_goal, "achieved_goal")
+        d = _goals(desired_goal, "desired_goal")
+        try:
+            if a.shape != d.shape:  # skipped in the common case: it costs more than the norm
+                a, d = np.broadcast_arrays(a, d)
+        except ValueError as error:
+            raise ValueError(
+                f"achieved_goal and desired_goal must broadcast, got shapes {a.shape} and {d.shape}"
+            ) from error
+        shape = a.shape[:-1]
+        position_error = np.linalg.norm(a[..., :3] - d[..., :3], axis=-1)
+        orientation_error = geodesic_angle(a[..., 3:].reshape(-1, 3, 3), d[..., 3:].reshape(-1, 3, 3)).reshape(shape)
+        return position_error, orientation_error
+
+    def score(self, achieved_goal: ArrayLike, desired_goal: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """Reward and success of achieved against desired goals, from one evaluation of the errors.
+
+        The one success rule: :meth:`is_success`, :meth:`compute_reward`, the env's step (its
+        reward, ``info["is_success"]`` and the end of a ``"reach"`` episode) all come from here.
+
+        Parameters
+        ----------
+        achieved_goal, desired_goal : array-like, shape (12,) or (..., 12)
+            Pose arrays; leading axes broadcast.
+
+        Returns
+        -------
+        reward : ndarray of float64, shape of the broadcast leading axes
+            ``-(position_weight * e_p + orientation_weight * e_o)`` when dense; 0 on success
+            and -1 otherwise when sparse.
+        success : ndarray of bool, same shape
+            ``e_p <= position_tolerance`` and ``e_o <= orientation_tolerance``.
+        """
+        position_error, orientation_error = self.errors(achieved_goal, desired_goal)
+        success = (position_error <= self.position_tolerance) & (orientation_error <= self.orientation_tolerance)
+        if self.reward_type == "sparse":
+            return success.astype(np.float64) - 1.0, success
+        return -(self.position_weight * position_error + self.orientation_weight * orientation_error), success
+
+    def is_success(self, achieved_goal: ArrayLike, desired_goal: ArrayLike) -> NDArray[np.bool_]:
+        """Whether both errors are within their tolerances (see :meth:`score`), vectorised."""
+        return self.score(achieved_goal, desired_goal)[1]
+
+    def compute_reward(self, achieved_goal: ArrayLike, desired_goal: ArrayLike, info: Any) -> NDArray[np.float64]:
+        """Reward of achieved against desired goals (see :meth:`score`), vectorised for HER.
+
+        Parameters
+        ----------
+        achieved_goal, desired_goal : array-like, shape (12,) or (batch, 12)
+        info : Any
+            Unused; accepted for the goal-env interface.
+
+        Returns
+        -------
+        ndarray, shape () or (batch,)
+        """
+        return self.score(achieved_goal, desired_goal)[0]
+
+    def terms(self, achieved_goal: ArrayLike, desired_goal: ArrayLike) -> dict[str, float]:
+        """The errors of one pose against one goal, and the two weighted dense reward terms.
+
+        Parameters
+        ----------
+        achieved_goal, desired_goal : array-like, shape (12,)
+
+        Returns
+        -------
+        dict
+            ``position_error`` (m), ``orientation_error`` (rad), ``reward_position`` and
+            ``reward_orientation`` (their sum is the dense reward).
+        """
+        position_error, orientation_error = (float(e) for e in self.errors(achieved_goal, desired_goal))
+        return {
+            "position_error": position_error,
+            "orientation_error": orientation_error,
+            "reward_position": -self.position_weight * position_error,
+            "reward_orientation": -self.orientation_weight * orientation_error,
+        }
+
+    def __repr__(self) -> str:
+        return (
+            f"IKTask(reward_type={self.reward_type!r}, position_weight={self.position_weight}, "
+            f"orientation_weight={self.orientation_weight}, position_tolerance={self.position_tolerance}, "
+            f"orientation_tolerance={self.orientation_tolerance})"
+        )

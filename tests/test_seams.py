@@ -1,0 +1,241 @@
+"""The seams between strategies, estimators and robots: public methods only, sklearn parts, any robot."""
+
+import pathlib
+import re
+
+import numpy as np
+import pytest
+from sklearn.base import clone
+from sklearn.exceptions import NotFittedError
+from sklearn.neighbors import KNeighborsRegressor
+from sklearn.svm import SVR
+from sklearn.utils.validation import check_is_fitted
+
+from decomposition import STRATEGIES, DecomposedIK, DirectIK, evaluate, train
+from ik_env import PUMA560, PumaIKEnv, as_joints, forward_kinematics, make_workspace
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def test_no_driver_reaches_into_an_estimator():
+    """Strategies, train, evaluation and the experiments use the estimators' public methods only."""
+    offending = []
+    for folder in ("decomposition", "comparison"):
+        for path in (ROOT / folder).rglob("*.py"):
+            for number, line in enumerate(path.read_text().splitlines(), 1):
+                if re.search(r"\bik\._|hasattr\(ik, [\"']_", line):
+                    offending.append(f"{path.relative_to(ROOT)}:{number}: {line.strip()}")
+    assert offending == []
+
+
+def test_decomposition_modules_stay_small():
+    sizes = {p.name: len(p.read_text().splitlines()) for p in (ROOT / "decomposition").glob("*.py")}
+    assert max(sizes.values()) <= 360, sizes
+
+
+@pytest.fixture(scope="module")
+def samples():
+    workspace = make_workspace("paper-nn", PUMA560)
+    q = workspace.sample(400, np.random.default_rng(0))
+    return forward_kinematics(PUMA560, q).to_array(), q
+
+
+class _Plain:
+    """Not a scikit-learn estimator: only fit and predict (a 1-NN written by hand)."""
+
+    def fit(self, X, y):
+        self.X_, self.y_ = np.asarray(X), np.asarray(y)
+        return self
+
+    def predict(self, X):
+        distances = ((np.asarray(X)[:, None, :] - self.X_[None]) ** 2).sum(axis=2)
+        return self.y_[distances.argmin(axis=1)]
+
+
+@pytest.mark.parametrize("regressor", [KNeighborsRegressor(n_neighbors=2), _Plain()])
+@pytest.mark.parametrize("normalize", [True, False])
+def test_fitted_components_are_clonable_estimators_that_answer_on_their_inputs(samples, regressor, normalize):
+    X, q = samples
+    ik = DecomposedIK(regressor, normalize=normalize).fit(X, q)
+    theta, nu = q[:, :3], q[:, 3:]
+    for component, inputs, width in (
+        (ik.tau_, X[:, :3] - X[:, 3:].reshape(-1, 3, 3) @ ik.tool_offset_, 3),
+        (ik.omega0_, theta, 9),
+        (ik.phi0_inverse_, nu, 9),
+    ):
+        assert component.predict(inputs).shape == (len(X), width)
+        refitted = clone(component).fit(inputs, component.predict(inputs))
+        assert refitted.predict(inputs[:5]).shape == (5, width)
+    direct = DirectIK(regressor, normalize=normalize).fit(X, q)
+    assert clone(direct.model_) is not direct.model_
+    assert direct.model_.predict(np.hstack([X[:, :3], X[:, [5, 8, 9, 10, 11]]])).shape == (len(X), 6)
+
+
+_BAD_PARAMETERS = [
+    (cls, name, value)
+    for cls in (DecomposedIK, DirectIK)
+    for name, value in (
+        ("memory", 0),
+        ("memory", 2.5),
+        ("memory", True),
+        ("refit_every", 0.0),
+        ("refit_every", float("inf")),
+        ("refit_every", float("nan")),
+        ("forget_radius", -0.1),
+        ("forget_radius", float("inf")),
+        ("normalize", "yes"),
+        ("normalize", 1),
+        ("orientation", "euler"),
+        ("estimator", 3),
+    )
+] + [
+    (DecomposedIK, name, value)
+    for name, value in (
+        ("max_rounds", 0),
+        ("neighbours", 0),
+        ("neighbours", True),
+        ("learn_omega0", "no"),
+        ("cross_point", "guessed"),
+        ("nominal_geometry", "puma"),
+        ("tau", object()),
+        ("theta0", "centre"),
+    )
+]
+
+
+@pytest.mark.parametrize(("cls", "name", "value"), _BAD_PARAMETERS)
+def test_every_bad_parameter_is_a_value_error_naming_it_at_fit(samples, cls, name, value):
+    X, q = samples
+    ik = cls(**{name: value})  # stored as given
+    with pytest.raises(ValueError, match=f"'?{name}'?"):
+        ik.fit(X, q)
+
+
+def test_a_single_output_regressor_is_rejected_with_the_fix(samples):
+    X, q = samples
+    with pytest.raises(
+        ValueError, match=r"omega0: SVR predicts one output and this component has 9.*MultiOutputRegressor\(SVR"
+    ):
+        DecomposedIK(SVR(), cross_point="nominal").fit(X, q)
+    with pytest.raises(ValueError, match=r"estimator: SVR predicts one output"):
+        DirectIK(SVR()).fit(X, q)
+
+
+class _Counting(KNeighborsRegressor):
+    """A 1-NN that counts partial_fit calls (and so learns incrementally)."""
+
+    calls = 0
+
+    def partial_fit(self, X, y):
+        type(self).calls += 1
+        return self.fit(X, y)
+
+
+def test_a_regressors_own_partial_fit_is_used_on_line(samples):
+    X, q = samples
+    _Counting.calls = 0
+    ik = DecomposedIK(_Counting(n_neighbors=1)).fit(X[:300], q[:300])
+    assert ik.memory_ is None  # incremental: no records kept
+    ik.partial_fit(X[300:], q[300:])
+    assert _Counting.calls == 4  # one update of each component
+    assert ik.movements_ == 400
+    _Counting.calls = 0
+    direct = DirectIK(_Counting(n_neighbors=1)).fit(X[:300], q[:300]).partial_fit(X[300:], q[300:])
+    assert _Counting.calls == 1 and direct.memory_ is None
+
+
+def test_movements_tell_what_the_current_fit_used(samples):
+    X, q = samples
+    env = PumaIKEnv("paper-nn")
+    env.reset(seed=0)
+    ik = train(DecomposedIK(), env, strategy="partially-overlapped", movements=100, random_state=0)
+    assert ik.movements_ == 100
+    ik.fit(X[:70], q[:70])
+    assert ik.movements_ == 70
+    ik.partial_fit(X[70:90], q[70:90])
+    assert ik.movements_ == 90
+    env.close()
+
+
+@pytest.mark.parametrize("cls", [DecomposedIK, DirectIK])
+def test_a_new_regressor_set_between_on_line_updates_is_used_at_the_next_refit(samples, cls):
+    X, q = samples
+    ik = cls(KNeighborsRegressor(n_neighbors=1), refit_every=0.01).fit(X[:300], q[:300])
+    ik.set_params(estimator=KNeighborsRegressor(n_neighbors=3))
+    ik.partial_fit(X[300:], q[300:])
+    fitted = ik.tau_ if cls is DecomposedIK else ik.model_
+    assert fitted.regressor_[-1].n_neighbors == 3
+
+
+class _Failing(KNeighborsRegressor):
+    def fit(self, X, y):
+        raise RuntimeError("out of memory")
+
+
+def test_a_failed_fit_leaves_the_learner_as_it_was(samples):
+    X, q = samples
+    fresh = DecomposedIK(phi0=_Failing())
+    with pytest.raises(RuntimeError, match="out of memory"):
+        fresh.fit(X, q)
+    with pytest.raises(NotFittedError):
+        check_is_fitted(fresh)
+    ik = DecomposedIK().fit(X[:200], q[:200])
+    before = {name: getattr(ik, name) for name in ("tau_", "omega0_", "phi0_", "phi0_inverse_", "memory_")}
+    ik.set_params(phi0=_Failing(), refit_every=0.01)
+    with pytest.raises(RuntimeError, match="out of memory"):
+        ik.partial_fit(X[200:], q[200:])
+    assert all(getattr(ik, name) is value for name, value in before.items())
+    assert len(ik.memory_) == 200 and ik.movements_ == 200
+
+
+class _Flat(KNeighborsRegressor):
+    """Returns (n,) for any number of outputs: a broken regressor."""
+
+    def predict(self, X):
+        return super().predict(X)[:, 0]
+
+
+def test_a_component_answering_the_wrong_shape_is_named(samples):
+    X, q = samples
+    ik = DecomposedIK(tau=_Flat(), normalize=False).fit(X, q)
+    with pytest.raises(ValueError, match=r"tau must predict shape \(5, 3\) for 5 inputs, got shape \(5,\)"):
+        ik.predict(X[:5])
+    standardised = DecomposedIK(tau=_Flat()).fit(X, q)
+    with pytest.raises(ValueError, match=r"tau must predict shape \(5, 3\) for 5 inputs"):
+        standardised.predict(X[:5])
+
+
+class NumpyPuma:
+    """A robot that is not the PyBullet one: the analytic PUMA 560, five members and a counter."""
+
+    def __init__(self):
+        self.geometry = PUMA560
+        self.workspace = make_workspace("paper-nn", PUMA560)
+        self.movements = 0
+
+    def move(self, joints, rng=None):
+        q = as_joints(joints, "joints")
+        self.movements += len(q)
+        return forward_kinematics(self.geometry, q)
+
+    def true_pose(self, joints):
+        return forward_kinematics(self.geometry, as_joints(joints, "joints"))
+
+    def perturb(self, perturbation):
+        self.geometry = self.geometry.perturbed(perturbation)
+
+
+@pytest.mark.parametrize("strategy", list(STRATEGIES))
+def test_any_robot_trains_and_evaluates_like_the_simulated_one(strategy):
+    robot, env = NumpyPuma(), PumaIKEnv("paper-nn")
+    env.reset(seed=0)
+    results = []
+    for arm in (robot, env):
+        ik = DirectIK() if strategy == "standard" else DecomposedIK()
+        train(ik, arm, strategy=strategy, movements=300, random_state=0)
+        results.append(evaluate(ik, arm, n_queries=100, random_state=1))
+    assert robot.movements == env.movements == 300
+    # PyBullet carries float32 geometry (4e-8 m); the learned answers agree to far below that scale.
+    np.testing.assert_allclose(results[0].position_mm, results[1].position_mm, rtol=1e-3, atol=1e-3)
+    np.testing.assert_allclose(results[0].orientation_rad, results[1].orientation_rad, rtol=1e-3, atol=1e-5)
+    env.close()

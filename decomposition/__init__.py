@@ -28,7 +28,7 @@ from decomposition.evaluation import Evaluation, check_omega0, evaluate
 from decomposition.labels import relabel
 from decomposition.records import Memory, Records
 from decomposition.strategies import SAMPLINGS, STRATEGIES, Stage, Strategy
-from decomposition.training import as_generator, minimum_movements, train
+from decomposition.training import minimum_movements, train
 
 __all__ = [
     "SAMPLINGS",
@@ -40,7 +40,6 @@ __all__ = [
     "Records",
     "Stage",
     "Strategy",
-    "as_generator",
     "check_omega0",
     "clone_regressor",
     "evaluate",

@@ -225,17 +225,17 @@ class DecomposedIK(PoseRegressor):
         self._check_held(records, theta0, nu_ref)
         offset = offset_from_records(records, self.cross_point, self.nominal_geometry or nominal_geometry or PUMA560)
         components = self._components()
-        known = (records.held == "arm") | ((records.held == "wrist") & records.omega0)
+        wrist = (records.held == "wrist") & records.omega0
         labels = np.broadcast_to(_IDENTITY, (len(records), 3, 3)).copy()
-        wrist = np.flatnonzero((records.held == "wrist") & records.omega0)
-        if len(wrist):
+        if wrist.any():
             labels[wrist] = components.reference_rotation(records, nu_ref) @ np.swapaxes(pose.rotation[wrist], 1, 2)
         columns = {
             "joints": joints,
             "rotation": pose.rotation,
             "tau_input": self._tau_inputs(pose, offset),
             "labels": labels,
-            "known": known,
+            "known": (records.held == "arm") | wrist,
+            "anchor": wrist,
             "tau": records.tau,
             "omega0": records.omega0,
             "nu": records.nu,
@@ -278,7 +278,13 @@ class DecomposedIK(PoseRegressor):
             labels = project_to_so3(self._ask("omega0", theta, 9))
             n = len(records)
             new = {"joints": records.joints, "rotation": rotation, "tau_input": tau_input, "labels": labels}
-            new.update(known=np.zeros(n, dtype=bool), tau=records.tau, omega0=records.omega0, nu=records.nu)
+            new.update(
+                known=np.zeros(n, dtype=bool),
+                anchor=np.zeros(n, dtype=bool),
+                tau=records.tau,
+                omega0=records.omega0,
+                nu=records.nu,
+            )
             memory = copy.copy(self.memory_)  # all or nothing: kept only once every refit succeeded
             memory.add(new, memory=self.memory, forget_radius=self.forget_radius)
             if memory.refit_due(self.refit_every):

@@ -13,8 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from decomposition.training import as_generator
-from ik_env import as_robot, geodesic_angle, project_to_so3
+from ik_env import as_generator, as_robot, geodesic_angle, project_to_so3
 
 __all__ = ["Evaluation", "check_omega0", "evaluate"]
 
@@ -94,7 +93,7 @@ def evaluate(
     if isinstance(n_queries, bool) or not isinstance(n_queries, int | np.integer) or n_queries < 1:
         raise ValueError(f"n_queries must be a positive int, got {n_queries!r}")
     robot = as_robot(robot)
-    rng = as_generator(random_state)
+    rng = as_generator(random_state, "random_state")
     queries = robot.true_pose(robot.workspace.sample(int(n_queries), rng))
     answers = np.asarray(ik.predict(queries.to_array()), dtype=np.float64)
     if answers.shape != (n_queries, 6) or not np.all(np.isfinite(answers)):
@@ -131,7 +130,7 @@ def check_omega0(
         Mean angle (rad) between Omega_0(theta) Omega(theta, nu') and Omega(theta_0, nu').
     """
     robot = as_robot(robot)
-    rng = as_generator(random_state)
+    rng = as_generator(random_state, "random_state")
     theta = robot.workspace.sample(n_checks, rng)[:, :3]
     q = np.vstack([np.hstack([ik.theta0_, ik.nu_ref_]), np.hstack([theta, np.broadcast_to(ik.nu_ref_, (n_checks, 3))])])
     pose = robot.move(q)

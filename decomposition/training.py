@@ -12,18 +12,9 @@ from tqdm.auto import tqdm
 
 from decomposition.records import Records
 from decomposition.strategies import SAMPLINGS, STRATEGIES, Strategy
-from ik_env import Pose, Robot, as_joints, as_robot
+from ik_env import Pose, Robot, as_generator, as_joints, as_robot
 
-__all__ = ["as_generator", "minimum_movements", "train"]
-
-
-def as_generator(random_state: int | np.random.Generator | None, name: str = "random_state") -> np.random.Generator:
-    """A ``numpy.random.Generator``: the one given, or one seeded with the int (fresh for None)."""
-    if isinstance(random_state, np.random.Generator):
-        return random_state
-    if random_state is None or (isinstance(random_state, int | np.integer) and not isinstance(random_state, bool)):
-        return np.random.default_rng(random_state)
-    raise TypeError(f"{name} must be an int, a numpy.random.Generator or None, got {random_state!r}")
+__all__ = ["minimum_movements", "train"]
 
 
 def _strategy(name: Any) -> Strategy:
@@ -133,7 +124,7 @@ def train(
     arm = as_robot(robot)
     continued = _check(plan, ik, arm, movements, sampling, joints)
     task = None if joints is None else as_joints(joints, "joints")
-    rng = as_generator(random_state)
+    rng = as_generator(random_state, "random_state")
     nominal = getattr(arm, "nominal_geometry", arm.geometry)
     stages = plan.stages(
         ik, arm.workspace, int(movements), sampling=sampling, joints=task, rng=rng, continued=continued

@@ -30,7 +30,7 @@ from ik_env.kinematics import (
     trig_basis_jacobian,
 )
 from ik_env.protocol import Robot, as_robot
-from ik_env.robot import SimulatedRobot
+from ik_env.robot import SimulatedRobot, as_generator
 from ik_env.task import IKTask
 from ik_env.workspace import WORKSPACE_NAMES, Workspace, make_workspace
 
@@ -46,6 +46,7 @@ __all__ = [
     "Robot",
     "SimulatedRobot",
     "Workspace",
+    "as_generator",
     "as_joints",
     "as_robot",
     "cross_point",

@@ -17,7 +17,7 @@ from ik_env.kinematics import Pose, as_joints, forward_kinematics, rotation_from
 from ik_env.simulation import BulletArm
 from ik_env.workspace import Workspace, make_workspace
 
-__all__ = ["SimulatedRobot", "validate_schedule"]
+__all__ = ["SimulatedRobot", "as_generator", "validate_schedule"]
 
 
 def validate_schedule(perturbations: Iterable[tuple[int, Perturbation]] | None) -> tuple[tuple[int, Perturbation], ...]:
@@ -58,16 +58,19 @@ def validate_schedule(perturbations: Iterable[tuple[int, Perturbation]] | None) 
     return tuple(sorted(schedule, key=lambda entry: entry[0]))
 
 
-def _generator(rng: np.random.Generator | int | None) -> np.random.Generator:
-    """``rng`` as a generator: itself, seeded with it (int >= 0), or freshly seeded (None)."""
+def as_generator(rng: np.random.Generator | int | None, name: str = "rng") -> np.random.Generator:
+    """``rng`` as a ``numpy.random.Generator``: itself, seeded with it (int >= 0), or freshly seeded (None).
+
+    The one place the project turns a seed into a generator; ``name`` is quoted in errors.
+    """
     if isinstance(rng, np.random.Generator):
         return rng
     if rng is None:
         return np.random.default_rng()
     if isinstance(rng, bool) or not isinstance(rng, int | np.integer):
-        raise TypeError(f"rng must be a numpy.random.Generator, an int seed or None, got {type(rng).__name__}")
+        raise TypeError(f"{name} must be a numpy.random.Generator, an int seed or None, got {type(rng).__name__}")
     if rng < 0:
-        raise ValueError(f"rng as a seed must be >= 0, got {rng!r}")
+        raise ValueError(f"{name} as a seed must be >= 0, got {rng!r}")
     return np.random.default_rng(int(rng))
 
 
@@ -136,7 +139,7 @@ class SimulatedRobot:
         self.position_noise = float(position_noise)
         self.orientation_noise = float(orientation_noise)
         self.cross_point_sensor = bool(cross_point_sensor)
-        self.np_random = _generator(rng)
+        self.np_random = as_generator(rng)
         home_joints = self.check_joints(self.workspace.center if home is None else home, "home")
         if len(home_joints) != 1:
             raise ValueError(f"home must be one joint vector of shape (6,), got shape {np.shape(home)}")

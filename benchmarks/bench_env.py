@@ -4,7 +4,7 @@ Run: ``python benchmarks/bench_env.py [--movements N] [--perturbations N]``.
 
 The bare loop is what any PyBullet user would write to pose an arm and read its flange:
 ``resetJointState`` on each of the six joints, then ``getLinkState(..., computeForwardKinematics=1)``
-on the same URDF the env loads. Targets (issue: robot world): one movement through ``move`` at
+on the same URDF the env loads. Targets: one movement through ``move`` at
 most 2x the bare loop, a batched ``move`` at least as fast as it, and flat memory over 2000
 perturbations that rebuild the body. Timings are the best of several repeats, to keep the
 shared machine's noise out; all runs happen in this one process.

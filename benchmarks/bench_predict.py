@@ -1,6 +1,6 @@
 """Cost of ``predict``: decomposed 1-NN against direct 1-NN, 10,000 queries, same process.
 
-Run: ``python benchmarks/bench_predict.py``. Target (issue: decomposition): the decomposed
+Run: ``python benchmarks/bench_predict.py``. Target: the decomposed
 ``predict`` (three 3-input 1-NN lookups, an SVD projection and the compositions) takes no more
 than 3x the direct 1-NN (one 8-input lookup). Both learn from the same number of movements.
 """

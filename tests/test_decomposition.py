@@ -25,45 +25,43 @@ from decomposition import (
 )
 from ik_env import PUMA560, WORKSPACE_NAMES, Perturbation, PumaIKEnv, cross_point, forward_kinematics
 
-# The checks feed random data with 1 to 10 columns; a pose regressor takes exactly 12 (position,
-# then rotation) and 6 joint targets. These are the ones that cannot apply for that reason; the
-# properties they guard are tested below on pose data (test_sklearn_contract_on_pose_data).
-_NEEDS_POSES = "feeds random X with other than 12 columns; a pose regressor needs (n, 12) poses"
-_POSE_CHECKS = [
-    "check_fit_score_takes_y",
-    "check_estimators_overwrite_params",
-    "check_dont_overwrite_parameters",
-    "check_estimators_fit_returns_self",
-    "check_readonly_memmap_input",
-    "check_n_features_in_after_fitting",
-    "check_positive_only_tag_during_fit",
-    "check_estimators_dtypes",
-    "check_dtype_object",
-    "check_pipeline_consistency",
-    "check_estimators_nan_inf",
-    "check_estimators_pickle",
-    "check_f_contiguous_array_estimator",
-    "check_regressors_train",
-    "check_regressor_data_not_an_array",
-    "check_estimators_partial_fit_n_features",
-    "check_regressor_multioutput",
-    "check_regressors_no_decision_function",
-    "check_regressors_int",
-    "check_methods_sample_order_invariance",
-    "check_methods_subset_invariance",
-    "check_fit2d_1sample",
-    "check_fit2d_1feature",
-    "check_dict_unchanged",
-    "check_fit_idempotent",
-    "check_fit_check_is_fitted",
-    "check_n_features_in",
-    "check_fit2d_predict1d",
-]
+# Each check below fits random data whose X has other than the 12 columns of a pose (position,
+# then rotation) and cannot apply for that reason; the reason gives the columns it feeds. The
+# properties they guard are tested on pose data in test_sklearn_contract_on_pose_data and in
+# test_seams.py (clone, parameters, fitted state, all-or-nothing fits).
+_POSE_CHECKS = {
+    "check_fit_score_takes_y": "fits random X of 3 columns",
+    "check_estimators_overwrite_params": "fits random X of 2 columns",
+    "check_dont_overwrite_parameters": "fits random X of 3 columns",
+    "check_estimators_fit_returns_self": "fits random X of 2 columns",
+    "check_readonly_memmap_input": "fits random X of 2 columns",
+    "check_n_features_in_after_fitting": "fits random X of 4 columns",
+    "check_positive_only_tag_during_fit": "fits random X of 10 columns, negative values",
+    "check_estimators_dtypes": "fits random X of 5 columns",
+    "check_dtype_object": "fits random X of 10 columns",
+    "check_pipeline_consistency": "fits random X of 3 columns",
+    "check_estimators_nan_inf": "fits random X of 3 columns",
+    "check_estimators_pickle": "fits random X of 3 columns",
+    "check_f_contiguous_array_estimator": "fits random X of 3 columns",
+    "check_regressors_train": "fits random X of 10 columns",
+    "check_regressor_data_not_an_array": "fits random X of 10 columns",
+    "check_estimators_partial_fit_n_features": "fits random X of 2 columns",
+    "check_regressor_multioutput": "fits random X of 10 columns",
+    "check_regressors_no_decision_function": "fits random X of 4 columns",
+    "check_regressors_int": "fits random X of 10 columns",
+    "check_methods_sample_order_invariance": "fits random X of 3 columns",
+    "check_methods_subset_invariance": "fits random X of 3 columns",
+    "check_fit2d_1sample": "fits 1 sample of 10 columns; expects an error about the sample count",
+    "check_fit2d_1feature": "fits X of 1 column; expects an error about the feature count",
+    "check_dict_unchanged": "fits random X of 3 columns",
+    "check_fit_idempotent": "fits random X of 2 columns",
+    "check_fit_check_is_fitted": "fits random X of 2 columns",
+    "check_n_features_in": "fits random X of 2 columns",
+    "check_fit2d_predict1d": "fits random X of 3 columns",
+}
 
 
-@parametrize_with_checks(
-    [DecomposedIK(), DirectIK()], expected_failed_checks=lambda _: dict.fromkeys(_POSE_CHECKS, _NEEDS_POSES)
-)
+@parametrize_with_checks([DecomposedIK(), DirectIK()], expected_failed_checks=lambda _: _POSE_CHECKS)
 def test_sklearn_checks(estimator, check):
     check(estimator)
 

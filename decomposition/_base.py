@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from sklearn.base import BaseEstimator, MetaEstimatorMixin, RegressorMixin
 from sklearn.neighbors import KNeighborsRegressor
+from sklearn.utils import get_tags
 from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
@@ -77,6 +78,9 @@ class PoseRegressor(RegressorMixin, MetaEstimatorMixin, BaseEstimator):
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
+        regressor = default_regressor(getattr(self, "estimator", None))
+        if hasattr(regressor, "__sklearn_tags__"):  # what the user's regressor says of itself carries over
+            tags.non_deterministic = get_tags(regressor).non_deterministic
         tags.target_tags.single_output = False
         tags.target_tags.multi_output = True
         tags.target_tags.required = True

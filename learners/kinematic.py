@@ -9,19 +9,23 @@ fit identifies such a forward function exactly from a few dozen noise-free sampl
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Callable
+from numbers import Integral, Real
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import least_squares
 from scipy.spatial import cKDTree
-from sklearn.base import BaseEstimator, RegressorMixin, TransformerMixin, clone
+from sklearn.base import BaseEstimator, RegressorMixin, TransformerMixin
 from sklearn.linear_model import LinearRegression
 from sklearn.pipeline import Pipeline, make_pipeline
+from sklearn.utils._param_validation import HasMethods
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from decomposition import clone_regressor
 from ik_env import trig_basis, trig_basis_jacobian
-from learners._least_squares import levenberg_marquardt
+from learners._search import NumericInterval, multi_start_search
 
 __all__ = ["InverseByForward", "KinematicBasis", "forward_jacobian"]
 
@@ -31,19 +35,22 @@ class KinematicBasis(TransformerMixin, BaseEstimator):
 
     Parameters
     ----------
-    degree : int
+    degree : int >= 1
         Harmonics per joint; ``degree`` > 1 adds {cos kq, sin kq} up to k = degree,
         ((2 degree + 1)**m columns) for robots whose kinematics leave the exact class (flexible
-        links, couplings).
+        links, couplings). ``fit`` raises ``InvalidParameterError`` (a ``ValueError``) for
+        anything else.
     """
+
+    _parameter_constraints: ClassVar[dict[str, list]] = {"degree": [NumericInterval(Integral, 1, None, closed="left")]}
 
     def __init__(self, degree: int = 1):
         self.degree = degree
 
     def fit(self, X: ArrayLike, y: ArrayLike | None = None) -> KinematicBasis:
         """Record the number of joints."""
+        self._validate_params()
         validate_data(self, X, dtype=np.float64)
-        trig_basis(np.zeros((1, self.n_features_in_)), self.degree)  # validates degree
         return self
 
     def transform(self, X: ArrayLike) -> NDArray[np.float64]:
@@ -58,8 +65,22 @@ class KinematicBasis(TransformerMixin, BaseEstimator):
         return trig_basis_jacobian(np.asarray(X, dtype=np.float64), self.degree)
 
 
-def forward_jacobian(estimator: Any) -> Any:
-    """A function returning d estimator.predict / d X (n, d_out, d_in), or None if none is known.
+class _LinearBasisJacobian:
+    """d/dX of a fitted ``KinematicBasis`` + linear pipeline: coef (d_out, n_basis) times d basis / d X.
+
+    A class rather than a closure so that a fitted ``InverseByForward`` holding it pickles.
+    """
+
+    def __init__(self, basis: KinematicBasis, coef: NDArray) -> None:
+        self.basis = basis
+        self.coef = coef
+
+    def __call__(self, X: NDArray) -> NDArray[np.float64]:
+        return np.einsum("dk,nkm->ndm", self.coef, self.basis.jacobian(X))
+
+
+def forward_jacobian(estimator: Any) -> Callable[[NDArray], NDArray] | None:
+    """A picklable function returning d estimator.predict / d X (n, d_out, d_in), or None if none is known.
 
     Known: estimators with a ``jacobian(X)`` method (a forward PSOM, ...), and pipelines of a
     ``KinematicBasis`` and a linear model with ``coef_`` (``LinearRegression``, ``Ridge``).
@@ -67,8 +88,7 @@ def forward_jacobian(estimator: Any) -> Any:
     if isinstance(estimator, Pipeline) and len(estimator.steps) == 2:
         basis, linear = estimator.steps[0][1], estimator.steps[1][1]
         if isinstance(basis, KinematicBasis) and hasattr(linear, "coef_"):
-            coef = np.atleast_2d(linear.coef_)
-            return lambda X: np.einsum("dk,nkm->ndm", coef, basis.jacobian(X))
+            return _LinearBasisJacobian(basis, np.atleast_2d(linear.coef_))
     if callable(getattr(estimator, "jacobian", None)):
         return estimator.jacobian
     return None
@@ -77,27 +97,33 @@ def forward_jacobian(estimator: Any) -> Any:
 class InverseByForward(RegressorMixin, BaseEstimator):
     """A regressor for an inverse function, through a forward model of it.
 
-    ``fit(X, y)`` fits a clone of ``forward_estimator`` on y -> X; ``predict(X)`` solves
-    argmin_y |f(y) - x|^2 for each query: Levenberg-Marquardt vectorised over the batch, with
-    the analytic Jacobian where the forward estimator provides one (``forward_jacobian``) and
-    central finite differences otherwise, started at the y of the nearest training sample and
-    restarted from other near ones, with y apart from the starts before, until the residual is
-    at the forward model's noise level; a query still above it gets a last try with
-    ``scipy.optimize.least_squares``. The answer stays inside the box of the training y (widened
-    by ``margin``) unless ``bounded=False``.
+    ``fit(X, y)`` fits an unfitted copy of ``forward_estimator`` (``decomposition.clone_regressor``:
+    ``sklearn.base.clone``, or a deep copy of an object without ``get_params``) on y -> X;
+    ``predict(X)`` solves argmin_y |f(y) - x|^2 for each query: Levenberg-Marquardt vectorised
+    over the batch, with the analytic Jacobian where the forward estimator provides one
+    (``forward_jacobian``) and central finite differences otherwise, started at the y of the
+    nearest training sample and restarted from other near ones, with y a tenth of the training
+    box apart from the starts before, until the residual is at the forward model's noise level;
+    a query still above it gets a last try with ``scipy.optimize.least_squares``. The answer
+    stays inside the box of the training y (widened by ``margin``) unless ``bounded=False``.
+
+    ``fit`` checks every parameter and raises ``InvalidParameterError`` (a ``ValueError`` and a
+    ``TypeError``) naming the parameter and its value when it is out of its range.
 
     Parameters
     ----------
-    forward_estimator : regressor, default ``make_pipeline(KinematicBasis(), LinearRegression())``
-    n_starts : int
+    forward_estimator : regressor or None
+        Anything with ``fit`` and ``predict``; None is ``make_pipeline(KinematicBasis(),
+        LinearRegression())``.
+    n_starts : int >= 1
         Starts per query, from the nearest training samples.
     bounded : bool
         Keep answers in the training box of y, widened by ``margin`` of its width on each side
         (random samples fall short of their workspace's edges by a few percent).
-    margin : float
-    max_iter : int
+    margin : float >= 0
+    max_iter : int >= 1
         Iterations per start.
-    tol : float
+    tol : float > 0
         Stop when the step (units of y) is below this.
 
     Attributes
@@ -107,6 +133,15 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         RMS norm of the forward model's residuals on its training data: a search whose
         residual is within 3x this (or 1e-9 of the scale of X) has found the answer.
     """
+
+    _parameter_constraints: ClassVar[dict[str, list]] = {
+        "forward_estimator": [None, HasMethods(["fit", "predict"])],
+        "n_starts": [NumericInterval(Integral, 1, None, closed="left")],
+        "bounded": ["boolean"],
+        "margin": [NumericInterval(Real, 0, None, closed="left")],
+        "max_iter": [NumericInterval(Integral, 1, None, closed="left")],
+        "tol": [NumericInterval(Real, 0, None, closed="neither")],
+    }
 
     def __init__(self, forward_estimator=None, *, n_starts=8, bounded=True, margin=0.25, max_iter=50, tol=1e-12):
         self.forward_estimator = forward_estimator
@@ -118,18 +153,14 @@ class InverseByForward(RegressorMixin, BaseEstimator):
 
     def fit(self, X: ArrayLike, y: ArrayLike) -> InverseByForward:
         """Fit the forward model y -> X on the samples (X (n, d_in), y (n, d_out))."""
+        self._validate_params()
         forward = self.forward_estimator
         if forward is None:
             forward = make_pipeline(KinematicBasis(), LinearRegression())
-        missing = [m for m in ("fit", "predict") if not callable(getattr(forward, m, None))]
-        if missing:
-            raise TypeError(f"forward_estimator must have fit and predict; {type(forward).__name__} lacks {missing}")
-        if isinstance(self.n_starts, bool) or not isinstance(self.n_starts, int | np.integer) or self.n_starts < 1:
-            raise ValueError(f"n_starts must be an int >= 1, got {self.n_starts!r}")
         X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, dtype=np.float64)
         Y = y.reshape(len(y), -1)
         self._single_output = y.ndim == 1
-        self.forward_ = clone(forward) if hasattr(forward, "get_params") else forward
+        self.forward_ = clone_regressor(forward)
         self.forward_.fit(Y, X)
         self._jacobian = forward_jacobian(self.forward_)
         self._X, self._Y = X, Y
@@ -158,51 +189,27 @@ class InverseByForward(RegressorMixin, BaseEstimator):
             columns.append((self._forward(Y + shift) - self._forward(Y - shift)) / (2 * h))
         return values, np.stack(columns, axis=2)
 
-    def _starts(self, X: NDArray) -> NDArray:
-        """Training rows to start from, per query (n, n_starts): the nearest in X, then the next
-        nearest whose y lies a tenth of the training box away from every start before, since a
-        multivalued inverse puts its other solutions' basins next to each other in X."""
-        pool = min(8 * self.n_starts, len(self._Y))
-        _, candidates = self._tree.query(X, k=pool)
-        candidates = candidates.reshape(len(X), pool)
-        k = min(self.n_starts, pool)
-        chosen = np.repeat(candidates[:, :1], k, axis=1)
-        count = np.ones(len(X), dtype=int)
-        apart = 0.1 * np.linalg.norm(np.ptp(self._Y, axis=0))
-        for c in range(1, pool):
-            y = self._Y[candidates[:, c]]
-            far = np.ones(len(X), dtype=bool)
-            for j in range(k):
-                far &= (np.linalg.norm(y - self._Y[chosen[:, j]], axis=1) >= apart) | (j >= count)
-            take = far & (count < k)
-            chosen[take, count[take]] = candidates[take, c]
-            count[take] += 1
-        return chosen
-
     def predict(self, X: ArrayLike) -> NDArray[np.float64]:
         """y for each query x (n, d_in): the solution of f(y) = x nearest the training data."""
         check_is_fitted(self)
         X = validate_data(self, X, reset=False, dtype=np.float64)
-        nearest = self._starts(X)
-        k = nearest.shape[1]
-        best = self._Y[nearest[:, 0]].copy()
-        best_cost = np.full(len(X), np.inf)
-        pending = np.arange(len(X))
-        for attempt in range(k):
-            y, cost = levenberg_marquardt(
-                self._model,
-                X[pending],
-                self._Y[nearest[pending, attempt]],
-                self.low_,
-                self.high_,
-                max_iter=self.max_iter,
-                tol=self.tol,
-            )
-            better = cost < best_cost[pending]
-            best[pending[better]], best_cost[pending[better]] = y[better], cost[better]
-            pending = pending[np.sqrt(best_cost[pending]) > self._enough]
-            if not len(pending):
-                break
+        apart = 0.1 * np.linalg.norm(np.ptp(self._Y, axis=0))
+        best, best_cost = multi_start_search(
+            self._model,
+            X,
+            self._tree,
+            self._Y,
+            self.low_,
+            self.high_,
+            n_starts=self.n_starts,
+            # A tenth of the training box: a multivalued inverse puts its other solutions' basins
+            # next to each other in X, and their y that far apart.
+            apart=lambda a, b: np.linalg.norm(self._Y[a] - self._Y[b], axis=1) >= apart,
+            good_enough=self._enough,
+            max_iter=self.max_iter,
+            tol=self.tol,
+        )
+        pending = np.flatnonzero(np.sqrt(best_cost) > self._enough)
         for row in pending:  # the few left: one problem at a time, scipy's trust region
             solution = least_squares(
                 lambda v, x=X[row]: self._forward(v[None])[0] - x,
@@ -216,3 +223,11 @@ class InverseByForward(RegressorMixin, BaseEstimator):
             if 2 * solution.cost < best_cost[row]:
                 best[row], best_cost[row] = solution.x, 2 * solution.cost
         return best[:, 0] if self._single_output else best
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.target_tags.multi_output = True  # y of any number of columns: the forward model's inputs
+        # Meant for X = f(y): on data where X is no function of y (scikit-learn's generic
+        # regression set, 10 independent columns for one y) the inverse scores R^2 ~ 0.3.
+        tags.regressor_tags.poor_score = True
+        return tags

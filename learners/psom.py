@@ -21,21 +21,32 @@ the best node, which keeps the polynomials low-degree and the cost independent o
 
 from __future__ import annotations
 
+from numbers import Integral, Real
+from typing import ClassVar
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 from sklearn.base import BaseEstimator, RegressorMixin
+from sklearn.utils._param_validation import StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from learners._least_squares import levenberg_marquardt
+from learners._search import NumericInterval, multi_start_search
 
 __all__ = ["PSOM", "LocalPSOM", "grid_layout", "lagrange_basis"]
 
-_GRIDS = ("auto", "input", "output")
+# Largest (max step - min step) / mean step of a grid axis: np.linspace grids in float64 are
+# even to rounding (~1e-15), while data that merely has a product count of distinct values
+# (random samples of one output, say) is uneven by order one.
+_SPACING_SPREAD = 1e-6
 
 
 def grid_layout(A: NDArray) -> tuple[list[NDArray], NDArray] | str:
-    """The product grid the rows of ``A`` (n, m) lie on, or a description of why not.
+    """The regular product grid the rows of ``A`` (n, m) lie on, or a description of why not.
+
+    A regular grid has at least two distinct values per column, each column's distinct values
+    evenly spaced (the spread of the steps, (max - min) / mean, below 1e-6, as for
+    ``np.linspace`` in float64), and one row per point of the product of the columns' values.
 
     Returns
     -------
@@ -45,8 +56,16 @@ def grid_layout(A: NDArray) -> tuple[list[NDArray], NDArray] | str:
     n, m = A.shape
     axes = [np.unique(A[:, j]) for j in range(m)]
     counts = [len(axis) for axis in axes]
-    if int(np.prod(counts, dtype=np.float64)) != n or min(counts) < 2:
-        return f"{counts} distinct values per column (product {int(np.prod(counts, dtype=np.float64))}) for {n} rows"
+    product = int(np.prod(counts, dtype=np.float64))
+    if product != n or min(counts) < 2:
+        return f"{counts} distinct values per column (product {product}) for {n} sample{'s' if n != 1 else ''}"
+    uneven = []
+    for j, axis in enumerate(axes):
+        steps = np.diff(axis)
+        if (steps.max() - steps.min()) / steps.mean() > _SPACING_SPREAD:
+            uneven.append(f"column {j} steps from {steps.min():.3g} to {steps.max():.3g}")
+    if uneven:
+        return f"{counts} distinct values per column, not evenly spaced: {', '.join(uneven)}"
     index = np.stack([np.searchsorted(axis, A[:, j]) for j, axis in enumerate(axes)], axis=1)
     flat = np.ravel_multi_index(index.T, counts)
     if len(np.unique(flat)) != n:
@@ -69,24 +88,18 @@ def lagrange_basis(points: NDArray, s: NDArray) -> tuple[NDArray, NDArray]:
         l_i(s) and l_i'(s). Each 1-D factor is differentiated directly (a sum of products), so
         the derivative stays finite at the grid points.
     """
-    B, k = points.shape
-    diff = s[:, None] - points
-    values, derivatives = np.empty((B, k)), np.zeros((B, k))
-    for i in range(k):
-        others = [j for j in range(k) if j != i]
-        denominator = np.ones(B)
-        numerator = np.ones(B)
-        for j in others:
-            denominator = denominator * (points[:, i] - points[:, j])
-            numerator = numerator * diff[:, j]
-        values[:, i] = numerator / denominator
-        for skip in others:
-            term = np.ones(B)
-            for j in others:
-                if j != skip:
-                    term = term * diff[:, j]
-            derivatives[:, i] += term / denominator
-    return values, derivatives
+    k = points.shape[1]
+    # others[:, i] = the indices j != i, ascending; the products run over the leading axis, so
+    # each is k - 1 whole-batch multiplications.
+    others = np.nonzero(~np.eye(k, dtype=bool))[1].reshape(k, k - 1).T
+    factors = (s - points.T)[others]  # (k - 1, k, B): s - c_j for the j != i of each l_i
+    denominator = np.prod(points.T - points.T[others], axis=0)  # (k, B): prod of c_i - c_j
+    values = np.prod(factors, axis=0) / denominator
+    # l_i' = sum over j != i of the product of l_i's other factors: one term per dropped factor.
+    derivatives = np.zeros_like(values)
+    for drop in range(k - 1):
+        derivatives += np.prod(np.delete(factors, drop, axis=0), axis=0) / denominator
+    return values.T, derivatives.T
 
 
 def _contract(nodes: NDArray, factors: list[NDArray]) -> NDArray:
@@ -100,20 +113,24 @@ def _contract(nodes: NDArray, factors: list[NDArray]) -> NDArray:
 class PSOM(RegressorMixin, BaseEstimator):
     """Parameterized self-organizing map: a regressor learned from samples on a full grid.
 
+    The samples must lie on a full regular product grid of X or of y (see ``grid_layout``).
+    ``fit`` checks every parameter and raises ``InvalidParameterError`` (a ``ValueError``)
+    naming the parameter and its value when it is out of its range.
+
     Parameters
     ----------
     grid : {"auto", "input", "output"}
         Which of X or y the samples were laid out on; "auto" tries X, then y. With the grid on
         the input a query is a forward evaluation; on the output, an inverse search.
-    n_local : int or None
+    n_local : int >= 2 or None
         Points per axis of the per-query sub-grid (``LocalPSOM``); None uses the whole grid.
-    max_iter : int
+    max_iter : int >= 1
         Levenberg-Marquardt iterations per search.
-    tol : float
+    tol : float > 0
         Stop a search when the step is below this (in grid units).
-    n_restarts : int
+    n_restarts : int >= 0
         Further starts, from the next-nearest nodes, when a search ends in a poor minimum.
-    learning_rate : float
+    learning_rate : float in (0, 1]
         epsilon of the on-line rule delta w_a = epsilon H(a, s*) (x - w(s*)) in ``partial_fit``.
 
     Attributes
@@ -124,6 +141,15 @@ class PSOM(RegressorMixin, BaseEstimator):
         The node vectors: input components, then output components.
     grid_on_ : {"input", "output"}
     """
+
+    _parameter_constraints: ClassVar[dict[str, list]] = {
+        "grid": [StrOptions({"auto", "input", "output"})],
+        "n_local": [None, NumericInterval(Integral, 2, None, closed="left")],
+        "max_iter": [NumericInterval(Integral, 1, None, closed="left")],
+        "tol": [NumericInterval(Real, 0, None, closed="neither")],
+        "n_restarts": [NumericInterval(Integral, 0, None, closed="left")],
+        "learning_rate": [NumericInterval(Real, 0, 1, closed="right")],
+    }
 
     def __init__(self, *, grid="auto", n_local=None, max_iter=30, tol=1e-10, n_restarts=6, learning_rate=0.1):
         self.grid = grid
@@ -138,10 +164,9 @@ class PSOM(RegressorMixin, BaseEstimator):
         """Store the samples as the nodes of the grid they lie on.
 
         Raises ``ValueError`` when neither X nor y (or not the one ``grid`` names) lies on a full
-        product grid, saying what was found.
+        regular product grid, saying what was found.
         """
-        if self.grid not in _GRIDS:
-            raise ValueError(f"grid must be one of {list(_GRIDS)}, got {self.grid!r}")
+        self._validate_params()
         X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, dtype=np.float64)
         Y = y.reshape(len(y), -1)
         self._single_output = y.ndim == 1
@@ -162,9 +187,6 @@ class PSOM(RegressorMixin, BaseEstimator):
         self.n_inputs_ = X.shape[1]
         shape = [len(axis) for axis in axes]
         n_local = self.n_local
-        if n_local is not None:
-            if not isinstance(n_local, int | np.integer) or n_local < 2:
-                raise ValueError(f"n_local must be an int >= 2 or None, got {n_local!r}")
         self.window_ = [len(axis) if n_local is None else min(int(n_local), len(axis)) for axis in axes]
         self.nodes_ = np.hstack([X, Y])[order].reshape(*shape, X.shape[1] + Y.shape[1])
         grid_columns = slice(0, X.shape[1]) if side == "input" else slice(X.shape[1], None)
@@ -259,61 +281,38 @@ class PSOM(RegressorMixin, BaseEstimator):
         """Best match of the ``mask`` components to ``x``; returns the other components."""
         flat = self.nodes_.reshape(-1, self.nodes_.shape[-1])
         tree = self._tree if mask == slice(0, self.n_inputs_) else cKDTree(flat[:, mask])
-        # Starts: the nearest node, then the next-nearest ones at least two grid steps from every
-        # start before (a poor minimum's neighbours tend to lie in the same basin).
-        pool = min(8 * (1 + self.n_restarts), len(flat))
-        _, candidates = tree.query(x, k=pool)
-        candidates = candidates.reshape(len(x), pool)
-        cells = np.stack(np.unravel_index(candidates, self.nodes_.shape[:-1]), axis=-1)  # (B, pool, m)
-        k = 1 + self.n_restarts
-        chosen = np.zeros((len(x), k), dtype=int)
-        count = np.ones(len(x), dtype=int)
-        rows = np.arange(len(x))
-        for c in range(1, pool):
-            far = np.ones(len(x), dtype=bool)
-            for j in range(k):
-                steps = np.max(np.abs(cells[:, c] - cells[rows, chosen[:, j]]), axis=1)
-                far &= (steps >= 2) | (j >= count)
-            take = far & (count < k)
-            chosen[take, count[take]] = c
-            count[take] += 1
-        chosen = np.where(np.arange(k)[None, :] < count[:, None], chosen, chosen[:, :1])
-        grid_index = np.take_along_axis(cells, chosen[:, :, None], axis=1)  # (B, k, m)
-        best_s = best_cost = None
-        pending = np.arange(len(x))
-        for attempt in range(k):
-            start_index = grid_index[pending, attempt]
-            s0 = np.stack([self.axes_[mu][start_index[:, mu]] for mu in range(len(self.axes_))], axis=1)
-            s, cost = self._levenberg_marquardt(x[pending], mask, s0)
-            if best_s is None:
-                best_s, best_cost = s, cost
-            else:
-                better = cost < best_cost[pending]
-                best_s[pending[better]], best_cost[pending[better]] = s[better], cost[better]
-            if attempt == 0:
-                # An inverse query fixing more components than the grid has axes (five or nine
-                # orientation elements) rarely matches exactly: the interpolated manifold misses
-                # the true one. Poor is then well above the batch's typical miss.
-                limit = max(self._poor, 1.5 * float(np.median(np.sqrt(cost))))
-            pending = pending[np.sqrt(best_cost[pending]) > limit]
-            if not len(pending):
-                break
-        values, _ = self._evaluate(self._windows_at(best_s), best_s, derivative=False)
-        keep = np.ones(values.shape[1], dtype=bool)
-        keep[mask] = False
-        return values[:, keep]
-
-    def _levenberg_marquardt(self, x: NDArray, mask: slice, s: NDArray) -> tuple[NDArray, NDArray]:
-        """Minimise |x - w_mask(s)|^2 from ``s`` (B, m); each query stops on its own."""
+        shape = self.nodes_.shape[:-1]
+        cells = np.indices(shape).reshape(len(shape), -1).T  # each node's grid index, (N, m)
 
         def model(s: NDArray) -> tuple[NDArray, NDArray]:
             # A local PSOM moves its window with the search, so that s* stays central.
             values, jacobian = self._evaluate(self._windows_at(s), s, derivative=True)
             return values[:, mask], jacobian[:, mask, :]
 
-        low = np.array([axis[0] for axis in self.axes_])
-        high = np.array([axis[-1] for axis in self.axes_])
-        return levenberg_marquardt(model, x, s, low, high, max_iter=self.max_iter, tol=self.tol)
+        def poor(first: NDArray) -> float:
+            # An inverse query fixing more components than the grid has axes (five or nine
+            # orientation elements) rarely matches exactly: the interpolated manifold misses
+            # the true one. Poor is then well above the batch's typical miss.
+            return max(self._poor, 1.5 * float(np.median(first)))
+
+        best_s, _ = multi_start_search(
+            model,
+            x,
+            tree,
+            np.stack(np.meshgrid(*self.axes_, indexing="ij"), axis=-1).reshape(-1, len(shape)),
+            np.array([axis[0] for axis in self.axes_]),
+            np.array([axis[-1] for axis in self.axes_]),
+            n_starts=1 + self.n_restarts,
+            # Two grid steps: a poor minimum's neighbouring nodes tend to lie in its basin.
+            apart=lambda a, b: np.max(np.abs(cells[a] - cells[b]), axis=1) >= 2,
+            good_enough=poor,
+            max_iter=self.max_iter,
+            tol=self.tol,
+        )
+        values, _ = self._evaluate(self._windows_at(best_s), best_s, derivative=False)
+        keep = np.ones(values.shape[1], dtype=bool)
+        keep[mask] = False
+        return values[:, keep]
 
     # --- on-line refinement ------------------------------------------------------------------------
     def partial_fit(self, X: ArrayLike, y: ArrayLike) -> PSOM:
@@ -337,6 +336,11 @@ class PSOM(RegressorMixin, BaseEstimator):
                 H = np.multiply.outer(H, factor)
             self.nodes_[np.ix_(*index)] += self.learning_rate * H[..., None] * (full[row] - value[0])
         return self
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.target_tags.multi_output = True  # y of any number of columns, as nodes hold them
+        return tags
 
 
 class LocalPSOM(PSOM):

@@ -1,13 +1,18 @@
 """The kinematic basis and inversion through a forward model."""
 
+import pickle
+
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
+from sklearn.base import clone
 from sklearn.linear_model import LinearRegression
 from sklearn.neighbors import KNeighborsRegressor
 from sklearn.pipeline import make_pipeline
 
 from ik_env import PUMA560, Perturbation, cross_point, forward_kinematics, make_workspace, trig_basis
 from learners import PSOM, InverseByForward, KinematicBasis, forward_jacobian
+from learners._search import multi_start_search
 
 PERTURBED = PUMA560.perturbed(
     Perturbation(
@@ -49,8 +54,6 @@ def test_basis_shape_harmonics_and_jacobian(rng):
         step[mu] = h
         numeric = (trig_basis(q + step, 2) - trig_basis(q - step, 2)) / (2 * h)
         np.testing.assert_allclose(jacobian[:, :, mu], numeric, atol=1e-7)
-    with pytest.raises(ValueError, match="degree must be an int >= 1"):
-        KinematicBasis(degree=0).fit(q)
     with pytest.raises(ValueError, match="expecting 3 features"):
         basis.transform(q[:, :2])
 
@@ -104,11 +107,89 @@ def test_forward_jacobians_known_and_unknown(rng):
     assert forward_jacobian(psom)(grid[:3]).shape == (3, 2, 2)
 
 
+def test_the_basis_jacobian_is_exact_and_pickles(rng):
+    theta = rng.uniform(-1, 1, size=(30, 2))
+    pipeline = make_pipeline(KinematicBasis(), LinearRegression()).fit(theta, _planar_arm(theta))
+    jacobian = pickle.loads(pickle.dumps(forward_jacobian(pipeline)))
+    q = rng.uniform(-1, 1, size=(5, 2))
+    c01, s01 = np.cos(q[:, 0] + q[:, 1]), np.sin(q[:, 0] + q[:, 1])
+    exact = np.stack(
+        [
+            np.stack([-np.sin(q[:, 0]) - 0.5 * s01, -0.5 * s01], 1),
+            np.stack([np.cos(q[:, 0]) + 0.5 * c01, 0.5 * c01], 1),
+        ],
+        1,
+    )
+    np.testing.assert_allclose(jacobian(q), exact, atol=1e-10)
+
+
+class _PlainForward:
+    """A forward model without get_params: cloned by deep copy."""
+
+    def fit(self, X, y):
+        self.model = make_pipeline(KinematicBasis(), LinearRegression()).fit(X, y)
+        return self
+
+    def predict(self, X):
+        return self.model.predict(X)
+
+
+@pytest.mark.parametrize("forward", [_PlainForward(), make_pipeline(KinematicBasis(), LinearRegression())])
+def test_the_forward_estimator_is_copied_never_fitted_in_place(forward, rng):
+    y = rng.uniform([0.2, 0.3], [1.2, 2.0], size=(100, 2))
+    inverse = InverseByForward(forward).fit(_planar_arm(y), y)
+    assert inverse.forward_ is not forward
+    assert not hasattr(forward, "model") and not hasattr(forward, "n_features_in_")  # the user's, unfitted
+    assert inverse.forward_estimator is forward and clone(inverse).forward_estimator is not forward
+    truth = rng.uniform([0.3, 0.4], [1.1, 1.9], size=(20, 2))
+    np.testing.assert_allclose(_planar_arm(inverse.predict(_planar_arm(truth))), _planar_arm(truth), atol=1e-9)
+
+
+def _cubic(s):
+    """f(s) = s^3 - 3 s: a local minimum -2 at s = 1 beside the branch s < -1.7 that reaches -2.5."""
+    return s**3 - 3 * s, (3 * s**2 - 3)[:, :, None]
+
+
+def test_multi_start_search_restarts_from_apart_points_until_good_enough():
+    stored = np.array([[-2.6], [-1.9], [0.9], [1.0], [1.1], [2.0]])
+    tree = cKDTree(_cubic(stored)[0])  # the stored points in the targets' metric, f(s)
+    targets = np.array([[-2.5], [-1.5]])  # the second is reached from its nearest point, s = -1.9
+    first = []
+
+    def good_enough(residuals):
+        first.append(residuals)  # the first attempt's residual norms
+        return 1e-9
+
+    def search(apart):
+        return multi_start_search(
+            _cubic,
+            targets,
+            tree,
+            stored,
+            np.array([-3.0]),
+            np.array([3.0]),
+            n_starts=2,
+            apart=apart,
+            good_enough=good_enough,
+            max_iter=50,
+            tol=1e-14,
+        )
+
+    s, cost = search(lambda a, b: np.abs(stored[a, 0] - stored[b, 0]) >= 0.5)
+    # The nearest point in f, s = 1, ends in the local minimum (residual 0.5); the next ones,
+    # s = 0.9 and 1.1, lie in its basin, and s = -1.9, apart, reaches the answer.
+    np.testing.assert_allclose(first[0], [0.5, 0.0], atol=1e-9)
+    assert s[0, 0] < -1.7 and cost[0] < 1e-18
+    np.testing.assert_allclose(_cubic(s)[0], targets, atol=1e-9)
+    # Without the apart rule the second start is s = 0.9, in the same basin: still 0.5 off.
+    s, cost = search(lambda a, b: np.ones(len(a), dtype=bool))
+    assert s[0, 0] == pytest.approx(1.0, abs=1e-6) and np.sqrt(cost[0]) == pytest.approx(0.5, abs=1e-9)
+
+
 def test_inverse_by_forward_rejects_what_it_cannot_handle(rng):
-    with pytest.raises(TypeError, match="forward_estimator must have fit and predict"):
+    # An InvalidParameterError is a TypeError too, for code that caught the old one.
+    with pytest.raises(TypeError, match="The 'forward_estimator' parameter of InverseByForward must be"):
         InverseByForward(object()).fit(np.zeros((5, 2)), np.zeros((5, 2)))
-    with pytest.raises(ValueError, match="n_starts must be an int >= 1"):
-        InverseByForward(n_starts=0).fit(np.zeros((5, 2)), np.zeros((5, 2)))
     with pytest.raises(ValueError, match="NaN"):
         InverseByForward().fit(np.full((5, 2), np.nan), np.zeros((5, 2)))
     inverse = InverseByForward().fit(rng.normal(size=(40, 3)), rng.uniform(-1, 1, size=(40, 2)))

@@ -6,9 +6,9 @@ from sklearn.base import clone
 
 from decomposition import DecomposedIK, DirectIK, evaluate, train
 from ik_env import PumaIKEnv
-from learners import PSOM, LocalPSOM, lagrange_basis
+from learners import PSOM, LocalPSOM, grid_layout, lagrange_basis
 
-AXES = [np.linspace(-1.0, 1.0, 5), np.linspace(0.0, 2.0, 4), np.array([-0.5, -0.3, 0.0, 0.1, 0.35, 0.5])]
+AXES = [np.linspace(-1.0, 1.0, 5), np.linspace(0.0, 2.0, 4), np.linspace(-0.5, 0.5, 6)]
 GRID = np.stack(np.meshgrid(*AXES, indexing="ij"), axis=-1).reshape(-1, 3)
 
 
@@ -69,6 +69,40 @@ def test_jacobian_matches_finite_differences(make, rng):
     assert np.all(np.isfinite(jacobian))
 
 
+def _lagrange_basis_by_loops(points, s):
+    """The definition, one factor at a time: l_i = prod_{j != i} (s - c_j) / (c_i - c_j), and l_i'."""
+    B, k = points.shape
+    diff = s[:, None] - points
+    values, derivatives = np.empty((B, k)), np.zeros((B, k))
+    for i in range(k):
+        others = [j for j in range(k) if j != i]
+        denominator = np.ones(B)
+        numerator = np.ones(B)
+        for j in others:
+            denominator = denominator * (points[:, i] - points[:, j])
+            numerator = numerator * diff[:, j]
+        values[:, i] = numerator / denominator
+        for skip in others:
+            term = np.ones(B)
+            for j in others:
+                if j != skip:
+                    term = term * diff[:, j]
+            derivatives[:, i] += term / denominator
+    return values, derivatives
+
+
+@pytest.mark.parametrize("k", [2, 3, 4, 5, 8, 12])
+def test_lagrange_basis_equals_the_factor_by_factor_definition(k, rng):
+    points = np.sort(rng.uniform(-1, 1, size=(300, k)), axis=1)
+    points[-1] = np.linspace(-1, 1, k)
+    s = rng.uniform(-1.2, 1.2, size=300)
+    s[-1] = points[-1, 1]  # on a grid point, where l_1 = 1 and the others vanish
+    values, derivatives = lagrange_basis(points, s)
+    expected_values, expected_derivatives = _lagrange_basis_by_loops(points, s)
+    np.testing.assert_allclose(values, expected_values, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(derivatives, expected_derivatives, rtol=1e-12, atol=0)
+
+
 def test_lagrange_basis_is_a_partition_of_unity_and_interpolates(rng):
     points = np.sort(rng.uniform(-1, 1, size=(5, 4)), axis=1)
     s = rng.uniform(-1, 1, size=5)
@@ -84,10 +118,32 @@ def test_data_off_a_full_grid_is_rejected_with_what_was_found(rng):
         PSOM().fit(rng.normal(size=(20, 3)), rng.normal(size=(20, 2)))
     with pytest.raises(ValueError, match="repeated and others missing"):
         PSOM(grid="input").fit(np.vstack([GRID[:-1], GRID[:1]]), np.zeros((len(GRID), 1)))
-    with pytest.raises(ValueError, match="grid must be one of"):
-        PSOM(grid="rows").fit(GRID, _polynomial(GRID))
-    with pytest.raises(ValueError, match="n_local must be an int >= 2"):
-        LocalPSOM(n_local=1).fit(GRID, _polynomial(GRID))
+    with pytest.raises(ValueError, match=r"y has \[1\] distinct values per column \(product 1\) for 1 sample$"):
+        PSOM(grid="output").fit(GRID[:1], [0.5])
+
+
+def test_a_grid_axis_must_be_evenly_spaced(rng):
+    uneven = [AXES[0], AXES[1], np.array([-0.5, -0.3, 0.0, 0.1, 0.35, 0.5])]
+    grid = np.stack(np.meshgrid(*uneven, indexing="ij"), axis=-1).reshape(-1, 3)
+    with pytest.raises(
+        ValueError,
+        match=r"X has \[5, 4, 6\] distinct values per column, not evenly spaced: "
+        r"column 2 steps from 0.1 to 0.3;",
+    ):
+        PSOM().fit(grid, _polynomial(grid))
+    # One output of random samples has as many distinct values as rows, a product "grid" of one
+    # axis; uneven, it is refused at once instead of becoming a degree-(n - 1) polynomial.
+    X, y = rng.normal(size=(200, 4)), rng.normal(size=200)
+    with pytest.raises(ValueError, match=r"y has \[200\] distinct values per column, not evenly spaced"):
+        PSOM().fit(X, y)
+    # The rule: the spread of an axis's steps, (max - min) / mean, at most 1e-6.
+    assert isinstance(grid_layout(np.array([[0.0], [1.0], [2.0 + 3e-6]])), str)
+    axes, order = grid_layout(np.array([[2.0 + 5e-7], [0.0], [1.0]]))
+    np.testing.assert_array_equal(axes[0], [0.0, 1.0, 2.0 + 5e-7])
+    np.testing.assert_array_equal(order, [1, 2, 0])
+    # Rounding does not make a linspace grid uneven, whatever its offset.
+    shifted = GRID + np.array([1e3, -7.0, 1e-3])
+    assert PSOM().fit(shifted, _polynomial(GRID)).grid_on_ == "input"
 
 
 def test_online_refinement_moves_the_map_towards_new_samples(rng):

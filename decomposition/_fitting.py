@@ -68,8 +68,8 @@ class Components:
         Parameters
         ----------
         memory : Memory
-            Columns joints, rotation, tau_input, labels, known (exact labels), anchor (exact
-            labels away from theta_0), and the roles tau, omega0, nu.
+            Columns joints, rotation, tau_input, labels, known (exact labels), and the roles tau,
+            omega0, nu.
             Its labels are updated and its refit schedule restarted.
         rounds : int
         theta0 : ndarray, shape (3,), rad
@@ -97,9 +97,7 @@ class Components:
                 free=free,
                 omega0=teaches_omega0,
                 nu=teaches_nu,
-                # Exact labels away from theta_0 fix the common rotation; those at theta_0 (I) say
-                # no more than the bootstrap point, so the set is still re-anchored there.
-                anchored=bool((memory["anchor"] & teaches_omega0).any()),
+                anchored=bool((known & teaches_omega0).any()),
                 theta0=theta0,
                 neighbours=self.neighbours,
                 rounds=rounds,

@@ -13,7 +13,7 @@ from sklearn.utils import get_tags
 from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from ik_env import orientation_five
+from ik_env import orientation_five, real_array
 
 __all__ = ["ORIENTATIONS", "PoseRegressor", "orientation_features", "split_poses"]
 
@@ -46,6 +46,15 @@ def default_regressor(estimator: Any) -> Any:
     return KNeighborsRegressor(n_neighbors=1) if estimator is None else estimator
 
 
+def _refuse_non_real(value: ArrayLike, name: str, expected: str) -> None:
+    """Strings, bools and dates convert to floats silently: refuse them by name.
+
+    Complex numbers are left to scikit-learn's validation, whose ValueError is the convention.
+    """
+    if value is not None and np.asarray(value).dtype.kind not in "iufc":
+        real_array(value, name, expected)
+
+
 class PoseRegressor(RegressorMixin, MetaEstimatorMixin, BaseEstimator):
     """Poses X (n, 12) (position in m, then the rotation row-major) -> joints (n, 6) rad."""
 
@@ -58,6 +67,8 @@ class PoseRegressor(RegressorMixin, MetaEstimatorMixin, BaseEstimator):
                 raise ValueError(f"The {name!r} parameter of {type(self).__name__} must be an int, got a bool")
 
     def _validate_training(self, X: ArrayLike, y: ArrayLike, reset: bool) -> tuple[NDArray, NDArray]:
+        _refuse_non_real(X, "X", "poses (n, 12)")
+        _refuse_non_real(y, "y", "joint angles (n, 6) in rad")
         X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, reset=reset, dtype=np.float64)
         if X.shape[1] != 12:
             raise ValueError(f"X must have 12 columns (position in m, then rotation row-major), got {X.shape[1]}")
@@ -67,6 +78,7 @@ class PoseRegressor(RegressorMixin, MetaEstimatorMixin, BaseEstimator):
 
     def _validate_query(self, X: ArrayLike) -> NDArray:
         check_is_fitted(self)
+        _refuse_non_real(X, "X", "poses (n, 12)")
         return validate_data(self, X, reset=False, dtype=np.float64)
 
     def score(self, X: ArrayLike, y: ArrayLike, sample_weight: ArrayLike | None = None) -> float:

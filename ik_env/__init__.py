@@ -15,7 +15,7 @@ task (``IKTask``: targets, errors, success, reward) and the env that joins them
 from gymnasium.envs.registration import register, registry
 
 from ik_env.env import PumaIKEnv
-from ik_env.geometry import PUMA560, DHGeometry, Perturbation
+from ik_env.geometry import PUMA560, DHGeometry, Perturbation, real_array
 from ik_env.kinematics import (
     Pose,
     as_joints,
@@ -56,6 +56,7 @@ __all__ = [
     "orientation_five",
     "pose_array",
     "project_to_so3",
+    "real_array",
     "rotation_from_rotvec",
     "trig_basis",
     "trig_basis_jacobian",

@@ -77,8 +77,11 @@ class PumaIKEnv(gym.Env):
     The robot starts at the workspace centre with the nominal geometry. ``reset(seed=...)``
     restarts the robot's life (movement counter 0, perturbations undone, schedule re-armed,
     joints home) so a seed replays a run exactly; ``reset()`` without a seed draws a new target
-    and leaves the robot where it is. ``options`` may give ``target_joints`` (6,) rad or
-    ``target_pose`` (12,) instead of a drawn target.
+    and leaves the robot where it is. ``options`` may give ``target_joints`` (6,) rad inside the
+    joint limits or ``target_pose`` (12,) with a proper rotation instead of a drawn target.
+
+    ``copy.deepcopy`` and pickling give an independent env with a PyBullet client of its own
+    that continues exactly where the original was (see :class:`ik_env.SimulatedRobot`).
 
     ## Episode End
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["PUMA560", "DHGeometry", "Perturbation"]
+__all__ = ["MAX_LENGTH", "PUMA560", "DHGeometry", "Perturbation", "is_real_number", "real_array"]
 
 _PERTURBATION_LENGTHS = {
     "joint_offset": 6,
@@ -24,18 +24,66 @@ _PERTURBATION_LENGTHS = {
 }
 
 
+MAX_LENGTH = 100.0
+"""Bound (m) on every ``|a_i|``, ``|d_i|`` and tool translation component of a geometry.
+
+PyBullet keeps the body in float32, which resolves 1e-5 m at 100 m; beyond that the simulated
+poses drift from the analytic ones (1e6 m already loses centimetres, 1e39 m gives inf).
+"""
+
+
+def is_real_number(value: object) -> bool:
+    """Whether ``value`` is a real int or float scalar (Python or numpy), not a bool."""
+    return not isinstance(value, bool) and isinstance(value, int | float | np.integer | np.floating)
+
+
+def real_array(value: ArrayLike, name: str, expected: str) -> NDArray[np.float64]:
+    """``value`` as a new float64 array, refusing what only converts by accident.
+
+    Complex numbers (their imaginary part would be dropped), strings, bools, dates and time
+    deltas all convert to float64 without complaint; here they raise ``TypeError`` naming
+    ``name`` and quoting ``expected``. Python and numpy int and float scalars pass.
+    """
+    try:
+        array = np.asarray(value)
+    except (TypeError, ValueError) as error:
+        raise TypeError(f"{name} must be {expected}, got {value!r}") from error
+    kind = array.dtype.kind
+    # A bool among ints or floats in a list is promoted silently: only a scan of the items sees it.
+    has_bool = kind in "iuf" and not isinstance(value, np.ndarray) and _holds_bool(value)
+    if kind not in "iuf" or has_bool:
+        shown = "bool" if has_bool else array.dtype
+        raise TypeError(f"{name} must be {expected} (real numbers), got {shown} values: {value!r}")
+    return np.array(array, dtype=np.float64)
+
+
+def _holds_bool(value: object) -> bool:
+    if isinstance(value, bool | np.bool_):
+        return True
+    if isinstance(value, list | tuple):
+        return any(_holds_bool(item) for item in value)
+    return False
+
+
 def _frozen_vector(value: ArrayLike, name: str, length: int) -> NDArray[np.float64]:
     """Return ``value`` as a read-only float64 vector of ``length``, or raise naming it."""
-    try:
-        array = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError) as error:
-        raise TypeError(f"{name} must be a sequence of {length} numbers, got {value!r}") from error
+    array = real_array(value, name, f"a sequence of {length} numbers")
     if array.shape != (length,):
         raise ValueError(f"{name} must have shape ({length},), got shape {array.shape}")
     if not np.all(np.isfinite(array)):
         raise ValueError(f"{name} must be finite, got {array.tolist()}")
     array.flags.writeable = False
     return array
+
+
+def _check_lengths(vector: NDArray[np.float64], name: str) -> None:
+    too_long = np.abs(vector) > MAX_LENGTH
+    if too_long.any():
+        i = int(np.argmax(too_long))
+        raise ValueError(
+            f"{name}[{i}] = {vector[i]:.6g} m is beyond the {MAX_LENGTH:g} m bound on every length "
+            f"(PyBullet's float32 keeps 1e-5 m only up to there); expected |{name}[{i}]| <= {MAX_LENGTH:g}"
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -75,6 +123,10 @@ class Perturbation:
         for name, length in _PERTURBATION_LENGTHS.items():
             vector = _frozen_vector(getattr(self, name), f"Perturbation.{name}", length)
             object.__setattr__(self, name, vector)
+
+    def __reduce__(self) -> tuple[type, tuple[NDArray[np.float64], ...]]:
+        # Copies and pickles go through the constructor: numpy copies come back writeable.
+        return type(self), tuple(getattr(self, f.name) for f in fields(self))
 
     def __add__(self, other: Perturbation) -> Perturbation:
         if not isinstance(other, Perturbation):
@@ -126,6 +178,14 @@ class DHGeometry:
         Gripper point in the flange frame (frame 6).
     tool_rotation : array-like, shape (3,), rad
         Gripper orientation relative to the flange frame, as a rotation vector.
+
+    Raises
+    ------
+    TypeError
+        For complex, string, bool or time values in any field.
+    ValueError
+        For wrong shapes, non-finite values, joint limits without low < high, and any
+        ``|a_i|``, ``|d_i|`` or tool translation component beyond :data:`MAX_LENGTH` (100 m).
     """
 
     alpha: NDArray[np.float64]
@@ -141,7 +201,9 @@ class DHGeometry:
             object.__setattr__(self, name, _frozen_vector(getattr(self, name), f"DHGeometry.{name}", 6))
         for name in ("tool_translation", "tool_rotation"):
             object.__setattr__(self, name, _frozen_vector(getattr(self, name), f"DHGeometry.{name}", 3))
-        limits = np.array(self.joint_limits, dtype=np.float64)
+        for name in ("a", "d", "tool_translation"):
+            _check_lengths(getattr(self, name), f"DHGeometry.{name}")
+        limits = real_array(self.joint_limits, "DHGeometry.joint_limits", "a (6, 2) array of (low, high) in rad")
         if limits.shape != (6, 2) or not np.all(np.isfinite(limits)) or np.any(limits[:, 0] >= limits[:, 1]):
             raise ValueError(
                 f"DHGeometry.joint_limits must be a finite (6, 2) array of (low, high) with low < high, "
@@ -157,6 +219,10 @@ class DHGeometry:
 
     def __hash__(self) -> int:
         return hash(tuple(getattr(self, f.name).tobytes() for f in fields(self)))
+
+    def __reduce__(self) -> tuple[type, tuple[NDArray[np.float64], ...]]:
+        # Copies and pickles go through the constructor: numpy copies come back writeable.
+        return type(self), tuple(getattr(self, f.name) for f in fields(self))
 
     def perturbed(self, perturbation: Perturbation) -> DHGeometry:
         """Return this geometry with ``perturbation`` added to it.

@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
-from ik_env.geometry import DHGeometry
+from ik_env.geometry import DHGeometry, real_array
 
 __all__ = [
     "Pose",
@@ -44,11 +44,19 @@ def as_joints(joints: ArrayLike, name: str = "joints", *, check_finite: bool = T
     Returns
     -------
     ndarray, shape (n, 6)
+        A view of ``joints`` when it already is a plain float64 array, a new array otherwise.
+
+    Raises
+    ------
+    TypeError
+        For complex, string, bool or time values (they would convert silently).
+    ValueError
+        For a wrong shape or, with ``check_finite``, NaN or infinite entries.
     """
-    try:
-        q = np.asarray(joints, dtype=np.float64)
-    except (TypeError, ValueError) as error:
-        raise TypeError(f"{name} must be numeric joint angles of shape (6,) or (n, 6), got {joints!r}") from error
+    if type(joints) is np.ndarray and joints.dtype == np.float64:
+        q = joints  # the hot path of ``move``: nothing to convert or refuse
+    else:
+        q = real_array(joints, name, "numeric joint angles of shape (6,) or (n, 6) in rad")
     if q.ndim == 1:
         q = q[None, :]
     if q.ndim != 2 or q.shape[1] != 6:

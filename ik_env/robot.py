@@ -12,7 +12,7 @@ from collections.abc import Iterable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ik_env.geometry import PUMA560, DHGeometry, Perturbation
+from ik_env.geometry import PUMA560, DHGeometry, Perturbation, is_real_number
 from ik_env.kinematics import Pose, as_joints, forward_kinematics, rotation_from_rotvec
 from ik_env.simulation import BulletArm
 from ik_env.workspace import Workspace, make_workspace
@@ -74,6 +74,14 @@ def as_generator(rng: np.random.Generator | int | None, name: str = "rng") -> np
     return np.random.default_rng(int(rng))
 
 
+def _perturbed(nominal: DHGeometry, total: Perturbation, what: str) -> DHGeometry:
+    """``nominal.perturbed(total)``; its ``ValueError`` is raised again, saying ``what`` caused it."""
+    try:
+        return nominal.perturbed(total)
+    except ValueError as error:
+        raise ValueError(f"{what} would make an invalid geometry: {error}") from error
+
+
 class SimulatedRobot:
     """A PUMA-like arm in PyBullet with a movement counter and a perturbation schedule.
 
@@ -113,6 +121,12 @@ class SimulatedRobot:
         Movements executed since construction or the last :meth:`restart`.
     joints : ndarray, shape (6,), rad
         The joints last commanded.
+
+    Notes
+    -----
+    ``copy.deepcopy`` and pickling give an independent robot with a PyBullet client of its
+    own, in the same state: geometry, perturbation, joints, movement counter, position in the
+    schedule, noise settings and generator state, so both continue alike.
     """
 
     def __init__(
@@ -131,11 +145,16 @@ class SimulatedRobot:
         if not isinstance(nominal_geometry, DHGeometry):
             raise TypeError(f"nominal_geometry must be an ik_env.DHGeometry, got {type(nominal_geometry).__name__}")
         for name, value in (("position_noise", position_noise), ("orientation_noise", orientation_noise)):
-            if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value) or value < 0:
-                raise ValueError(f"{name} must be a finite standard deviation >= 0, got {value!r}")
+            if not is_real_number(value) or not np.isfinite(value) or value < 0:
+                raise ValueError(f"{name} must be a finite standard deviation >= 0 (int or float), got {value!r}")
         self.nominal_geometry = nominal_geometry
         self.workspace = make_workspace(workspace, nominal_geometry)
         self.schedule = validate_schedule(perturbations)
+        total = Perturbation()
+        for entry, (index, perturbation) in enumerate(self.schedule):
+            # Checked now, not at movement ``index`` in the middle of a batch.
+            total = total + perturbation
+            _perturbed(nominal_geometry, total, f"perturbations (sorted) entry {entry} at movement {index}")
         self.position_noise = float(position_noise)
         self.orientation_noise = float(orientation_noise)
         self.cross_point_sensor = bool(cross_point_sensor)
@@ -179,15 +198,25 @@ class SimulatedRobot:
         self._last = (Pose(home.position, home.rotation, home.cross_point if self.cross_point_sensor else None), 0)
 
     def _set_perturbation(self, total: Perturbation) -> None:
-        geometry = self.nominal_geometry.perturbed(total)
+        geometry = _perturbed(self.nominal_geometry, total, "perturbation")
         if not geometry.same_links(self.geometry):
-            self._arm.rebuild(geometry)
+            self._arm.rebuild(geometry)  # leaves the body as it was if it raises
         self.perturbation = total
         self.geometry = geometry
         self._tool_rotation = rotation_from_rotvec(geometry.tool_rotation)[0]
 
     def perturb(self, perturbation: Perturbation) -> None:
-        """Add ``perturbation`` to the robot's geometry now (the body keeps its joint angles)."""
+        """Add ``perturbation`` to the robot's geometry now (the body keeps its joint angles).
+
+        Raises
+        ------
+        TypeError
+            If ``perturbation`` is not a :class:`ik_env.Perturbation`.
+        ValueError
+            If the perturbed geometry is invalid, e.g. a length beyond
+            :data:`ik_env.geometry.MAX_LENGTH`. Nothing changes then, as with any failure of
+            the body's rebuild.
+        """
         if not isinstance(perturbation, Perturbation):
             raise TypeError(f"perturbation must be an ik_env.Perturbation, got {type(perturbation).__name__}")
         self._set_perturbation(self.perturbation + perturbation)
@@ -197,10 +226,12 @@ class SimulatedRobot:
         if self._next_scheduled >= len(schedule) or schedule[self._next_scheduled][0] > self.movements:
             return  # the common case, kept cheap: move() asks before every chunk
         due = Perturbation()
-        while self._next_scheduled < len(schedule) and schedule[self._next_scheduled][0] <= self.movements:
-            due = due + schedule[self._next_scheduled][1]
-            self._next_scheduled += 1
+        upcoming = self._next_scheduled
+        while upcoming < len(schedule) and schedule[upcoming][0] <= self.movements:
+            due = due + schedule[upcoming][1]
+            upcoming += 1
         self.perturb(due)
+        self._next_scheduled = upcoming  # only once applied, so a failed rebuild is retried
 
     # --- moving --------------------------------------------------------------------------
     def check_joints(self, joints: ArrayLike, name: str = "q") -> NDArray[np.float64]:
@@ -233,7 +264,7 @@ class SimulatedRobot:
         -------
         Pose
             Observed (noisy where noise is on) poses, shape (n, ...); ``cross_point`` only with
-            the cross-point sensor.
+            the cross-point sensor. An empty batch (0, 6) returns an empty Pose and counts nothing.
         """
         q = self.check_joints(joints, name)
         if rng is None:
@@ -241,6 +272,9 @@ class SimulatedRobot:
         elif not isinstance(rng, np.random.Generator):
             raise TypeError(f"rng must be a numpy.random.Generator or None, got {type(rng).__name__}")
         n = len(q)
+        if n == 0:
+            empty = np.empty((0, 3))
+            return Pose(empty, np.empty((0, 3, 3)), empty.copy() if self.cross_point_sensor else None)
         chunks = []
         start = 0
         while start < n:  # one chunk per stretch of movements between scheduled perturbations

@@ -25,8 +25,23 @@ __all__ = ["BulletArm"]
 _URDF_COUNTER = itertools.count()
 
 
+def _write_urdf(geometry: DHGeometry) -> str:
+    """Write ``geometry``'s URDF to a new temporary file and return its path."""
+    handle, path = tempfile.mkstemp(prefix=f"ik_env_{os.getpid()}_{next(_URDF_COUNTER)}_", suffix=".urdf")
+    try:
+        with os.fdopen(handle, "w") as file:
+            file.write(urdf_text(geometry))
+    except BaseException:
+        os.remove(path)
+        raise
+    return path
+
+
 class BulletArm:
     """A kinematic 6R arm in a PyBullet DIRECT client of its own.
+
+    Copies (``copy.deepcopy``, pickling) connect a client of their own and rebuild the body
+    from the geometry and joint angles, so a copy never drives, or disconnects, the original's.
 
     Parameters
     ----------
@@ -35,10 +50,28 @@ class BulletArm:
     """
 
     def __init__(self, geometry: DHGeometry) -> None:
+        self._connect(geometry, np.zeros(6))
+
+    def _connect(self, geometry: DHGeometry, joints: NDArray[np.float64]) -> None:
         self._client: int | None = pybullet.connect(pybullet.DIRECT)
-        self._joints = np.zeros(6)
+        self._joints = np.array(joints, dtype=np.float64)
+        self._geometry: DHGeometry | None = None
         self._body = -1
-        self.rebuild(geometry)
+        try:
+            self.rebuild(geometry)
+        except BaseException:
+            self.close()  # nobody else holds the client of a body that never loaded
+            raise
+
+    def __getstate__(self) -> dict[str, object]:
+        # The client id is only meaningful in this process and to this object: copy what rebuilds it.
+        return {"geometry": self._geometry, "joints": self._joints.copy(), "connected": self.connected}
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        if state["connected"]:
+            self._connect(state["geometry"], state["joints"])
+        else:  # a copy of a closed arm is closed too
+            self._client, self._geometry, self._joints, self._body = None, state["geometry"], state["joints"], -1
 
     @property
     def connected(self) -> bool:
@@ -55,17 +88,39 @@ class BulletArm:
 
         PyBullet cannot move joint frames in place. ``resetSimulation`` (not ``removeBody``,
         which leaks its shapes) empties the world before the new body loads.
+
+        Transactional: if anything fails, the body is left as it was (the URDF is written before
+        the world is emptied) or loaded again from the previous geometry at the same joint
+        angles, and the exception propagates. Should even that reload fail, the client is
+        closed, so the arm refuses to move rather than move a body that is not its geometry.
         """
         client = self._require_client()
-        pybullet.resetSimulation(physicsClientId=client)
-        pybullet.setPhysicsEngineParameter(enableFileCaching=0, physicsClientId=client)
-        handle, path = tempfile.mkstemp(prefix=f"ik_env_{os.getpid()}_{next(_URDF_COUNTER)}_", suffix=".urdf")
+        path = _write_urdf(geometry)
         try:
-            with os.fdopen(handle, "w") as file:
-                file.write(urdf_text(geometry))
-            self._body = pybullet.loadURDF(path, useFixedBase=True, physicsClientId=client)
+            self._load(client, path)
+        except BaseException:
+            if self._geometry is not None:
+                self._restore(client)
+            raise
         finally:
             os.remove(path)
+        self._geometry = geometry
+
+    def _restore(self, client: int) -> None:
+        try:
+            path = _write_urdf(self._geometry)
+            try:
+                self._load(client, path)
+            finally:
+                os.remove(path)
+        except BaseException:
+            self.close()
+            raise
+
+    def _load(self, client: int, path: str) -> None:
+        pybullet.resetSimulation(physicsClientId=client)
+        pybullet.setPhysicsEngineParameter(enableFileCaching=0, physicsClientId=client)
+        self._body = pybullet.loadURDF(path, useFixedBase=True, physicsClientId=client)
         names = {}
         for index in range(pybullet.getNumJoints(self._body, physicsClientId=client)):
             info = pybullet.getJointInfo(self._body, index, physicsClientId=client)

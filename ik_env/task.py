@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ik_env.geometry import is_real_number, real_array
 from ik_env.kinematics import as_joints, geodesic_angle
 from ik_env.protocol import Robot
 
@@ -21,10 +22,29 @@ __all__ = ["IKTask"]
 _REWARD_TYPES = ("dense", "sparse")
 
 
+# A target orientation must be a rotation to this accuracy (|R^T R - I| entries, |det R - 1|).
+_ROTATION_TOL = 1e-6
+
+
 def _positive(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value) or value <= 0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    if not is_real_number(value) or not np.isfinite(value) or value <= 0:
+        raise ValueError(f"{name} must be a finite number > 0 (int or float), got {value!r}")
     return float(value)
+
+
+def _target_pose(value: ArrayLike) -> NDArray[np.float64]:
+    pose = real_array(value, "target_pose", "a (12,) pose array: position (m), then rotation row-major")
+    if pose.shape != (12,) or not np.all(np.isfinite(pose)):
+        raise ValueError(f"target_pose must be a finite (12,) pose array, got shape {pose.shape}")
+    R = pose[3:].reshape(3, 3)
+    drift = np.max(np.abs(R.T @ R - np.eye(3)))
+    det = np.linalg.det(R)
+    if not (drift <= _ROTATION_TOL and abs(det - 1.0) <= _ROTATION_TOL):
+        raise ValueError(
+            f"target_pose[3:] must be a rotation matrix row-major (orthonormal within {_ROTATION_TOL:g}, det +1), "
+            f"got max |R^T R - I| = {drift:.3g} and det {det:.6g}: {R.tolist()}"
+        )
+    return pose
 
 
 def _goals(value: ArrayLike, name: str) -> NDArray[np.float64]:
@@ -97,9 +117,9 @@ class IKTask:
             Draws the target joints uniformly in the robot's workspace (one ``uniform`` call of
             6 numbers) when neither target is given; untouched otherwise.
         target_joints : array-like, shape (6,), rad, optional
-            The goal is the true pose of these joints.
+            The goal is the true pose of these joints, which must lie inside the joint limits.
         target_pose : array-like, shape (12,), optional
-            The goal itself.
+            The goal itself; its rotation must be proper (orthonormal within 1e-6, det +1).
 
         Returns
         -------
@@ -109,19 +129,29 @@ class IKTask:
         if target_joints is not None and target_pose is not None:
             raise ValueError("give target_joints or target_pose, not both")
         if target_pose is not None:
-            pose = np.asarray(target_pose, dtype=np.float64)
-            if pose.shape != (12,) or not np.all(np.isfinite(pose)):
-                raise ValueError(f"target_pose must be a finite (12,) pose array, got shape {pose.shape}")
-            self.goal = pose.copy()
+            self.goal = _target_pose(target_pose)
             return self.goal
         if target_joints is None:
             q = self.robot.workspace.sample(1, rng)
         else:
-            q = as_joints(target_joints, "target_joints")
-            if len(q) != 1:
-                raise ValueError(f"target_joints must be one joint vector of shape (6,), got shape {q.shape}")
+            q = self._target_joints(target_joints)
         self.goal = self.robot.true_pose(q).to_array()[0]
         return self.goal
+
+    def _target_joints(self, value: ArrayLike) -> NDArray[np.float64]:
+        q = as_joints(value, "target_joints")
+        if np.shape(value) != (6,):
+            raise ValueError(f"target_joints must be one joint vector of shape (6,), got shape {np.shape(value)}")
+        limits = self.robot.geometry.joint_limits
+        outside = (q[0] < limits[:, 0]) | (q[0] > limits[:, 1])
+        if outside.any():
+            joint = int(np.argmax(outside))
+            low, high = np.degrees(limits[joint])
+            raise ValueError(
+                f"target_joints[{joint}] = {q[0, joint]:.6g} rad is outside the joint limits "
+                f"[{low:.0f}, {high:.0f}] deg of joint {joint + 1}: the robot could not reach that target"
+            )
+        return q
 
     @staticmethod
     def errors(achieved_goal: ArrayLike, desired_goal: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

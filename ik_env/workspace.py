@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ik_env.geometry import DHGeometry
+from ik_env.geometry import DHGeometry, is_real_number, real_array
 
 __all__ = ["WORKSPACE_NAMES", "Workspace", "make_workspace"]
 
@@ -36,9 +36,13 @@ class Workspace:
 
     def __post_init__(self) -> None:
         for attribute in ("low", "high"):
-            value = np.array(getattr(self, attribute), dtype=np.float64)
+            value = real_array(getattr(self, attribute), f"Workspace.{attribute}", "joint angles of shape (6,) in rad")
             value.flags.writeable = False
             object.__setattr__(self, attribute, value)
+
+    def __reduce__(self) -> tuple[type, tuple[NDArray[np.float64], NDArray[np.float64], str]]:
+        # Copies and pickles go through the constructor: numpy copies come back writeable.
+        return type(self), (self.low, self.high, self.name)
 
     @property
     def center(self) -> NDArray[np.float64]:
@@ -54,7 +58,7 @@ class Workspace:
         """Draw ``n`` joint vectors uniformly in the box; shape (n, 6), rad."""
         if not isinstance(rng, np.random.Generator):
             raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
-        if int(n) != n or n < 0:
+        if not is_real_number(n) or not np.isfinite(n) or int(n) != n or n < 0:
             raise ValueError(f"n must be a non-negative integer, got {n!r}")
         return rng.uniform(self.low, self.high, size=(int(n), 6))
 
@@ -107,12 +111,14 @@ def make_workspace(workspace: str | tuple[ArrayLike, ArrayLike] | Workspace, geo
             )
     else:
         try:
-            low, high = (np.asarray(bound, dtype=np.float64) for bound in workspace)
+            low, high = workspace
         except (TypeError, ValueError) as error:
             raise TypeError(
                 f"workspace must be one of {list(WORKSPACE_NAMES)} or a (low, high) pair of shape (6,) arrays in rad, "
                 f"got {workspace!r}"
             ) from error
+        low = real_array(low, "workspace low", "joint angles of shape (6,) in rad")
+        high = real_array(high, "workspace high", "joint angles of shape (6,) in rad")
         if low.shape != (6,) or high.shape != (6,):
             raise ValueError(f"workspace (low, high) must both have shape (6,), got {low.shape} and {high.shape}")
         box = Workspace(low, high)

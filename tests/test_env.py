@@ -218,7 +218,8 @@ def test_task_draws_targets_from_the_robots_workspace():
     goal = task.reset(np.random.default_rng(3))
     np.testing.assert_array_equal(goal, robot.true_pose(q).to_array()[0])
     assert task.goal is goal
-    np.testing.assert_array_equal(task.reset(None, target_pose=goal + 1.0), goal + 1.0)
+    moved = goal + np.r_[1.0, 1.0, 1.0, np.zeros(9)]  # another position, the same rotation
+    np.testing.assert_array_equal(task.reset(None, target_pose=moved), moved)
     with pytest.raises(ValueError, match="target_joints must be one joint vector"):
         task.reset(None, target_joints=np.zeros((2, 6)))
     with pytest.raises(TypeError, match=r"robot must implement ik_env\.Robot"):

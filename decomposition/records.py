@@ -41,6 +41,8 @@ def _flags(value: bool | ArrayLike, n: int, name: str) -> NDArray[np.bool_]:
 class Records:
     """Observed movements and what each one teaches.
 
+    Build them with :meth:`observed` and join them with :meth:`concatenate`.
+
     Parameters
     ----------
     joints : ndarray, shape (n, 6), rad
@@ -52,8 +54,6 @@ class Records:
     held : ndarray of str, shape (n,)
         ``"arm"``: theta was held at theta_0 (Omega_0 is I there); ``"wrist"``: nu was held at
         nu' (Omega_0's label follows from the reference orientation); ``"none"``: arbitrary.
-
-    Use :meth:`observed` to build records and :meth:`concatenate` to join them.
     """
 
     joints: NDArray[np.float64]

@@ -1,0 +1,51 @@
+site_name: puma-ik-decomposition
+site_description: Learning a robot arm's inverse kinematics from its own movements, as a composition of 3-input functions
+docs_dir: docs
+strict: true
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+    - search.highlight
+nav:
+  - Home: index.md
+  - Getting started: getting-started.md
+  - The env: env.md
+  - The decomposition: decomposition.md
+  - Learners: learners.md
+  - Comparisons and results: results.md
+  - Guarantees: guarantees.md
+  - API reference:
+      - ik_env: api/ik_env.md
+      - decomposition: api/decomposition.md
+      - learners: api/learners.md
+      - comparison: api/comparison.md
+not_in_nav: |
+  /results/**
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: numpy
+            show_source: false
+            show_root_heading: true
+            members_order: source
+            filters: ["!^_"]
+            merge_init_into_class: true
+            show_signature_annotations: true
+            separate_signature: true
+markdown_extensions:
+  - admonition
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.superfences
+  - pymdownx.highlight
+validation:
+  links:
+    not_found: warn
+    anchors: warn

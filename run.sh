@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Set up a virtual environment (once) and run a job in it.
 #   ./run.sh demo    learn the PUMA 560's IK from its movements, decomposed vs standard, and print the precision
-#   ./run.sh test    ruff, then the test suite
+#   ./run.sh test    ruff, the docs site (strict), then the test suite (docs examples included)
 set -euo pipefail
 cd "$(dirname "$0")"
 PY=${PYTHON:-python3}
@@ -34,6 +34,7 @@ case "$job" in
         setup
         "$VENV/bin/ruff" check .
         "$VENV/bin/ruff" format --check .
+        NO_MKDOCS_2_WARNING=1 "$VENV/bin/mkdocs" build --strict --quiet --site-dir "$(mktemp -d)"
         exec "$VENV/bin/python" -m pytest "$@"
         ;;
     *)

@@ -1,17 +1,33 @@
-"""``python -m comparison EXPERIMENT [options]`` (also ``ik-compare``): run, save, plot, report."""
+"""``python -m comparison EXPERIMENT [options]`` (also ``ik-compare``): run, save, plot, report.
+
+Every option is checked before any folder is made or any run starts: a user error is one line
+``ik-compare EXPERIMENT: <message>`` on stderr and exit status 2. Then the output folder is made
+and checked by writing to it, each run is saved in ``rows.jsonl`` as it finishes (``--resume``
+skips those already there) and the final files replace the previous ones only once written whole.
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, NoReturn
 
+from comparison.experiment import Experiment
 from comparison.experiments import EXPERIMENTS
-from comparison.reporting import write_raw, write_report
-from comparison.runner import BACKENDS, execute
+from comparison.reporting import RowJournal, package_versions, prepare_folder, write_raw, write_report
+from comparison.runner import BACKENDS, execute, require_backend
+from ik_env import WORKSPACE_NAMES
 
 __all__ = ["main", "run_experiment"]
+
+# Options that say how and where runs execute and are saved. The others shape the runs: with
+# the package versions they are a saved run's identity for --resume.
+_NOT_SHAPING = frozenset({"experiment", "out", "jobs", "backend", "no_progress", "resume"})
 
 
 def _common(parser: argparse.ArgumentParser, default_seeds: int | None) -> None:
@@ -23,8 +39,25 @@ def _common(parser: argparse.ArgumentParser, default_seeds: int | None) -> None:
     )
     parser.add_argument("--seeds", type=int, default=None, help=seeds_help)
     parser.add_argument("--out", type=Path, default=Path("results"), help="output folder (default: %(default)s)")
-    parser.add_argument("--jobs", type=int, default=1, help="parallel runs; -1 uses every core (default: 1)")
-    parser.add_argument("--backend", choices=BACKENDS, default="loky", help="where runs execute (default: %(default)s)")
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        help="parallel runs, at most one per run and per core; -1 uses every core (default: 1)",
+    )
+    parser.add_argument(
+        "--backend",
+        choices=BACKENDS,
+        default="loky",
+        help="where runs execute; ray and dask join the cluster at RAY_ADDRESS or DASK_SCHEDULER_ADDRESS "
+        "if set (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="skip the runs already saved in OUT/EXPERIMENT/rows.jsonl with the same options and package "
+        "versions (without it, that file is started afresh)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -32,7 +65,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="ik-compare",
         description="Reproduce the paper's figures and tables and compare learners. Each experiment writes "
-        "results.json, results.csv, PNG plots and results.md into OUT/EXPERIMENT.",
+        "results.json, results.csv, PNG plots and results.md into OUT/EXPERIMENT, and each run as it finishes "
+        "into rows.jsonl there.",
     )
     sub = parser.add_subparsers(dest="experiment", required=True, metavar="EXPERIMENT")
     for name, module in EXPERIMENTS.items():
@@ -45,51 +79,126 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def run_experiment(name: str, options: argparse.Namespace) -> Path:
-    """Run one experiment with ``options`` and write its files; returns its output folder.
+@dataclass(frozen=True)
+class _Plan:
+    """An experiment whose options are checked, with its runs."""
 
-    The files: ``results.json`` and ``results.csv`` (the rows), the report's figures as PNG and
-    its text as ``results.md``, which is also printed.
+    name: str
+    module: Experiment
+    options: argparse.Namespace
+    specs: list[dict[str, Any]]
+
+
+def _plan(name: str, options: argparse.Namespace) -> _Plan:
+    """Check ``options`` for experiment ``name`` and list its runs; nothing is made or started.
+
+    Raises
+    ------
+    ValueError
+        Naming the option and its value.
     """
     module = EXPERIMENTS[name]
     seeds = options.seeds if options.seeds is not None else (1 if options.quick else module.DEFAULT_SEEDS)
     if seeds < 1:
-        raise SystemExit(f"--seeds must be at least 1, got {seeds}")
+        raise ValueError(f"--seeds must be at least 1, got {seeds}")
+    if options.jobs == 0 or options.jobs < -1:
+        raise ValueError(f"--jobs must be a positive number or -1 (every core), got {options.jobs}")
+    require_backend(options.backend)
     options = argparse.Namespace(**{**vars(options), "seeds": seeds})
     for attribute, default in (("param", []), ("workspace", "paper-nn")):
         if not hasattr(options, attribute):
             setattr(options, attribute, default)
-    specs = module.specs(options)  # validates the options before anything is written
+    if options.workspace not in WORKSPACE_NAMES:
+        raise ValueError(f"--workspace must be one of {list(WORKSPACE_NAMES)}, got {options.workspace!r}")
+    # Also makes the learner, if the experiment takes one, so that it fails here and not in a worker.
+    return _Plan(name, module, options, module.specs(options))
+
+
+def _fail(name: str, message: str, status: int = 2) -> NoReturn:
+    print(f"ik-compare {name}: {message}", file=sys.stderr)
+    raise SystemExit(status)
+
+
+@contextmanager
+def _saving(name: str, out: Path) -> Iterator[None]:
+    """One line, not a traceback, when the final files cannot be written; every run is in rows.jsonl by then."""
+    try:
+        yield
+    except OSError as error:
+        _fail(
+            name,
+            f"cannot write the results in {out} ({error.strerror or error}); every run is saved in "
+            f"{out / 'rows.jsonl'}: the same command with --resume writes the results without running them again",
+            status=1,
+        )
+
+
+def _run(plan: _Plan) -> Path:
+    """Run a checked experiment, saving each run as it finishes, and write its files."""
+    name, module, options, specs = plan.name, plan.module, plan.options, plan.specs
     out = options.out / name
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        prepare_folder(out)
+    except OSError as error:
+        _fail(name, f"--out {options.out}: cannot create and write {out} ({error.strerror or error})")
     start = time.perf_counter()
-    rows = execute(
-        module.run,
-        specs,
-        jobs=options.jobs,
-        backend_name=options.backend,
-        description=name,
-        progress=not options.no_progress,
-    )
+    shaping = {k: v for k, v in vars(options).items() if k not in _NOT_SHAPING}
+    with RowJournal(out / "rows.jsonl", shaping, package_versions(), resume=options.resume) as journal:
+        saved = {index: result for index, spec in enumerate(specs) if (result := journal.result(spec)) is not None}
+        if options.resume:
+            print(f"{name}: {len(saved)} of {len(specs)} runs already in {out / 'rows.jsonl'}", file=sys.stderr)
+        pending = [index for index in range(len(specs)) if index not in saved]
+        fresh = execute(
+            module.run,
+            [specs[index] for index in pending],
+            jobs=options.jobs,
+            backend_name=options.backend,
+            description=name,
+            progress=not options.no_progress,
+            on_result=lambda position, result: journal.append(specs[pending[position]], result),
+        )
+    by_index = {index: {**specs[index], **result} for index, result in saved.items()}
+    by_index.update(zip(pending, fresh, strict=True))
+    rows = [by_index[index] for index in range(len(specs))]
     recorded = {k: v for k, v in vars(options).items() if k not in ("out",)}
     recorded["seconds"] = round(time.perf_counter() - start, 1)
-    write_raw(out, name, recorded, rows)
+    with _saving(name, out):
+        write_raw(out, name, recorded, rows)
     report = module.report(rows, options)
-    write_report(out, report)
+    with _saving(name, out):
+        write_report(out, report)
     print(report.markdown)
     print(f"\n{name}: {len(rows)} runs in {recorded['seconds']} s; results in {out}", file=sys.stderr)
     return out
 
 
+def run_experiment(name: str, options: argparse.Namespace) -> Path:
+    """Run one experiment with ``options`` and write its files; returns its output folder.
+
+    The files: ``rows.jsonl`` (each run, saved as it finishes), ``results.json`` and
+    ``results.csv`` (the rows), the report's figures as PNG and its text as ``results.md``,
+    which is also printed.
+
+    Raises
+    ------
+    ValueError
+        On an option it cannot use, before any folder is made or any run starts.
+    SystemExit
+        With status 2 when the output folder cannot be made or written (before any run), 1 when
+        the final files cannot be written.
+    """
+    return _run(_plan(name, options))
+
+
 def main(argv: list[str] | None = None) -> None:
     options = build_parser().parse_args(argv)
-    try:
-        if options.experiment == "all":
-            for name in EXPERIMENTS:
-                if name == "learners":
-                    continue  # it needs a user's learner; the others cover the default 1-NN
-                run_experiment(name, options)
-        else:
-            run_experiment(options.experiment, options)
-    except ValueError as error:
-        raise SystemExit(f"ik-compare {options.experiment}: {error}") from error
+    # The learners experiment needs a user's learner; the others cover the default 1-NN.
+    names = [n for n in EXPERIMENTS if n != "learners"] if options.experiment == "all" else [options.experiment]
+    plans = []
+    for name in names:  # every experiment is checked before the first starts
+        try:
+            plans.append(_plan(name, options))
+        except ValueError as error:
+            _fail(name, str(error))
+    for plan in plans:
+        _run(plan)

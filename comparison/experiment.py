@@ -1,8 +1,10 @@
 """What an experiment module defines, checked when ``comparison.experiments`` registers it.
 
 A module satisfies a protocol through its module-level names, so `Experiment` describes a
-module. The CLI runs ``specs``, spreads the runs over ``run``, writes the raw rows and then the
-`~comparison.reporting.Report` that ``report`` returns; an experiment writes no file itself.
+module. The CLI runs ``specs``, spreads the runs over ``run``, saves each run as it finishes,
+writes the raw rows and then the `~comparison.reporting.Report` that ``report`` returns; an
+experiment writes no file itself. Specs and what ``run`` returns are JSON-serializable (NumPy
+values included): a run is saved as JSON and recognised by its spec when ``--resume`` skips it.
 """
 
 from __future__ import annotations

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ast
 import importlib
+import inspect
 from typing import Any
 
 __all__ = ["DEFAULT_LEARNER", "make_regressor", "parse_params"]
@@ -28,8 +29,23 @@ def parse_params(items: list[str] | None) -> dict[str, Any]:
     return params
 
 
+def _parameters(cls: Any) -> str:
+    """The names ``cls`` takes, for an error message."""
+    try:
+        return ", ".join(inspect.signature(cls).parameters) or "none"
+    except (TypeError, ValueError):  # a callable without a signature to read
+        return "unknown"
+
+
 def make_regressor(path: str, params: dict[str, Any]) -> Any:
-    """Instantiate ``module:Class`` with ``params``; errors say what could not be found."""
+    """Instantiate ``module:Class`` with ``params`` and check that it is a regressor.
+
+    Raises
+    ------
+    ValueError
+        Naming what could not be found or made: the module, the class, a parameter the class
+        does not take, or a ``fit`` or ``predict`` method the object lacks.
+    """
     module_name, sep, class_name = path.partition(":")
     if not sep or not module_name or not class_name:
         raise ValueError(f"--learner takes module:Class, got {path!r}")
@@ -41,4 +57,12 @@ def make_regressor(path: str, params: dict[str, Any]) -> Any:
         cls = getattr(module, class_name)
     except AttributeError as error:
         raise ValueError(f"--learner {path!r}: module {module_name!r} has no {class_name!r}") from error
-    return cls(**params)
+    try:
+        regressor = cls(**params)
+    except TypeError as error:
+        given = "".join(f" --param {name}={value!r}" for name, value in params.items())
+        raise ValueError(f"--learner {path!r}{given}: {error} (it takes: {_parameters(cls)})") from error
+    lacking = [method for method in ("fit", "predict") if not callable(getattr(regressor, method, None))]
+    if lacking:
+        raise ValueError(f"--learner {path!r} is not a regressor: {class_name} has no {' or '.join(lacking)} method")
+    return regressor

@@ -1,21 +1,26 @@
 """Writing an experiment's results: raw rows, tables, plots.
 
-For every experiment the CLI writes the raw rows with `write_raw` (``results.json``: rows,
-options, seeds and package versions; ``results.csv``: the rows), then with `write_report` the
-`Report` the experiment returns: its figures as PNG files and its Markdown text, which puts our
-numbers beside the paper's where it has them, as ``results.md``.
+For every experiment the CLI first checks with `prepare_folder` that it can write its folder,
+then saves each run as it finishes in ``rows.jsonl`` (a `RowJournal`, which ``--resume`` reads
+back), and at the end writes the raw rows with `write_raw` (``results.json``: rows, options,
+seeds and package versions; ``results.csv``: the rows), then with `write_report` the `Report`
+the experiment returns: its figures as PNG files and its Markdown text, which puts our numbers
+beside the paper's where it has them, as ``results.md``. Each of these files is written whole
+beside its final name and then moved over it, so a failure mid-write leaves the previous one.
 """
 
 from __future__ import annotations
 
 import csv
 import json
+import os
 import platform
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import matplotlib
 
@@ -26,6 +31,7 @@ from matplotlib.figure import Figure
 
 __all__ = [
     "Report",
+    "RowJournal",
     "group",
     "log_axes",
     "markdown_table",
@@ -34,6 +40,7 @@ __all__ = [
     "package_versions",
     "plt",
     "precision_curves",
+    "prepare_folder",
     "write_raw",
     "write_report",
 ]
@@ -60,6 +67,53 @@ def _plain(value: Any) -> Any:
     return value
 
 
+def _json_default(value: Any) -> Any:
+    """``json``'s fallback: NumPy scalars and arrays, at any depth of a row, as plain values."""
+    if isinstance(value, np.generic | np.ndarray):
+        return _plain(value)
+    raise TypeError(f"{type(value).__name__} is not JSON serializable: {value!r}")
+
+
+def _canonical(*values: Any) -> str:
+    """``values`` as JSON with sorted keys: equal for a spec and the same spec read back from JSON."""
+    return json.dumps(values, sort_keys=True, default=_json_default)
+
+
+def prepare_folder(out: Path) -> None:
+    """Create ``out`` and check that files can be written in it, by writing and removing a probe.
+
+    Raises
+    ------
+    OSError
+        When ``out`` cannot be created (a regular file on its path, no permission) or written.
+    """
+    out.mkdir(parents=True, exist_ok=True)
+    probe = out / f".probe.{os.getpid()}"
+    try:
+        probe.write_bytes(b"probe")
+    finally:
+        probe.unlink(missing_ok=True)
+
+
+@contextmanager
+def _replacing(path: Path, *, binary: bool = False) -> Iterator[IO]:
+    """A file to write (text, or bytes if ``binary``) that replaces ``path`` once it is written whole.
+
+    It is written beside ``path`` (``os.replace`` is atomic within a folder) and synced first,
+    so a failure or a kill mid-write leaves the previous ``path`` as it was.
+    """
+    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        # newline="": the csv module writes its own line endings.
+        with open(temporary, "wb") if binary else open(temporary, "w", encoding="utf-8", newline="") as file:
+            yield file
+            file.flush()
+            os.fsync(file.fileno())
+        os.replace(temporary, path)
+    finally:
+        temporary.unlink(missing_ok=True)
+
+
 def write_raw(out: Path, experiment: str, options: dict[str, Any], rows: list[dict[str, Any]]) -> list[Path]:
     """Write ``results.json`` and ``results.csv``; returns their paths."""
     out.mkdir(parents=True, exist_ok=True)
@@ -72,14 +126,80 @@ def write_raw(out: Path, experiment: str, options: dict[str, Any], rows: list[di
         "rows": [{k: _plain(v) for k, v in row.items()} for row in rows],
     }
     json_path, csv_path = out / "results.json", out / "results.csv"
-    json_path.write_text(json.dumps(document, indent=1))
+    with _replacing(json_path) as file:
+        file.write(json.dumps(document, indent=1, default=_json_default))
     columns = list(dict.fromkeys(key for row in rows for key in row))
-    with csv_path.open("w", newline="") as file:
+    with _replacing(csv_path) as file:
         writer = csv.DictWriter(file, fieldnames=columns)
         writer.writeheader()
         for row in rows:
             writer.writerow({k: _plain(v) for k, v in row.items()})
     return [json_path, csv_path]
+
+
+class RowJournal:
+    """``rows.jsonl``: each finished run on a line of its own, written and synced as it finishes.
+
+    A line is ``{"spec": ..., "options": ..., "versions": ..., "result": ...}``: the run's spec,
+    the options that shape runs and the package versions (together the run's identity), and
+    what the run returned; the run's row is the spec updated with the result. Use it as a
+    context manager.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The file, in a folder `prepare_folder` has checked.
+    options : dict
+        The options that shape runs, JSON-serializable.
+    versions : dict
+        The package versions, as `package_versions` returns them.
+    resume : bool
+        Keep the lines of an existing file whose options and versions are these (the
+        others, and a last line cut short by a kill, are dropped); otherwise start afresh.
+    """
+
+    def __init__(self, path: Path, options: dict[str, Any], versions: dict[str, str], *, resume: bool) -> None:
+        self._context = {"options": options, "versions": versions}
+        self._done: dict[str, dict[str, Any]] = {}
+        kept = []
+        if resume and path.exists():
+            context = _canonical(options, versions)
+            for text in path.read_text(encoding="utf-8").splitlines():
+                try:
+                    line = json.loads(text)
+                    same = _canonical(line["options"], line["versions"]) == context
+                    spec, result = line["spec"], line["result"]
+                except (ValueError, KeyError, TypeError):
+                    continue  # a line cut short when a run was killed mid-write
+                if same:
+                    self._done[_canonical(spec)] = result
+                    kept.append(text)
+        # Rewritten whole, so that new lines never follow a line cut short.
+        with _replacing(path) as file:
+            file.writelines(text + "\n" for text in kept)
+        self._file = path.open("a", encoding="utf-8")
+
+    def result(self, spec: dict[str, Any]) -> dict[str, Any] | None:
+        """What the run of ``spec`` returned, if the file holds it for these options and versions."""
+        return self._done.get(_canonical(spec))
+
+    def append(self, spec: dict[str, Any], result: dict[str, Any]) -> None:
+        """Add a finished run, flushed and synced before this returns."""
+        line = {"spec": spec, **self._context, "result": result}
+        self._file.write(json.dumps(line, default=_json_default) + "\n")
+        self._file.flush()
+        os.fsync(self._file.fileno())
+        self._done[_canonical(spec)] = result
+
+    def close(self) -> None:
+        """Close the file."""
+        self._file.close()
+
+    def __enter__(self) -> RowJournal:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
 
 
 @dataclass(frozen=True)
@@ -104,12 +224,16 @@ def write_report(out: Path, report: Report) -> list[Path]:
     paths = []
     for name, figure in report.figures.items():
         path = out / f"{name}.png"
-        figure.tight_layout()
-        figure.savefig(path, dpi=110)
-        plt.close(figure)
+        try:
+            figure.tight_layout()
+            with _replacing(path, binary=True) as file:
+                figure.savefig(file, format="png", dpi=110)
+        finally:
+            plt.close(figure)
         paths.append(path)
     path = out / "results.md"
-    path.write_text(report.markdown)
+    with _replacing(path) as file:
+        file.write(report.markdown)
     return [*paths, path]
 
 

@@ -3,57 +3,76 @@
 Every run is a plain dict of parameters (its seed included) and a function of that dict alone,
 so runs can be spread over processes or machines and repeated exactly. joblib carries them:
 ``loky`` processes by default, or an existing Ray or Dask engine through joblib's backends
-(imported only when asked for).
+(imported only when asked for). Results come back as each run finishes, so a caller can save
+them at once.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import os
+import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
 
-from joblib import Parallel, delayed, parallel_config
+from joblib import Parallel, delayed, effective_n_jobs, parallel_config
 from tqdm.auto import tqdm
 
-__all__ = ["BACKENDS", "backend", "execute"]
+__all__ = ["BACKENDS", "backend", "execute", "require_backend"]
 
 BACKENDS = ("loky", "threading", "sequential", "ray", "dask")
+# The modules a cluster backend imports, and the extra that installs them.
+_ENGINES = {"ray": ("ray", "Ray", "ray"), "dask": ("distributed", "Dask", "dask")}
+
+
+def require_backend(name: str) -> None:
+    """Check that ``name`` is a backend and that its engine is installed, without starting anything.
+
+    Raises
+    ------
+    ValueError
+        Naming the backend, and for Ray or Dask the extra that installs it.
+    """
+    if name not in BACKENDS:
+        raise ValueError(f"backend must be one of {list(BACKENDS)}, got {name!r}")
+    if name in _ENGINES:
+        module, engine, extra = _ENGINES[name]
+        if importlib.util.find_spec(module) is None:
+            raise ValueError(f"backend {name!r} needs {engine}: pip install '.[{extra}]'")
 
 
 @contextmanager
 def backend(name: str) -> Iterator[None]:
     """joblib's configuration for ``name``; Ray and Dask join their running cluster if one is named.
 
-    Ray connects to ``RAY_ADDRESS`` when set (a local instance otherwise); Dask to
-    ``DASK_SCHEDULER_ADDRESS`` (a local cluster otherwise).
+    Ray connects to ``RAY_ADDRESS`` when set (or to the instance this process already started;
+    a new local instance otherwise); Dask to ``DASK_SCHEDULER_ADDRESS`` (a local cluster
+    otherwise).
     """
-    if name not in BACKENDS:
-        raise ValueError(f"backend must be one of {list(BACKENDS)}, got {name!r}")
+    require_backend(name)
     if name == "ray":
-        try:
-            import ray
-            from ray.util.joblib import register_ray
-        except ImportError as error:
-            raise SystemExit("backend 'ray' needs Ray: pip install '.[ray]'") from error
+        import ray
+        from ray.util.joblib import register_ray
+
         register_ray()
         if not ray.is_initialized():
             ray.init(address=os.environ.get("RAY_ADDRESS"))
         with parallel_config(backend="ray"):
             yield
     elif name == "dask":
-        try:
-            from dask.distributed import Client
-        except ImportError as error:
-            raise SystemExit("backend 'dask' needs Dask: pip install '.[dask]'") from error
+        from dask.distributed import Client
+
         with Client(os.environ.get("DASK_SCHEDULER_ADDRESS")), parallel_config(backend="dask"):
-            yield
-    elif name == "sequential":
-        with parallel_config(backend="sequential"):
             yield
     else:
         with parallel_config(backend=name):
             yield
+
+
+def _indexed(function: Callable[[dict[str, Any]], dict[str, Any]], index: int, spec: dict[str, Any]) -> tuple:
+    """``(index, function(spec))``: results arrive in the order runs finish, tagged with their spec."""
+    return index, function(spec)
 
 
 def execute(
@@ -64,18 +83,66 @@ def execute(
     backend_name: str = "loky",
     description: str = "runs",
     progress: bool = True,
+    on_result: Callable[[int, dict[str, Any]], None] | None = None,
 ) -> list[dict[str, Any]]:
     """Run ``function`` on every spec and return its rows, in the order of ``specs``.
 
-    Each row is the spec updated with what the run returned.
+    Parameters
+    ----------
+    function : callable
+        One run: a spec to what the run measured.
+    specs : list of dict
+        The runs' parameters.
+    jobs : int, default 1
+        Workers to start, or -1 for as many as the backend has cores. At most one worker per
+        run and per core is started; a request above that is capped, and the cap printed.
+        Dask's backend uses every worker of its cluster whatever ``jobs``.
+    backend_name : str, default "loky"
+        One of `BACKENDS`.
+    description : str, default "runs"
+        The progress bar's label, also the prefix of the cap's message.
+    progress : bool, default True
+        Show a progress bar.
+    on_result : callable, optional
+        Called as ``on_result(index, result)`` in the calling process as each run finishes,
+        ``index`` being the run's position in ``specs`` (with Ray, as each batch of one run per
+        worker finishes).
+
+    Returns
+    -------
+    list of dict
+        Each spec updated with what its run returned.
     """
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs == 0 or jobs < -1:
         raise ValueError(f"jobs must be a positive int or -1 (all cores), got {jobs!r}")
+    require_backend(backend_name)
+    if not specs:
+        return []
+    results: list[dict[str, Any] | None] = [None] * len(specs)
     with backend(backend_name):
-        results = Parallel(n_jobs=jobs, return_as="generator")(delayed(function)(spec) for spec in specs)
-        rows = []
-        with tqdm(total=len(specs), desc=description, unit="run", disable=not progress) as bar:
-            for spec, result in zip(specs, results, strict=True):
-                rows.append({**spec, **result})
-                bar.update()
-    return rows
+        cores = effective_n_jobs(-1)  # of the cluster, for Ray and Dask
+        workers = min(cores if jobs == -1 else jobs, len(specs), cores)
+        if jobs > workers:
+            print(
+                f"{description}: jobs={jobs} capped at {workers} worker(s) "
+                f"({len(specs)} runs, {cores} core(s) on backend {backend_name!r})",
+                file=sys.stderr,
+            )
+        tasks = [delayed(_indexed)(function, index, spec) for index, spec in enumerate(specs)]
+        try:
+            parallel = Parallel(n_jobs=workers, return_as="generator_unordered")
+            batches = [tasks]
+        except ValueError:
+            # Ray's joblib backend returns lists only. Batches of one run per worker still hand
+            # each result over within a batch's time (a kill loses at most the runs in flight),
+            # at the cost of waiting for each batch's slowest run.
+            parallel = Parallel(n_jobs=workers, return_as="list")
+            batches = [tasks[start : start + workers] for start in range(0, len(tasks), workers)]
+        with parallel, tqdm(total=len(specs), desc=description, unit="run", disable=not progress) as bar:
+            for batch in batches:
+                for index, result in parallel(batch):
+                    results[index] = result
+                    if on_result is not None:
+                        on_result(index, result)
+                    bar.update()
+    return [{**spec, **result} for spec, result in zip(specs, results, strict=True)]

@@ -2,6 +2,7 @@
 
 import csv
 import json
+import sys
 import types
 
 import numpy as np
@@ -132,7 +133,13 @@ def test_the_cli_writes_every_file_of_an_experiment(tmp_path, capsys, monkeypatc
     monkeypatch.setitem(EXPERIMENTS, "fake", check_experiment(fake))
     main(["fake", "--out", str(tmp_path), "--backend", "sequential", "--no-progress"])
     out = tmp_path / "fake"
-    assert sorted(path.name for path in out.iterdir()) == ["line.png", "results.csv", "results.json", "results.md"]
+    assert sorted(path.name for path in out.iterdir()) == [
+        "line.png",
+        "results.csv",
+        "results.json",
+        "results.md",
+        "rows.jsonl",
+    ]
     assert (out / "results.md").read_text() == "# fake\n\n2 rows\n\n![a line](line.png)\n"
     assert (out / "results.md").read_text() in capsys.readouterr().out
     assert (out / "line.png").read_bytes().startswith(PNG_SIGNATURE)
@@ -169,8 +176,10 @@ def test_learner_specs_parse_and_fail_clearly():
         make_regressor("sklearn.neighbors:Nope", {})
     with pytest.raises(ValueError, match="name=value"):
         parse_params(["3"])
-    with pytest.raises(SystemExit, match="cannot import module"):
-        main(["learners", "--quick", "--learner", "nowhere:X", "--no-progress"])
+    with pytest.raises(ValueError, match=r"--param bogus=3: .*unexpected keyword argument 'bogus' \(it takes: n_neigh"):
+        make_regressor("sklearn.neighbors:KNeighborsRegressor", {"bogus": 3})
+    with pytest.raises(ValueError, match="is not a regressor: StandardScaler has no predict method"):
+        make_regressor("sklearn.preprocessing:StandardScaler", {})
 
 
 def test_movements_for_interpolates_in_log_log():
@@ -179,16 +188,12 @@ def test_movements_for_interpolates_in_log_log():
     assert movements_for([10, 100], [5.0, 1.0], 10.0) == 10.0
 
 
-def test_missing_cluster_backend_is_a_clear_error(tmp_path):
-    pytest.importorskip("joblib")
-    try:
-        import ray  # noqa: F401
-
-        pytest.skip("ray is installed here; the missing-engine message cannot be shown")
-    except ImportError:
-        pass
-    with pytest.raises(SystemExit, match=r"pip install '\.\[ray\]'"):
-        main(["paper-nn", "--quick", "--backend", "ray", "--out", str(tmp_path), "--no-progress"])
+def test_missing_cluster_backend_is_a_clear_error(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)  # as if Ray were not installed
+    with pytest.raises(SystemExit) as excinfo:
+        main(["paper-nn", "--quick", "--backend", "ray", "--out", str(tmp_path / "out"), "--no-progress"])
+    assert excinfo.value.code == 2 and not (tmp_path / "out").exists()
+    assert capsys.readouterr().err == "ik-compare paper-nn: backend 'ray' needs Ray: pip install '.[ray]'\n"
 
 
 def test_runs_are_identical_whatever_the_backend():

@@ -1,0 +1,49 @@
+"""The cluster backends run an experiment's runs with the rows of the sequential run: a local Ray
+instance, and a local Dask cluster joined through ``DASK_SCHEDULER_ADDRESS`` as an existing one would be."""
+
+import pytest
+import ray
+from dask.distributed import LocalCluster
+
+from comparison.experiments._curves import curve_specs, run
+from comparison.runner import execute
+
+SPECS = curve_specs(
+    ("partially-overlapped", "standard"),
+    (40, 70),
+    2,
+    workspace="paper-nn",
+    queries=30,
+    learner="sklearn.neighbors:KNeighborsRegressor",
+    params={"n_neighbors": 1},
+)
+
+
+@pytest.fixture(scope="module")
+def sequential_rows():
+    return execute(run, SPECS, jobs=1, backend_name="sequential", progress=False)
+
+
+@pytest.fixture
+def local_ray():
+    ray.init(num_cpus=2, include_dashboard=False)
+    yield
+    ray.shutdown()
+
+
+@pytest.fixture
+def local_dask(monkeypatch):
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", cluster.scheduler_address)
+        yield
+
+
+@pytest.mark.parametrize("engine", ["ray", "dask"])
+def test_a_cluster_backend_gives_the_sequential_rows(engine, sequential_rows, request):
+    request.getfixturevalue(f"local_{engine}")
+    handed = []
+    rows = execute(
+        run, SPECS, jobs=2, backend_name=engine, progress=False, on_result=lambda index, result: handed.append(index)
+    )
+    assert rows == sequential_rows
+    assert sorted(handed) == list(range(len(SPECS)))  # each result handed over once, for rows.jsonl

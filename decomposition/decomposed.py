@@ -32,6 +32,7 @@ from decomposition._base import (
 from decomposition._component import is_incremental, predict_component
 from decomposition._fitting import Components
 from decomposition.cross_point import offset_from_records
+from decomposition.direct import TrainingRange
 from decomposition.records import Memory, Records
 from ik_env import PUMA560, DHGeometry, Pose, project_to_so3
 
@@ -50,7 +51,7 @@ def _vector(name: str, value: Any, length: int) -> NDArray[np.float64]:
     return array
 
 
-class DecomposedIK(PoseRegressor):
+class DecomposedIK(TrainingRange, PoseRegressor):
     """The paper's decomposition of the IK into four 3-input component learners.
 
     Parameters
@@ -105,6 +106,8 @@ class DecomposedIK(PoseRegressor):
         Fully overlapped: mean disagreement (rad) of the labels after each labelling round.
     movements_ : int
         Movements (samples) the current fit has learned from.
+    joint_low_, joint_high_ : ndarray, shape (6,), rad
+        The box of the joints trained on; answers to poses ``outside`` are clipped to it (``DirectIK``'s Notes).
     """
 
     _parameter_constraints: dict = {  # noqa: RUF012 - sklearn's convention
@@ -250,6 +253,7 @@ class DecomposedIK(PoseRegressor):
         self.tool_offset_, self.theta0_, self.nu_ref_ = offset, theta0, nu_ref
         self.memory_ = None if self._incremental() else memory
         self.movements_ = len(records)
+        self._bound(joints, columns["tau_input"][records.tau], reset=True)
         return self
 
     def partial_fit(self, X: ArrayLike, y: ArrayLike, cross_points: ArrayLike | None = None) -> DecomposedIK:
@@ -297,6 +301,7 @@ class DecomposedIK(PoseRegressor):
                 self.__dict__.update(fitted)
             self.memory_ = memory
         self.movements_ += len(records)
+        self._bound(records.joints, tau_input[records.tau], reset=False)
         return self
 
     # --- internals --------------------------------------------------------------------------------
@@ -334,10 +339,21 @@ class DecomposedIK(PoseRegressor):
 
     # --- operation --------------------------------------------------------------------------------
     def predict(self, X: ArrayLike) -> NDArray[np.float64]:
-        """Joints (n, 6) rad for poses X (n, 12), by the operation module (paper Fig. 7)."""
-        X = self._validate_query(X)
-        position, rotation = split_poses(X)
-        theta = self._ask("tau", position - rotation @ self.tool_offset_, 3)
+        """Joints (n, 6) rad for poses X (n, 12) by the operation module (Fig. 7), clipped to the box if ``outside``."""
+        position, rotation = split_poses(self._validate_query(X))
+        cross = position - rotation @ self.tool_offset_
+        outside = self._beyond(cross)
+        theta = self._kept(self._ask("tau", cross, 3), outside, _ROLES["tau"])  # before Omega_0 is asked
         omega0 = project_to_so3(self._ask("omega0", theta, 9))
         nu = self._ask("phi0", orientation_features(omega0 @ rotation, self.orientation), 3)
-        return np.hstack([theta, nu])
+        return np.hstack([theta, self._kept(nu, outside, _ROLES["nu"])])
+
+    def outside(self, X: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each pose (n, 12) lies outside what the learner was trained on, shape (n,).
+
+        True where the cross-point X - Omega t, tau's input, is farther from every one tau was
+        trained on than half the diagonal of their extent (``DirectIK``'s Notes). The orientation
+        is not judged: which ones are reachable depends on theta.
+        """
+        position, rotation = split_poses(self._validate_query(X))
+        return self._beyond(position - rotation @ self.tool_offset_)

@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
 
 from decomposition._base import (
     MEMORY_CONSTRAINTS,
@@ -21,8 +22,47 @@ from decomposition.records import Memory, Records
 
 __all__ = ["DirectIK"]
 
+# A query is outside when farther from every training position than this fraction of the diagonal
+# of their extent. Inside the workspace, 28 random samples left no query that far (worst of 20
+# draws, on each named workspace; a quarter of the diagonal flagged up to 4%); the PUMA's
+# diagonal is at most 3 m, so a query 2 m from every training position is flagged.
+_OUTSIDE_DISTANCE = 0.5
+# On-line, a position this close to a kept one (as a fraction of the diagonal) hardly changes the
+# distance to the nearest: it is not kept, so what is kept stays bounded however long the robot learns.
+_KEEP_APART = 0.02
 
-class DirectIK(PoseRegressor):
+
+class TrainingRange:
+    """What ``DirectIK`` and ``DecomposedIK`` were trained within (``DirectIK``'s Notes).
+
+    The box of the training joints, which the answers to queries outside are clipped to, and the
+    training positions, which say which queries are outside.
+    """
+
+    def _bound(self, joints: NDArray, positions: NDArray, *, reset: bool) -> None:
+        """Add training joints (n, 6) and positions (n, 3), or start from them with ``reset``."""
+        if reset:
+            self._positions = cKDTree(positions)
+        else:
+            joints = np.vstack([self.joint_low_, self.joint_high_, joints])
+            distance, _ = self._positions.query(positions)
+            far = positions[distance > _KEEP_APART * self._diagonal()]
+            self._positions = cKDTree(np.vstack([self._positions.data, far]))
+        self.joint_low_, self.joint_high_ = joints.min(axis=0), joints.max(axis=0)
+
+    def _diagonal(self) -> float:
+        return float(np.linalg.norm(np.ptp(self._positions.data, axis=0)))
+
+    def _beyond(self, positions: NDArray) -> NDArray[np.bool_]:
+        distance, _ = self._positions.query(positions)
+        return distance > _OUTSIDE_DISTANCE * self._diagonal()
+
+    def _kept(self, joints: NDArray, outside: NDArray, part: slice) -> NDArray[np.float64]:
+        """``joints`` (n, k) rad, clipped to the training box (its columns ``part``) in the rows ``outside``."""
+        return np.where(outside[:, None], np.clip(joints, self.joint_low_[part], self.joint_high_[part]), joints)
+
+
+class DirectIK(TrainingRange, PoseRegressor):
     """The paper's standard procedure: one regressor learns (X, Omega) -> joints directly.
 
     Parameters
@@ -51,6 +91,19 @@ class DirectIK(PoseRegressor):
         that learns incrementally.
     movements_ : int
         Movements (samples) the current fit has learned from.
+    joint_low_, joint_high_ : ndarray, shape (6,), rad
+        The box of the joints trained on (on-line, of every sample learned from).
+
+    Notes
+    -----
+    Queries outside the workspace. :meth:`outside` says which poses lie outside what the learner
+    was trained on: farther from every training position than half the diagonal of their extent
+    (on-line, of every sample learned from); the orientation is not judged. Their answers are
+    clipped to ``joint_low_``, ``joint_high_``, so that the robot accepts them and no component
+    is asked far from where it learned. Other queries get the regressor's answer as it is, which
+    near the workspace's edges, or on another branch of the IK, may lie beyond that box.
+    ``DecomposedIK`` does the same with cross-points, tau's inputs, clipping theta before
+    Omega_0 is asked.
     """
 
     _parameter_constraints: dict = {"estimator": REGRESSOR, **MEMORY_CONSTRAINTS}  # noqa: RUF012 - sklearn's convention
@@ -88,6 +141,7 @@ class DirectIK(PoseRegressor):
         self.model_ = model
         self.memory_ = None if is_incremental(prototype) else self._memory(X, y)
         self.movements_ = len(X)
+        self._bound(y, X[:, :3], reset=True)
         return self
 
     def fit_records(self, records: Records, **context: Any) -> DirectIK:
@@ -120,6 +174,7 @@ class DirectIK(PoseRegressor):
                 memory.fitted()
             self.memory_ = memory
         self.movements_ += len(X)
+        self._bound(y, X[:, :3], reset=False)
         return self
 
     def partial_fit_records(self, records: Records) -> DirectIK:
@@ -127,9 +182,18 @@ class DirectIK(PoseRegressor):
         return self.partial_fit(records.pose.to_array(), records.joints)
 
     def predict(self, X: ArrayLike) -> NDArray[np.float64]:
-        """Joints (n, 6) rad for poses X (n, 12)."""
+        """Joints (n, 6) rad for poses X (n, 12), clipped to the joint box for those ``outside`` (Notes)."""
         X = self._validate_query(X)
-        return predict_component(self.model_, self._inputs(X), 6, "estimator")
+        joints = predict_component(self.model_, self._inputs(X), 6, "estimator")
+        return self._kept(joints, self._beyond(X[:, :3]), slice(0, 6))
+
+    def outside(self, X: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each pose (n, 12) lies outside what the learner was trained on, shape (n,).
+
+        True where the position is farther from every training position than half the diagonal of
+        their extent (Notes).
+        """
+        return self._beyond(self._validate_query(X)[:, :3])
 
     def __sklearn_is_fitted__(self) -> bool:
         return hasattr(self, "model_")

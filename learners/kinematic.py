@@ -107,6 +107,13 @@ class InverseByForward(RegressorMixin, BaseEstimator):
     a query still above it gets a last try with ``scipy.optimize.least_squares``. The answer
     stays inside the box of the training y (widened by ``margin``) unless ``bounded=False``.
 
+    A query far outside the training data is answered from that box too (the search ends on its
+    faces). With ``bounded=False`` nothing bounds the answer: the search ends where it ends, which
+    for such a query can be far outside the training box (2 m beyond the paper-nn workspace, a tau
+    of the PUMA answered theta_3 = 92 deg, the training box ending at 37.5 deg). Inside
+    ``DecomposedIK`` or ``DirectIK``, the answer for a pose they find ``outside`` is clipped to
+    their joint box all the same.
+
     ``fit`` checks every parameter and raises ``InvalidParameterError`` (a ``ValueError`` and a
     ``TypeError``) naming the parameter and its value when it is out of its range.
 
@@ -119,7 +126,8 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         Starts per query, from the nearest training samples.
     bounded : bool
         Keep answers in the training box of y, widened by ``margin`` of its width on each side
-        (random samples fall short of their workspace's edges by a few percent).
+        (random samples fall short of their workspace's edges by a few percent); the box is
+        ``low_``, ``high_``.
     margin : float >= 0
     max_iter : int >= 1
         Iterations per start.
@@ -129,6 +137,8 @@ class InverseByForward(RegressorMixin, BaseEstimator):
     Attributes
     ----------
     forward_ : the fitted forward model, y -> X
+    low_, high_ : ndarray, shape (d_out,)
+        The box answers stay in; -inf and inf with ``bounded=False``.
     noise_level_ : float
         RMS norm of the forward model's residuals on its training data: a search whose
         residual is within 3x this (or 1e-9 of the scale of X) has found the answer.

@@ -25,6 +25,13 @@ class PolicyIK:
     ----------
     movements_ : int
         The movements the policy was trained with (``model.num_timesteps``), for reports.
+
+    Notes
+    -----
+    Whatever the query, even one far outside the workspace, the answer lies in the box the policy
+    was trained within: actions are clipped to [-1, 1], which maps onto the workspace box.
+    A ``PolicyIK`` pickles with its model and env (a copy of the env connects a PyBullet client
+    of its own, in the same state), and answers alike after loading.
     """
 
     def __init__(self, model: Any, env: Any) -> None:

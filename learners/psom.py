@@ -17,6 +17,11 @@ so the grid components of w(s) equal s exactly.
 
 The local PSOM builds, per query, a PSOM on a sub-grid of ``n_local`` points per axis around
 the best node, which keeps the polynomials low-degree and the cost independent of the grid.
+
+Queries never leave the grid's box: a forward evaluation clips its input to it and an inverse
+search stays in it, so a query far outside the training data is answered from the grid's edge,
+not by polynomials extrapolated (a forward map of rotation elements on 5 points per axis, asked
+at ten times its joint angles, answered 2e9).
 """
 
 from __future__ import annotations
@@ -39,6 +44,9 @@ __all__ = ["PSOM", "LocalPSOM", "grid_layout", "lagrange_basis"]
 # even to rounding (~1e-15), while data that merely has a product count of distinct values
 # (random samples of one output, say) is uneven by order one.
 _SPACING_SPREAD = 1e-6
+# Forward queries are clipped to the grid's box widened by this fraction of it: w gives an inverse
+# search's answer back only to rounding (a few 1e-16 outside an edge), and asked there it must not move.
+_SLACK = 1e-9
 
 
 def grid_layout(A: NDArray) -> tuple[list[NDArray], NDArray] | str:
@@ -133,6 +141,12 @@ class PSOM(RegressorMixin, BaseEstimator):
     learning_rate : float in (0, 1]
         epsilon of the on-line rule delta w_a = epsilon H(a, s*) (x - w(s*)) in ``partial_fit``.
 
+    Queries outside the grid are answered from its box: ``predict`` and ``predict_inverse`` clip
+    a forward query (the grid variable) to it and an inverse search stays in it. ``jacobian`` is
+    taken at the clipped query too: beyond the grid, the edge's derivative rather than the flat
+    clipped map's zero, so that a search through the map (``InverseByForward``) that stepped out
+    is led back. ``manifold`` evaluates the polynomials anywhere.
+
     Attributes
     ----------
     axes_ : list of ndarray
@@ -184,6 +198,9 @@ class PSOM(RegressorMixin, BaseEstimator):
     def _store(self, side: str, X: NDArray, Y: NDArray, axes: list[NDArray], order: NDArray) -> None:
         self.grid_on_ = side
         self.axes_ = axes
+        low, high = np.array([axis[0] for axis in axes]), np.array([axis[-1] for axis in axes])
+        self._box = (low, high)
+        self._forward_box = (low - _SLACK * (high - low), high + _SLACK * (high - low))
         self.n_inputs_ = X.shape[1]
         shape = [len(axis) for axis in axes]
         n_local = self.n_local
@@ -249,12 +266,13 @@ class PSOM(RegressorMixin, BaseEstimator):
         return self._evaluate(self._windows_at(s), s, derivative=True)
 
     def jacobian(self, X: ArrayLike) -> NDArray[np.float64]:
-        """d(output)/d(input) (n, d_out, d_in) of a forward map (grid on the input)."""
+        """d(output)/d(input) (n, d_out, d_in) of a forward map (grid on the input), at X clipped to the grid."""
         check_is_fitted(self)
         if self.grid_on_ != "input":
             raise ValueError("jacobian is defined for a PSOM whose grid is on its input (a forward map)")
         X = np.atleast_2d(np.asarray(X, dtype=np.float64))
-        return self._evaluate(self._windows_at(X), X, derivative=True)[1][:, self.n_inputs_ :, :]
+        inside = np.clip(X, *self._forward_box)
+        return self._evaluate(self._windows_at(inside), inside, derivative=True)[1][:, self.n_inputs_ :, :]
 
     # --- queries ----------------------------------------------------------------------------------
     def predict(self, X: ArrayLike) -> NDArray[np.float64]:
@@ -262,7 +280,8 @@ class PSOM(RegressorMixin, BaseEstimator):
         check_is_fitted(self)
         X = validate_data(self, X, reset=False, dtype=np.float64)
         if self.grid_on_ == "input":
-            values, _ = self._evaluate(self._windows_at(X), X, derivative=False)
+            inside = np.clip(X, *self._forward_box)
+            values, _ = self._evaluate(self._windows_at(inside), inside, derivative=False)
             out = values[:, self.n_inputs_ :]
         else:
             out = self._search(X, slice(0, self.n_inputs_))
@@ -273,7 +292,8 @@ class PSOM(RegressorMixin, BaseEstimator):
         check_is_fitted(self)
         Y = np.asarray(Y, dtype=np.float64).reshape(len(Y), -1)
         if self.grid_on_ == "output":
-            values, _ = self._evaluate(self._windows_at(Y), Y, derivative=False)
+            inside = np.clip(Y, *self._forward_box)
+            values, _ = self._evaluate(self._windows_at(inside), inside, derivative=False)
             return values[:, : self.n_inputs_]
         return self._search(Y, slice(self.n_inputs_, None))
 
@@ -300,8 +320,7 @@ class PSOM(RegressorMixin, BaseEstimator):
             x,
             tree,
             np.stack(np.meshgrid(*self.axes_, indexing="ij"), axis=-1).reshape(-1, len(shape)),
-            np.array([axis[0] for axis in self.axes_]),
-            np.array([axis[-1] for axis in self.axes_]),
+            *self._box,
             n_starts=1 + self.n_restarts,
             # Two grid steps: a poor minimum's neighbouring nodes tend to lie in its basin.
             apart=lambda a, b: np.max(np.abs(cells[a] - cells[b]), axis=1) >= 2,

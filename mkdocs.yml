@@ -12,6 +12,7 @@ nav:
   - Home: index.md
   - Getting started: getting-started.md
   - The env: env.md
+  - Robots: robots.md
   - The decomposition: decomposition.md
   - Learners: learners.md
   - Comparisons and results: results.md

@@ -23,6 +23,30 @@ setup() {
     fi
 }
 
+# Build the wheel and use it from a fresh venv (not the editable install), so that a module or a
+# package-data file the wheel lacks fails here. The dependencies come from $VENV through a .pth
+# path entry (its own .pth files, the editable install's among them, are not processed).
+wheel_smoke() {
+    local work
+    work=$(mktemp -d)
+    "$VENV/bin/python" -m build --wheel --outdir "$work/dist" . > "$work/build.log" 2>&1 || { cat "$work/build.log"; return 1; }
+    "$PY" -m venv "$work/venv"
+    "$work/venv/bin/python" -m pip install --quiet --no-deps "$work"/dist/*.whl
+    "$VENV/bin/python" -c "import sysconfig; print(sysconfig.get_path('purelib'))" \
+        > "$("$work/venv/bin/python" -c "import sysconfig; print(sysconfig.get_path('purelib'))")/deps.pth"
+    (
+        cd "$work"
+        venv/bin/python -c "import ik_env, decomposition, learners, comparison, pathlib; \
+assert 'site-packages' in ik_env.__file__ and str(pathlib.Path.cwd()) not in ik_env.__file__, ik_env.__file__"
+        venv/bin/ik-compare paper-nn --quick --out results --no-progress > /dev/null
+        test -s results/paper-nn/results.md
+        venv/bin/python -c "import gymnasium as gym, ik_env; env = gym.make('PumaIK-v0'); env.reset(seed=0); \
+env.step(env.action_space.sample()); from learners.rl import hyperparameters; hyperparameters('sac')"
+    )
+    rm -rf "$work"
+    echo "wheel smoke test: built, installed in a fresh venv, ik-compare paper-nn --quick and the env ran"
+}
+
 job=${1:-}
 shift || true
 case "$job" in
@@ -35,6 +59,7 @@ case "$job" in
         "$VENV/bin/ruff" check .
         "$VENV/bin/ruff" format --check .
         NO_MKDOCS_2_WARNING=1 "$VENV/bin/mkdocs" build --strict --quiet --site-dir "$(mktemp -d)"
+        wheel_smoke
         exec "$VENV/bin/python" -m pytest "$@"
         ;;
     *)

@@ -29,6 +29,7 @@ from decomposition.labels import relabel
 from decomposition.records import Memory, Records
 from decomposition.strategies import SAMPLINGS, STRATEGIES, Stage, Strategy
 from decomposition.training import minimum_movements, train
+from decomposition.wrist import WristOffsetWarning, wrist_residual, wrist_warning
 
 __all__ = [
     "SAMPLINGS",
@@ -40,6 +41,7 @@ __all__ = [
     "Records",
     "Stage",
     "Strategy",
+    "WristOffsetWarning",
     "check_omega0",
     "clone_regressor",
     "evaluate",
@@ -52,4 +54,6 @@ __all__ = [
     "orientation_features",
     "relabel",
     "train",
+    "wrist_residual",
+    "wrist_warning",
 ]

@@ -7,9 +7,14 @@ constant vector in the gripper frame (paper eq. 1). Three ways to get t:
   nu_3 alone, then nu_2 alone; each step gives that joint's axis; X* is the midpoint of the
   shortest segment between the two axes.
 - ``offset_from_sensed``: least squares over poses observed with a cross-point sensor.
-- ``nominal_offset``: from a geometry's flange distance d_6 and tool, spending nothing.
+- ``nominal_offset``: from a geometry's wrist centre and tool, spending nothing.
 
 ``offset_from_records`` picks among them for a learner's records.
+
+The wrist check: where the last three axes miss each other (``geometry.wrist_offset > 0``, as
+on a UR5), no constant t makes X - Omega t independent of the wrist joints, and the
+decomposition becomes approximate. ``fixed_arm_residual`` and ``wrist_residual`` measure that
+from the data (the misfit of the least-squares t with the arm held), ``wrist_warning`` words it.
 """
 
 from __future__ import annotations
@@ -18,11 +23,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from decomposition.records import Records
-from ik_env import DHGeometry, rotation_from_rotvec, trig_basis
+from ik_env import ArmGeometry, Pose, rotation_from_rotvec, trig_basis
 
 __all__ = [
     "axis_of_rotation_step",
     "closest_point_between_lines",
+    "cross_point_inputs",
+    "fixed_arm_residual",
     "nominal_offset",
     "offset_from_fixed_arm",
     "offset_from_records",
@@ -32,10 +39,14 @@ __all__ = [
 ]
 
 
-def nominal_offset(geometry: DHGeometry) -> NDArray[np.float64]:
-    """The offset t (3,) m, in the gripper frame, of a geometry taken at its word."""
+def nominal_offset(geometry: ArmGeometry) -> NDArray[np.float64]:
+    """The offset t (3,) m, in the gripper frame, of a geometry taken at its word.
+
+    The wrist centre seen from the tool frame, negated: ``X* = X - Omega t``. Any arm
+    description works (``geometry.wrist_centre_flange`` is constant in the flange frame).
+    """
     tool_R = rotation_from_rotvec(geometry.tool_rotation)[0]
-    return tool_R.T @ (geometry.tool_translation + np.array([0.0, 0.0, geometry.d[5]]))
+    return tool_R.T @ (geometry.tool_translation - geometry.wrist_centre_flange)
 
 
 def offset_from_sensed(position, rotation, cross_point) -> NDArray[np.float64]:
@@ -117,6 +128,19 @@ def offset_from_three_observations(position, rotation) -> tuple[NDArray[np.float
     return offset, x_star
 
 
+def _fixed_arm_fit(position, rotation) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Least squares of X_i = X* + Omega_i t: (t, X*, residual vectors (n, 3) m)."""
+    p, R = np.asarray(position, dtype=np.float64), np.asarray(rotation, dtype=np.float64)
+    n = len(p)
+    design = np.zeros((3 * n, 6))
+    design[:, :3] = np.tile(np.eye(3), (n, 1))
+    design[:, 3:] = R.reshape(3 * n, 3)
+    solution, _, rank, _ = np.linalg.lstsq(design, p.reshape(-1), rcond=None)
+    if rank < 6:
+        raise ValueError(f"the {n} wrist movements do not determine the cross-point (rank {rank} of 6)")
+    return solution[3:], solution[:3], (p.reshape(-1) - design @ solution).reshape(n, 3)
+
+
 def offset_from_fixed_arm(position, rotation) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Least-squares t and X* from poses observed with the arm joints fixed and the wrist moving.
 
@@ -135,15 +159,38 @@ def offset_from_fixed_arm(position, rotation) -> tuple[NDArray[np.float64], NDAr
     offset : ndarray, shape (3,), m
     cross_point : ndarray, shape (3,), m
     """
-    p, R = np.asarray(position, dtype=np.float64), np.asarray(rotation, dtype=np.float64)
-    n = len(p)
-    design = np.zeros((3 * n, 6))
-    design[:, :3] = np.tile(np.eye(3), (n, 1))
-    design[:, 3:] = R.reshape(3 * n, 3)
-    solution, _, rank, _ = np.linalg.lstsq(design, p.reshape(-1), rcond=None)
-    if rank < 6:
-        raise ValueError(f"the {n} wrist movements do not determine the cross-point (rank {rank} of 6)")
-    return solution[3:], solution[:3]
+    offset, cross, _ = _fixed_arm_fit(position, rotation)
+    return offset, cross
+
+
+def fixed_arm_residual(position, rotation) -> float:
+    """How far poses with the arm held are from having one cross-point: RMS misfit (m).
+
+    The root mean square, over the observations, of the distance between the observed
+    gripper point X_i and X* + Omega_i t with the least-squares X* and t
+    (:func:`offset_from_fixed_arm`). 0 (to rounding) for a spherical wrist without noise; of
+    the order of the wrist's offset (``geometry.wrist_offset``) when the last three axes miss
+    each other and the movements turn all three wrist joints.
+
+    Parameters
+    ----------
+    position : ndarray, shape (n, 3), m
+        Gripper positions, n >= 3, with theta fixed and the wrist moving.
+    rotation : ndarray, shape (n, 3, 3)
+
+    Returns
+    -------
+    float, m
+    """
+    _, _, residual = _fixed_arm_fit(position, rotation)
+    return float(np.sqrt(np.mean(np.sum(residual**2, axis=1))))
+
+
+def cross_point_inputs(pose: Pose, offset: NDArray, *, sensed: bool) -> NDArray[np.float64]:
+    """The cross-points X* (n, 3) m of observed poses: sensed where asked and reported, else X - Omega t."""
+    if sensed and pose.cross_point is not None:
+        return pose.cross_point
+    return pose.position - pose.rotation @ offset
 
 
 def offset_from_samples(joints, position, rotation) -> NDArray[np.float64]:
@@ -194,7 +241,7 @@ def offset_from_samples(joints, position, rotation) -> NDArray[np.float64]:
     return t
 
 
-def offset_from_records(records: Records, source: str, nominal_geometry: DHGeometry) -> NDArray[np.float64]:
+def offset_from_records(records: Records, source: str, nominal_geometry: ArmGeometry) -> NDArray[np.float64]:
     """The offset t (3,) m for a learner's records, from the source it is configured with.
 
     Parameters
@@ -206,7 +253,7 @@ def offset_from_records(records: Records, source: str, nominal_geometry: DHGeome
         least-squares fit (which averages sensor noise); with none, by least squares over the
         arbitrary samples. ``"sensed"``: from the records' cross-points. ``"nominal"``: from
         ``nominal_geometry``.
-    nominal_geometry : DHGeometry
+    nominal_geometry : ArmGeometry
 
     Returns
     -------

@@ -31,10 +31,11 @@ from decomposition._base import (
 )
 from decomposition._component import is_incremental, predict_component
 from decomposition._fitting import Components
-from decomposition.cross_point import offset_from_records
+from decomposition.cross_point import cross_point_inputs, offset_from_records
 from decomposition.direct import TrainingRange
 from decomposition.records import Memory, Records
-from ik_env import PUMA560, DHGeometry, Pose, project_to_so3
+from decomposition.wrist import check_wrist
+from ik_env import PUMA560, ArmGeometry, Pose, project_to_so3
 
 __all__ = ["COMPONENTS", "CROSS_POINTS", "DecomposedIK"]
 
@@ -76,7 +77,7 @@ class DecomposedIK(TrainingRange, PoseRegressor):
         strategies); default as ``theta0``.
     normalize : bool
         Standardise each component's input and output columns; ``False`` keeps natural units.
-    nominal_geometry : DHGeometry, optional
+    nominal_geometry : ArmGeometry, optional
         Source of the nominal offset; default the robot's (``train``), else the PUMA 560.
     learn_omega0 : bool
         On-line, keep learning Omega_0. Set ``False`` after damage to the last links when
@@ -99,6 +100,11 @@ class DecomposedIK(TrainingRange, PoseRegressor):
         The fitted components (clones of the regressors, standardised when ``normalize``).
     tool_offset_ : ndarray, shape (3,), m
         t in the gripper frame.
+    wrist_residual_ : float or None, m
+        How far the movements that held the arm are from sharing one cross-point (RMS); None
+        without three of them. Above 1 mm, or when the nominal description's
+        ``wrist_offset`` is not zero, ``fit`` warns (``WristOffsetWarning``): the last three
+        axes do not cross at one point and the decomposition is approximate.
     theta0_, nu_ref_ : ndarray, shape (3,), rad
     memory_ : Memory or None
         The records kept for on-line learning; None when every component learns incrementally.
@@ -115,7 +121,7 @@ class DecomposedIK(TrainingRange, PoseRegressor):
         "cross_point": [StrOptions(set(CROSS_POINTS))],
         "theta0": [None, "array-like"],
         "nu_ref": [None, "array-like"],
-        "nominal_geometry": [None, DHGeometry],
+        "nominal_geometry": [None, ArmGeometry],
         "learn_omega0": ["boolean"],
         "max_rounds": [Interval(Integral, 1, None, closed="left")],
         "neighbours": [Interval(Integral, 1, None, closed="left")],
@@ -135,7 +141,7 @@ class DecomposedIK(TrainingRange, PoseRegressor):
         theta0: ArrayLike | None = None,
         nu_ref: ArrayLike | None = None,
         normalize: bool = True,
-        nominal_geometry: DHGeometry | None = None,
+        nominal_geometry: ArmGeometry | None = None,
         learn_omega0: bool = True,
         max_rounds: int = 50,
         neighbours: int = 6,
@@ -196,7 +202,7 @@ class DecomposedIK(TrainingRange, PoseRegressor):
         return self.fit_records(self._records(X, y, cross_points, reset=True))
 
     def fit_records(
-        self, records: Records, *, reference: ArrayLike | None = None, nominal_geometry: DHGeometry | None = None
+        self, records: Records, *, reference: ArrayLike | None = None, nominal_geometry: ArmGeometry | None = None
     ) -> DecomposedIK:
         """Learn from a strategy's records; forgets what was learned before.
 
@@ -212,7 +218,7 @@ class DecomposedIK(TrainingRange, PoseRegressor):
             (theta_0, nu') the strategy's movements used (from :meth:`references`; a grid moves
             nu' to its nearest node); default the parameters, else the centre of the records'
             joint box.
-        nominal_geometry : DHGeometry, optional
+        nominal_geometry : ArmGeometry, optional
             The robot's nominal geometry, for ``cross_point="nominal"``.
         """
         self._check_params()
@@ -225,8 +231,10 @@ class DecomposedIK(TrainingRange, PoseRegressor):
         else:
             reference = _vector("reference", reference, 6)
             theta0, nu_ref = reference[:3], reference[3:]
-        self._check_held(records, theta0, nu_ref)
-        offset = offset_from_records(records, self.cross_point, self.nominal_geometry or nominal_geometry or PUMA560)
+        records.check_held(theta0, nu_ref)
+        nominal = self.nominal_geometry or nominal_geometry or PUMA560
+        offset = offset_from_records(records, self.cross_point, nominal)
+        self.wrist_residual_ = check_wrist(records, nominal)
         components = self._components()
         wrist = (records.held == "wrist") & records.omega0
         labels = np.broadcast_to(_IDENTITY, (len(records), 3, 3)).copy()
@@ -315,17 +323,8 @@ class DecomposedIK(TrainingRange, PoseRegressor):
                 raise ValueError(f"cross_points must be finite with shape ({len(X)}, 3) in m, got shape {cross.shape}")
         return Records.observed(y, Pose(position, rotation, cross))
 
-    @staticmethod
-    def _check_held(records: Records, theta0: NDArray, nu_ref: NDArray) -> None:
-        for held, part, value, name in (("arm", slice(0, 3), theta0, "theta0"), ("wrist", slice(3, 6), nu_ref, "nu'")):
-            rows = records.held == held
-            if rows.any() and not np.allclose(records.joints[rows, part], value, rtol=0, atol=1e-12):
-                raise ValueError(f"records marked held={held!r} must have their joints at {name} = {value.tolist()}")
-
     def _tau_inputs(self, pose: Pose, offset: NDArray) -> NDArray[np.float64]:
-        if self.cross_point == "sensed" and pose.cross_point is not None:
-            return pose.cross_point
-        return pose.position - pose.rotation @ offset
+        return cross_point_inputs(pose, offset, sensed=self.cross_point == "sensed")
 
     def _components(self) -> Components:
         prototypes = {name: self._prototype(name) for name in COMPONENTS}

@@ -30,11 +30,20 @@ class Evaluation:
         Geodesic angle between R(q) and R_query, rad.
     movements : int
         Movements the learner had spent (``ik.movements_``, or -1 when unknown).
+    outside_limits : ndarray of bool, shape (n_queries,), optional
+        Answers with a joint outside the robot's joint limits: the robot would refuse them,
+        so their errors are what the answer would reach, not what the robot does.
     """
 
     position_mm: NDArray[np.float64]
     orientation_rad: NDArray[np.float64]
     movements: int = -1
+    outside_limits: NDArray[np.bool_] | None = None
+
+    @property
+    def n_outside_limits(self) -> int:
+        """How many answers the robot would refuse (a joint outside its limits)."""
+        return 0 if self.outside_limits is None else int(self.outside_limits.sum())
 
     @property
     def position_mean(self) -> float:
@@ -60,13 +69,17 @@ class Evaluation:
             "position_sd_mm": self.position_sd,
             "orientation_mean_rad": self.orientation_mean,
             "orientation_sd_rad": self.orientation_sd,
+            "outside_limits": self.n_outside_limits,
         }
 
     def __str__(self) -> str:
-        return (
+        text = (
             f"position {self.position_mean:.3f} +- {self.position_sd:.3f} mm, "
             f"orientation {self.orientation_mean:.4f} +- {self.orientation_sd:.4f} rad"
         )
+        if self.n_outside_limits:
+            text += f"; {self.n_outside_limits} of {len(self.position_mm)} answers outside the joint limits"
+        return text
 
 
 def evaluate(
@@ -76,6 +89,8 @@ def evaluate(
 
     A query is the pose of a joint vector drawn uniformly in the workspace; the answer is
     executed with ``robot.true_pose`` (noise-free for the simulated robot, not counted as movements).
+    Answers with a joint outside the robot's joint limits, which the robot would refuse, are
+    counted in ``Evaluation.outside_limits``.
 
     Parameters
     ----------
@@ -99,10 +114,12 @@ def evaluate(
     if answers.shape != (n_queries, 6) or not np.all(np.isfinite(answers)):
         raise ValueError(f"ik.predict must return finite joints of shape ({n_queries}, 6), got {answers.shape}")
     reached = robot.true_pose(answers)
+    limits = robot.geometry.joint_limits
     return Evaluation(
         1000.0 * np.linalg.norm(reached.position - queries.position, axis=1),
         geodesic_angle(reached.rotation, queries.rotation),
         int(getattr(ik, "movements_", -1)),
+        ~np.all((answers >= limits[:, 0]) & (answers <= limits[:, 1]), axis=1),
     )
 
 

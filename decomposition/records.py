@@ -121,6 +121,13 @@ class Records:
     def __len__(self) -> int:
         return len(self.joints)
 
+    def check_held(self, theta0: NDArray, nu_ref: NDArray) -> None:
+        """Raise ``ValueError`` unless the movements marked held are at theta_0 (arm) and nu' (wrist)."""
+        for held, part, value, name in (("arm", slice(0, 3), theta0, "theta0"), ("wrist", slice(3, 6), nu_ref, "nu'")):
+            rows = self.held == held
+            if rows.any() and not np.allclose(self.joints[rows, part], value, rtol=0, atol=1e-12):
+                raise ValueError(f"records marked held={held!r} must have their joints at {name} = {value.tolist()}")
+
 
 class Memory:
     """Records kept for on-line learning: newest wins, capped, refitted on a schedule.

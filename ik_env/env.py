@@ -1,12 +1,14 @@
-"""``PumaIKEnv``: the goal-conditioned Gymnasium env, the junction of a robot and a task.
+"""``ArmIKEnv``: the goal-conditioned Gymnasium env, the junction of a robot and a task.
 
 ``env.unwrapped.robot`` (a :class:`ik_env.SimulatedRobot`) moves and observes;
 ``env.unwrapped.task`` (an :class:`ik_env.IKTask`) draws targets and scores poses; the env
-turns the two into Gymnasium's reset, step, observations and rewards.
+turns the two into Gymnasium's reset, step, observations and rewards. ``ArmIK-v0`` takes any
+arm (``robot=``); ``PumaIK-v0`` (:class:`PumaIKEnv`) is the PUMA 560 of the paper.
 """
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterable
 from typing import Any
 
@@ -15,30 +17,31 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
-from ik_env.geometry import PUMA560, DHGeometry, Perturbation
+from ik_env.catalogue import resolve_robot
+from ik_env.geometry import PUMA560, ArmGeometry, DHGeometry, Perturbation
 from ik_env.kinematics import Pose
 from ik_env.robot import SimulatedRobot
 from ik_env.task import IKTask
 from ik_env.workspace import Workspace
 
-__all__ = ["PumaIKEnv"]
+__all__ = ["ArmIKEnv", "PumaIKEnv"]
 
 _MODES = ("query", "reach")
 
 
-class PumaIKEnv(gym.Env):
-    """Inverse kinematics of a PyBullet-simulated PUMA 560 as a goal-conditioned task.
+class ArmIKEnv(gym.Env):
+    """Inverse kinematics of a PyBullet-simulated 6R arm as a goal-conditioned task.
 
     ## Description
 
-    A 6R PUMA 560 (DH table of Fu, Gonzalez & Lee 1987) must put its gripper at a target pose.
-    In the default ``"query"`` mode an episode is one IK query: ``reset`` draws a reachable
-    target (the pose of joints drawn uniformly in the workspace) and the single step executes
-    the agent's answer. In ``"reach"`` mode the agent may move until it succeeds or the time
-    limit ends the episode. The robot's geometry can be perturbed on a schedule of movement
-    indices, also in the middle of an episode. Every step is one movement of the robot, and
-    ``env.unwrapped.robot.move`` (or ``env.unwrapped.move``) lets supervised learners command
-    joints directly; both count.
+    A 6R arm (a catalogue name such as ``"kuka-kr6-r700"``, an arm description or a URDF file;
+    the PUMA 560 by default) must put its gripper at a target pose. In the default ``"query"``
+    mode an episode is one IK query: ``reset`` draws a reachable target (the pose of joints
+    drawn uniformly in the workspace) and the single step executes the agent's answer. In
+    ``"reach"`` mode the agent may move until it succeeds or the time limit ends the episode.
+    The robot's geometry can be perturbed on a schedule of movement indices, also in the middle
+    of an episode. Every step is one movement of the robot, and ``env.unwrapped.robot.move`` (or
+    ``env.unwrapped.move``) lets supervised learners command joints directly; both count.
 
     The env joins ``robot`` (:class:`ik_env.SimulatedRobot`: moving, observing, counting,
     perturbations, noise) and ``task`` (:class:`ik_env.IKTask`: targets, errors, success,
@@ -61,7 +64,8 @@ class PumaIKEnv(gym.Env):
     | ``achieved_goal`` | (12,) | observed gripper pose: position (m), then rotation matrix row-major |
     | ``desired_goal`` | (12,) | target pose, same layout |
 
-    The cross-point (the measured origin of DH frame 4) is there with ``cross_point_sensor``.
+    The cross-point (the measured wrist centre, :func:`ik_env.cross_point`) is there with
+    ``cross_point_sensor``. Positions are bounded by ``ceil(2 reach + 1)`` m.
 
     ## Rewards
 
@@ -70,7 +74,9 @@ class PumaIKEnv(gym.Env):
     desired goal. ``"sparse"``: 0 on success (both errors within their tolerances), -1 otherwise.
     ``compute_reward`` is vectorised, so HER can relabel goals. The terms are in ``info``.
     Reward and ``info["is_success"]`` are judged on the float32 goals of the observation, so
-    HER's relabelled rewards match the ones the env gave.
+    HER's relabelled rewards match the ones the env gave. By default the position tolerance
+    and weight follow the arm's size (see :class:`ik_env.IKTask`): 0.01 m and 10 per m on the
+    PUMA 560.
 
     ## Starting State
 
@@ -86,11 +92,12 @@ class PumaIKEnv(gym.Env):
     ## Episode End
 
     ``"query"``: terminated after the one step. ``"reach"``: terminated on success; truncated
-    by the registered time limit (``PumaIKReach-v0``: 50 steps).
+    by the registered time limit (``ArmIKReach-v0``, ``PumaIKReach-v0``: 50 steps).
 
     ## Arguments
 
-    See ``__init__``; ``gym.make("PumaIK-v0", workspace="paper-psom", ...)`` passes them.
+    See ``__init__``; ``gym.make("ArmIK-v0", robot="kuka-kr6-r700", workspace="reference", ...)``
+    passes them.
 
     ## Version History
 
@@ -101,26 +108,30 @@ class PumaIKEnv(gym.Env):
 
     def __init__(
         self,
-        workspace: str | tuple[ArrayLike, ArrayLike] | Workspace = "paper-nn",
+        workspace: str | tuple[ArrayLike, ArrayLike] | Workspace | None = None,
         *,
+        robot: str | os.PathLike | ArmGeometry = "puma560",
         mode: str = "query",
         perturbations: Iterable[tuple[int, Perturbation]] | None = None,
         position_noise: float = 0.0,
         orientation_noise: float = 0.0,
         cross_point_sensor: bool = False,
         reward_type: str = "dense",
-        position_weight: float = 10.0,
+        position_weight: float | None = None,
         orientation_weight: float = 1.0,
-        position_tolerance: float = 0.01,
+        position_tolerance: float | None = None,
         orientation_tolerance: float = 0.05,
-        geometry: DHGeometry = PUMA560,
         render_mode: str | None = None,
     ) -> None:
         """
         Parameters
         ----------
-        workspace : {"paper-nn", "paper-psom", "full"}, (low, high) or Workspace
-            Joint box (rad) that targets are drawn from and actions map onto.
+        workspace : {"small", "reference", "full", "paper-nn", "paper-psom"}, (low, high), Workspace or None
+            Joint box (rad) that targets are drawn from and actions map onto (see
+            :func:`ik_env.make_workspace`). None: ``"small"`` for an arm with a reference box
+            (every catalogue arm), ``"full"`` for one without (a URDF loaded without ``reference``).
+        robot : str, path-like or ArmGeometry
+            A catalogue name (``ik_env.ROBOTS``), an arm description, or a ``.urdf`` path.
         mode : {"query", "reach"}
             One movement per episode, or movements until success.
         perturbations : sequence of (int, Perturbation), optional
@@ -132,22 +143,23 @@ class PumaIKEnv(gym.Env):
         cross_point_sensor : bool
             Report the measured cross-point in observations and in ``move``.
         reward_type : {"dense", "sparse"}
-        position_weight : float, 1/m
+        position_weight : float, 1/m, optional
+            Dense weight of the position error; None: scaled with the arm's reach (10 on the PUMA).
         orientation_weight : float, 1/rad
-        position_tolerance : float, m
-            Success needs the position error at most this.
+        position_tolerance : float, m, optional
+            Success needs the position error at most this; None: scaled with the arm's reach
+            (0.01 m on the PUMA).
         orientation_tolerance : float, rad
             Success needs the orientation error at most this.
-        geometry : DHGeometry
-            The nominal robot; defaults to the PUMA 560.
         render_mode : {"rgb_array"} or None
         """
         if mode not in _MODES:
             raise ValueError(f"mode must be one of {list(_MODES)}, got {mode!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
-        if not isinstance(geometry, DHGeometry):
-            raise TypeError(f"geometry must be an ik_env.DHGeometry, got {type(geometry).__name__}")
+        geometry = resolve_robot(robot)
+        if workspace is None:
+            workspace = "small" if geometry.reference is not None else "full"
         self.mode = mode
         self.render_mode = render_mode
         self.robot = SimulatedRobot(
@@ -243,12 +255,12 @@ class PumaIKEnv(gym.Env):
         return self.robot.movements
 
     @property
-    def geometry(self) -> DHGeometry:
+    def geometry(self) -> ArmGeometry:
         """The true, current geometry (nominal plus the perturbation in force)."""
         return self.robot.geometry
 
     @property
-    def nominal_geometry(self) -> DHGeometry:
+    def nominal_geometry(self) -> ArmGeometry:
         """The geometry the robot was built with."""
         return self.robot.nominal_geometry
 
@@ -361,3 +373,32 @@ class PumaIKEnv(gym.Env):
         if pose.cross_point is not None:
             info["cross_point"] = pose.cross_point[-1].copy()
         return info
+
+
+class PumaIKEnv(ArmIKEnv):
+    """``PumaIK-v0``: :class:`ArmIKEnv` on the PUMA 560 of the paper, its workspaces and defaults.
+
+    The env of the paper's experiments, as it was before other arms came: ``workspace`` first
+    (``"paper-nn"`` by default) and the nominal robot as ``geometry``. Everything else is
+    :class:`ArmIKEnv`'s, so ``PumaIKEnv(...)`` equals ``ArmIKEnv(..., robot=PUMA560)``.
+
+    Parameters
+    ----------
+    workspace : {"paper-nn", "paper-psom", "full", "reference", "small"}, (low, high) or Workspace
+        Joint box (rad) that targets are drawn from and actions map onto.
+    geometry : DHGeometry
+        The nominal robot; the PUMA 560 by default.
+    **kwargs
+        The keyword arguments of :class:`ArmIKEnv` other than ``robot``.
+    """
+
+    def __init__(
+        self,
+        workspace: str | tuple[ArrayLike, ArrayLike] | Workspace = "paper-nn",
+        *,
+        geometry: DHGeometry = PUMA560,
+        **kwargs: Any,
+    ) -> None:
+        if not isinstance(geometry, DHGeometry):
+            raise TypeError(f"geometry must be an ik_env.DHGeometry, got {type(geometry).__name__}")
+        super().__init__(workspace, robot=geometry, **kwargs)

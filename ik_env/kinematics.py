@@ -1,4 +1,4 @@
-"""Vectorised forward kinematics of a DH geometry and the pose helpers used everywhere.
+"""Vectorised forward kinematics of any arm description and the pose helpers used everywhere.
 
 A pose is a position (m) and a rotation matrix; stacked poses travel as a ``Pose`` or as the
 12-column pose array ``[x, y, z, R00, R01, R02, R10, ..., R22]`` (position, then the rotation
@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
-from ik_env.geometry import DHGeometry, real_array
+from ik_env.geometry import ArmGeometry, real_array
 
 __all__ = [
     "Pose",
@@ -74,11 +74,12 @@ class Pose:
     Attributes
     ----------
     position : ndarray, shape (n, 3), m
-        Gripper point in the world (DH frame 0).
+        Gripper point in the world (the arm's base frame; DH frame 0).
     rotation : ndarray, shape (n, 3, 3)
         Gripper orientation; columns are the gripper axes in world coordinates.
     cross_point : ndarray, shape (n, 3), m, or None
-        Origin of DH frame 4, where the last three axes cross; None when not measured.
+        The wrist centre, where the last three axes cross (see :func:`cross_point`); None
+        when not measured.
     """
 
     position: NDArray[np.float64]
@@ -107,25 +108,17 @@ class Pose:
         return cls(X[:, :3].copy(), X[:, 3:].reshape(-1, 3, 3).copy())
 
 
-def _dh_transforms(alpha, a, d, theta) -> NDArray[np.float64]:
-    """Homogeneous DH transforms A = Rz(theta) Tz(d) Tx(a) Rx(alpha), shape (n, 4, 4)."""
-    n = theta.shape[0]
-    ct, st = np.cos(theta), np.sin(theta)
-    ca, sa = np.cos(alpha), np.sin(alpha)
-    A = np.zeros((n, 4, 4))
-    A[:, 0, 0], A[:, 0, 1], A[:, 0, 2], A[:, 0, 3] = ct, -st * ca, st * sa, a * ct
-    A[:, 1, 0], A[:, 1, 1], A[:, 1, 2], A[:, 1, 3] = st, ct * ca, -ct * sa, a * st
-    A[:, 2, 1], A[:, 2, 2], A[:, 2, 3] = sa, ca, d
-    A[:, 3, 3] = 1.0
-    return A
+def frames(geometry: ArmGeometry, joints: ArrayLike) -> NDArray[np.float64]:
+    """World transforms of the chain's frames 0 to 6 (frame 6 is the flange, before the tool).
 
-
-def frames(geometry: DHGeometry, joints: ArrayLike) -> NDArray[np.float64]:
-    """World transforms of DH frames 0 to 6 (frame 6 is the flange, before the tool).
+    For a standard DH table these are the DH frames 0 to 6. In general frame ``i`` (0 to 5) is
+    the frame in which joint ``i+1`` turns about z, moving with joint ``i`` (see
+    :mod:`ik_env.chain`).
 
     Parameters
     ----------
-    geometry : DHGeometry
+    geometry : ArmGeometry
+        Any arm description (``DHGeometry``, ``ModifiedDHGeometry``, ``OPWGeometry``, ``ChainGeometry``).
     joints : array-like, shape (6,) or (n, 6), rad
         Commanded joint angles; ``geometry.theta_offset`` is added to them.
 
@@ -133,38 +126,41 @@ def frames(geometry: DHGeometry, joints: ArrayLike) -> NDArray[np.float64]:
     -------
     ndarray, shape (n, 7, 4, 4)
     """
-    q = as_joints(joints) + geometry.theta_offset
-    T = np.empty((q.shape[0], 7, 4, 4))
-    T[:, 0] = np.eye(4)
-    for i in range(6):
-        T[:, i + 1] = T[:, i] @ _dh_transforms(geometry.alpha[i], geometry.a[i], geometry.d[i], q[:, i])
-    return T
+    return geometry.chain.frames(as_joints(joints) + geometry.theta_offset)
 
 
-def forward_kinematics(geometry: DHGeometry, joints: ArrayLike) -> Pose:
-    """Pose of the gripper (and the cross-point) for each row of joint angles.
+def forward_kinematics(geometry: ArmGeometry, joints: ArrayLike) -> Pose:
+    """Pose of the gripper (and the wrist centre) for each row of joint angles.
 
     Parameters
     ----------
-    geometry : DHGeometry
+    geometry : ArmGeometry
+        Any arm description.
     joints : array-like, shape (6,) or (n, 6), rad
         Commanded joint angles.
 
     Returns
     -------
     Pose
-        ``position`` (n, 3) m, ``rotation`` (n, 3, 3) and ``cross_point`` (n, 3) m.
+        ``position`` (n, 3) m, ``rotation`` (n, 3, 3) and ``cross_point`` (n, 3) m: the wrist
+        centre (see :func:`cross_point`).
     """
     T = frames(geometry, joints)
     flange_R, flange_p = T[:, 6, :3, :3], T[:, 6, :3, 3]
     tool_R = rotation_from_rotvec(geometry.tool_rotation)[0]
     position = flange_p + flange_R @ geometry.tool_translation
-    return Pose(position, flange_R @ tool_R, T[:, 4, :3, 3].copy())
+    return Pose(position, flange_R @ tool_R, geometry.chain.wrist_centres(T))
 
 
-def cross_point(geometry: DHGeometry, joints: ArrayLike) -> NDArray[np.float64]:
-    """Origin of DH frame 4 (where the last three axes cross), shape (n, 3), m."""
-    return frames(geometry, joints)[:, 4, :3, 3].copy()
+def cross_point(geometry: ArmGeometry, joints: ArrayLike) -> NDArray[np.float64]:
+    """The wrist centre, shape (n, 3), m: where the last three axes cross.
+
+    Where they do not (``geometry.wrist_offset > 0``), the point of axis 6 nearest to axis 5,
+    which keeps the centre fixed in the flange frame (the paper's estimate from steps of
+    joints 6 and 5 finds it too). For a standard DH table with a spherical wrist it is the
+    origin of DH frame 4.
+    """
+    return geometry.chain.wrist_centres(frames(geometry, joints))
 
 
 def orientation_five(rotation: ArrayLike) -> NDArray[np.float64]:

@@ -1,7 +1,7 @@
 """The ``Robot`` protocol: what learning strategies, evaluation and learners need of an arm.
 
 A strategy commands joints and observes poses; evaluation executes answers on the true arm;
-nothing else is asked. ``SimulatedRobot`` (the PyBullet PUMA 560 inside the envs) implements
+nothing else is asked. ``SimulatedRobot`` (the PyBullet arm inside the envs) implements
 it, and so can a few lines around a real arm's driver::
 
     class MyArm:
@@ -29,7 +29,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ik_env.geometry import DHGeometry, Perturbation
+from ik_env.geometry import ArmGeometry, Perturbation
 from ik_env.kinematics import Pose
 from ik_env.workspace import Workspace
 
@@ -48,10 +48,10 @@ class Robot(Protocol):
         The joint box (rad) that strategies and evaluation sample from.
     movements : int
         Movements executed so far (each row of a :meth:`move` is one).
-    geometry : DHGeometry
-        The arm's kinematic description: the true, current one for a simulated arm, the
-        nominal one for a real arm. Strategies use it only where a learner asks for the
-        nominal model (``cross_point="nominal"``).
+    geometry : ArmGeometry
+        The arm's kinematic description (a ``DHGeometry`` or any other arm description): the
+        true, current one for a simulated arm, the nominal one for a real arm. Strategies use
+        it only where a learner asks for the nominal model (``cross_point="nominal"``).
 
     Optional attributes that strategies use when present: ``nominal_geometry`` (the geometry
     as built; default ``geometry``) and ``cross_point_sensor`` (bool; whether :meth:`move`
@@ -60,7 +60,7 @@ class Robot(Protocol):
 
     workspace: Workspace
     movements: int
-    geometry: DHGeometry
+    geometry: ArmGeometry
 
     def move(self, joints: ArrayLike, rng: np.random.Generator | None = None) -> Pose:
         """Execute each row of ``joints`` (6,) or (n, 6) rad, one movement each, and observe the poses."""

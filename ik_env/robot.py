@@ -12,7 +12,7 @@ from collections.abc import Iterable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ik_env.geometry import PUMA560, DHGeometry, Perturbation, is_real_number
+from ik_env.geometry import PUMA560, ArmGeometry, Perturbation, is_real_number
 from ik_env.kinematics import Pose, as_joints, forward_kinematics, rotation_from_rotvec
 from ik_env.simulation import BulletArm
 from ik_env.workspace import Workspace, make_workspace
@@ -74,7 +74,7 @@ def as_generator(rng: np.random.Generator | int | None, name: str = "rng") -> np
     return np.random.default_rng(int(rng))
 
 
-def _perturbed(nominal: DHGeometry, total: Perturbation, what: str) -> DHGeometry:
+def _perturbed(nominal: ArmGeometry, total: Perturbation, what: str) -> ArmGeometry:
     """``nominal.perturbed(total)``; its ``ValueError`` is raised again, saying ``what`` caused it."""
     try:
         return nominal.perturbed(total)
@@ -83,15 +83,17 @@ def _perturbed(nominal: DHGeometry, total: Perturbation, what: str) -> DHGeometr
 
 
 class SimulatedRobot:
-    """A PUMA-like arm in PyBullet with a movement counter and a perturbation schedule.
+    """A 6R arm in PyBullet with a movement counter and a perturbation schedule.
 
-    Implements :class:`ik_env.Robot`; the ``PumaIK`` envs hold one as ``env.unwrapped.robot``.
+    Implements :class:`ik_env.Robot`; the ``PumaIK`` and ``ArmIK`` envs hold one as
+    ``env.unwrapped.robot``.
 
     Parameters
     ----------
-    nominal_geometry : DHGeometry
-        The robot as built; perturbations are added to it.
-    workspace : {"paper-nn", "paper-psom", "full"}, (low, high) or Workspace
+    nominal_geometry : ArmGeometry
+        The robot as built (any arm description: ``DHGeometry``, ``ModifiedDHGeometry``,
+        ``OPWGeometry``, ``ChainGeometry``); perturbations are added to it.
+    workspace : {"paper-nn", "paper-psom", "full", "reference", "small"}, (low, high) or Workspace
         Joint box (rad) that strategies and evaluation sample from, resolved by
         :func:`ik_env.make_workspace`; it must lie inside the joint limits.
     home : array-like, shape (6,), rad, optional
@@ -113,7 +115,7 @@ class SimulatedRobot:
     ----------
     workspace : Workspace
         The resolved joint box.
-    geometry : DHGeometry
+    geometry : ArmGeometry
         The true, current geometry: nominal plus :attr:`perturbation`.
     perturbation : Perturbation
         The total perturbation in force.
@@ -131,7 +133,7 @@ class SimulatedRobot:
 
     def __init__(
         self,
-        nominal_geometry: DHGeometry = PUMA560,
+        nominal_geometry: ArmGeometry = PUMA560,
         *,
         workspace: str | tuple[ArrayLike, ArrayLike] | Workspace = "paper-nn",
         home: ArrayLike | None = None,
@@ -142,8 +144,11 @@ class SimulatedRobot:
         rng: np.random.Generator | int | None = None,
     ) -> None:
         # Everything is checked before the PyBullet client exists, so bad input leaks nothing.
-        if not isinstance(nominal_geometry, DHGeometry):
-            raise TypeError(f"nominal_geometry must be an ik_env.DHGeometry, got {type(nominal_geometry).__name__}")
+        if not isinstance(nominal_geometry, ArmGeometry):
+            raise TypeError(
+                "nominal_geometry must be an ik_env.DHGeometry or another arm description (ik_env.ArmGeometry: "
+                f"ModifiedDHGeometry, OPWGeometry, ChainGeometry), got {type(nominal_geometry).__name__}"
+            )
         for name, value in (("position_noise", position_noise), ("orientation_noise", orientation_noise)):
             if not is_real_number(value) or not np.isfinite(value) or value < 0:
                 raise ValueError(f"{name} must be a finite standard deviation >= 0 (int or float), got {value!r}")

@@ -1,8 +1,8 @@
 """The PyBullet facade: the only module of the project that imports ``pybullet``.
 
-``BulletArm`` owns one DIRECT client and one kinematic body built from a DH geometry's links.
-It sets true joint angles and reads back the DH frames it is asked for; encoder offsets, the
-tool, noise and movement counting live in :mod:`ik_env.robot`.
+``BulletArm`` owns one DIRECT client and one kinematic body built from an arm description's
+chain (:mod:`ik_env.urdf`). It sets true joint angles and reads back the flange and the wrist
+centre; encoder offsets, the tool, noise and movement counting live in :mod:`ik_env.robot`.
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ import numpy as np
 import pybullet
 from numpy.typing import NDArray
 
-from ik_env.geometry import DHGeometry
-from ik_env.urdf import frame_link_name, joint_name, urdf_text
+from ik_env.geometry import ArmGeometry
+from ik_env.urdf import WRIST_LINK, frame_link_name, joint_name, urdf_text
 
 __all__ = ["BulletArm"]
 
@@ -24,8 +24,11 @@ __all__ = ["BulletArm"]
 # under a reused name loads the old robot (checked by comparing poses with the analytic FK).
 _URDF_COUNTER = itertools.count()
 
+_CAMERA_REACH = 1.1
+"""Reach (m) of the arm the default camera frames; larger arms move it away in proportion."""
 
-def _write_urdf(geometry: DHGeometry) -> str:
+
+def _write_urdf(geometry: ArmGeometry) -> str:
     """Write ``geometry``'s URDF to a new temporary file and return its path."""
     handle, path = tempfile.mkstemp(prefix=f"ik_env_{os.getpid()}_{next(_URDF_COUNTER)}_", suffix=".urdf")
     try:
@@ -45,17 +48,17 @@ class BulletArm:
 
     Parameters
     ----------
-    geometry : DHGeometry
-        Only ``alpha``, ``a``, ``d`` and ``joint_limits`` are used.
+    geometry : ArmGeometry
+        Any arm description; only its chain's fixed transforms and its joint limits are used.
     """
 
-    def __init__(self, geometry: DHGeometry) -> None:
+    def __init__(self, geometry: ArmGeometry) -> None:
         self._connect(geometry, np.zeros(6))
 
-    def _connect(self, geometry: DHGeometry, joints: NDArray[np.float64]) -> None:
+    def _connect(self, geometry: ArmGeometry, joints: NDArray[np.float64]) -> None:
         self._client: int | None = pybullet.connect(pybullet.DIRECT)
         self._joints = np.array(joints, dtype=np.float64)
-        self._geometry: DHGeometry | None = None
+        self._geometry: ArmGeometry | None = None
         self._body = -1
         try:
             self.rebuild(geometry)
@@ -83,7 +86,7 @@ class BulletArm:
             raise RuntimeError("the PyBullet client of this robot is closed; make a new env")
         return self._client
 
-    def rebuild(self, geometry: DHGeometry) -> None:
+    def rebuild(self, geometry: ArmGeometry) -> None:
         """Replace the body by one with ``geometry``'s links, keeping the joint angles.
 
         PyBullet cannot move joint frames in place. ``resetSimulation`` (not ``removeBody``,
@@ -127,8 +130,7 @@ class BulletArm:
             names[info[1].decode()] = index  # joint name
             names[info[12].decode()] = index  # child link name; a link's index is its joint's
         self._joint_indices = [names[joint_name(i)] for i in range(1, 7)]
-        self._frame_links = {i: names[frame_link_name(i)] for i in range(1, 7)}
-        self._read_links = [self._frame_links[6], self._frame_links[4]]
+        self._read_links = [names[frame_link_name(6)], names[WRIST_LINK]]
         self.set_joints(self._joints)
 
     def set_joints(self, joints: NDArray[np.float64]) -> None:
@@ -145,7 +147,7 @@ class BulletArm:
         return self._joints.copy()
 
     def read(self, joints: NDArray[np.float64]) -> tuple[NDArray, NDArray, NDArray]:
-        """Put the body at each row of true joint angles and read frames 6 and 4.
+        """Put the body at each row of true joint angles and read the flange and the wrist centre.
 
         Parameters
         ----------
@@ -157,7 +159,7 @@ class BulletArm:
         flange_position : ndarray, shape (n, 3), m
         flange_rotation : ndarray, shape (n, 3, 3)
         cross_point : ndarray, shape (n, 3), m
-            Origin of DH frame 4.
+            The wrist centre (see :func:`ik_env.cross_point`).
         """
         client = self._require_client()
         body, indices, links = self._body, self._joint_indices, self._read_links
@@ -181,8 +183,13 @@ class BulletArm:
     def image(self, width: int = 320, height: int = 240) -> NDArray[np.uint8]:
         """An RGB picture of the arm from a fixed camera, shape (height, width, 3)."""
         client = self._require_client()
-        view = pybullet.computeViewMatrix([1.2, -1.1, 0.7], [0.0, 0.0, 0.0], [0.0, 0.0, 1.0], physicsClientId=client)
-        projection = pybullet.computeProjectionMatrixFOV(50.0, width / height, 0.05, 10.0, physicsClientId=client)
+        # The camera frames a PUMA-sized arm (reach 1.1 m); it backs off for larger ones.
+        scale = max(1.0, self._geometry.reach / _CAMERA_REACH)
+        eye = [1.2 * scale, -1.1 * scale, 0.7 * scale]
+        view = pybullet.computeViewMatrix(eye, [0.0, 0.0, 0.0], [0.0, 0.0, 1.0], physicsClientId=client)
+        projection = pybullet.computeProjectionMatrixFOV(
+            50.0, width / height, 0.05, 10.0 * scale, physicsClientId=client
+        )
         _, _, rgba, _, _ = pybullet.getCameraImage(
             width, height, view, projection, renderer=pybullet.ER_TINY_RENDERER, physicsClientId=client
         )

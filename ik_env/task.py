@@ -1,4 +1,4 @@
-"""``IKTask``: what the ``PumaIK`` envs ask of the robot, and how an answer is scored.
+"""``IKTask``: what the ``ArmIK`` and ``PumaIK`` envs ask of the robot, and how an answer is scored.
 
 The env joins two objects: a robot (an :class:`ik_env.Robot`, which moves and observes) and
 this task (which draws target poses, measures how far a pose is from its target, decides
@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ik_env.geometry import is_real_number, real_array
+from ik_env.geometry import PUMA560, is_real_number, real_array
 from ik_env.kinematics import as_joints, geodesic_angle
 from ik_env.protocol import Robot
 
@@ -24,6 +24,9 @@ _REWARD_TYPES = ("dense", "sparse")
 
 # A target orientation must be a rotation to this accuracy (|R^T R - I| entries, |det R - 1|).
 _ROTATION_TOL = 1e-6
+
+# The PUMA 560's defaults, which other arms scale by their reach (see IKTask).
+_POSITION_TOLERANCE, _POSITION_WEIGHT = 0.01, 10.0
 
 
 def _positive(name: str, value: Any) -> float:
@@ -65,12 +68,16 @@ class IKTask:
     reward_type : {"dense", "sparse"}
         ``"dense"``: ``-(position_weight * e_p + orientation_weight * e_o)``; ``"sparse"``:
         0 when :meth:`is_success`, -1 otherwise.
-    position_weight : float, 1/m
-        Dense weight of the position error ``e_p``.
+    position_weight : float, 1/m, optional
+        Dense weight of the position error ``e_p``. None: ``10 / s``, with ``s`` the arm's
+        size relative to the PUMA 560, ``robot.geometry.reach / PUMA560.reach``.
     orientation_weight : float, 1/rad
         Dense weight of the geodesic orientation error ``e_o``.
-    position_tolerance : float, m
-        Success needs ``e_p`` at most this.
+    position_tolerance : float, m, optional
+        Success needs ``e_p`` at most this. None: ``0.01 * s`` m. Scaling both with the arm's
+        size keeps a target equally hard, and a position error weighing the same against an
+        orientation error, on a 0.7 m arm and on a 2.6 m one; on the PUMA they are 0.01 m
+        and 10 per m exactly.
     orientation_tolerance : float, rad
         Success needs ``e_o`` at most this.
 
@@ -85,20 +92,27 @@ class IKTask:
         robot: Robot,
         *,
         reward_type: str = "dense",
-        position_weight: float = 10.0,
+        position_weight: float | None = None,
         orientation_weight: float = 1.0,
-        position_tolerance: float = 0.01,
+        position_tolerance: float | None = None,
         orientation_tolerance: float = 0.05,
     ) -> None:
         if reward_type not in _REWARD_TYPES:
             raise ValueError(f"reward_type must be one of {list(_REWARD_TYPES)}, got {reward_type!r}")
-        self.reward_type = reward_type
-        self.position_weight = _positive("position_weight", position_weight)
-        self.orientation_weight = _positive("orientation_weight", orientation_weight)
-        self.position_tolerance = _positive("position_tolerance", position_tolerance)
-        self.orientation_tolerance = _positive("orientation_tolerance", orientation_tolerance)
         if not isinstance(robot, Robot):
             raise TypeError(f"robot must implement ik_env.Robot, got {type(robot).__name__}")
+        size = None
+        if position_weight is None or position_tolerance is None:
+            size = float(robot.geometry.reach) / PUMA560.reach  # exactly 1.0 for the PUMA
+        self.reward_type = reward_type
+        self.position_weight = _positive(
+            "position_weight", _POSITION_WEIGHT / size if position_weight is None else position_weight
+        )
+        self.orientation_weight = _positive("orientation_weight", orientation_weight)
+        self.position_tolerance = _positive(
+            "position_tolerance", _POSITION_TOLERANCE * size if position_tolerance is None else position_tolerance
+        )
+        self.orientation_tolerance = _positive("orientation_tolerance", orientation_tolerance)
         self.robot = robot
         self.goal = robot.true_pose(robot.workspace.center).to_array()[0]
 

@@ -1,18 +1,25 @@
-"""URDF text of a DH geometry, built from primitive shapes.
+"""URDF text of any arm description, built from primitive shapes (no meshes).
 
-Each DH joint ``i`` becomes a revolute joint about the z axis of frame ``i-1`` whose child
-link ``rotor{i}`` carries the fixed part ``Tz(d_i) Tx(a_i) Rx(alpha_i)`` to link ``frame{i}``,
-so the URDF links ``frame0`` .. ``frame6`` are exactly the DH frames. Encoder offsets and the
-tool are applied in software by the simulation, so only ``a``, ``d`` and ``alpha`` are written.
+The description's :class:`ik_env.chain.JointChain` is written joint by joint: revolute joint
+``i`` turns link ``rotor{i}`` about the z axis of link ``frame{i-1}``, and a fixed joint carries
+the chain's link transform from ``rotor{i}`` to ``frame{i}``. So ``frame1`` .. ``frame6`` are
+exactly the chain's frames (for a standard DH table, the DH frames; ``frame6`` is the flange),
+``frame0`` is the world (the chain's frame 0 is joint 1's origin) and link ``wrist`` is the
+wrist centre, fixed to ``frame5``. Encoder offsets and the tool are applied in software by the
+simulation, so only the fixed transforms are written.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ik_env.geometry import DHGeometry
+from ik_env.chain import rpy_from_rotation
+from ik_env.geometry import ArmGeometry
 
-__all__ = ["frame_link_name", "joint_name", "urdf_text"]
+__all__ = ["WRIST_LINK", "frame_link_name", "joint_name", "urdf_text"]
+
+WRIST_LINK = "wrist"
+"""URDF name of the link at the wrist centre (fixed to ``frame5``)."""
 
 _LINK_RADIUS = 0.03
 _MOTOR_RADIUS, _MOTOR_LENGTH = 0.045, 0.09
@@ -24,18 +31,22 @@ _INERTIAL = (
 
 
 def frame_link_name(i: int) -> str:
-    """URDF name of the link that is DH frame ``i`` (0 to 6)."""
+    """URDF name of the link that is the chain's frame ``i`` (1 to 6; ``frame0`` is the world)."""
     return f"frame{i}"
 
 
 def joint_name(i: int) -> str:
-    """URDF name of the revolute joint of DH joint ``i`` (1 to 6)."""
+    """URDF name of the revolute joint of joint ``i`` (1 to 6)."""
     return f"joint{i}"
 
 
 def _num(x: float) -> str:
     # Plain float formatting: numpy 2 scalars repr as "np.float64(...)", which URDF cannot parse.
     return f"{float(x):.17g}"
+
+
+def _nums(values) -> str:
+    return " ".join(map(_num, values))
 
 
 _MOTOR_RGBA, _LINK_RGBA = "0.25 0.25 0.3 1", "0.9 0.55 0.15 1"
@@ -49,52 +60,67 @@ def _cylinder(
     rgba: str = _LINK_RGBA,
 ) -> str:
     return (
-        f'<visual><origin xyz="{" ".join(map(_num, xyz))}" rpy="{" ".join(map(_num, rpy))}"/>'
+        f'<visual><origin xyz="{_nums(xyz)}" rpy="{_nums(rpy)}"/>'
         f'<geometry><cylinder radius="{_num(radius)}" length="{_num(length)}"/></geometry>'
         f'<material name="c{rgba.replace(" ", "_")}"><color rgba="{rgba}"/></material></visual>'
     )
 
 
-def _rotor_visuals(a: float, d: float) -> str:
-    """A motor on the joint axis and the link from it to the next frame: along z by d, then x by a."""
+def _rotor_visuals(translation: np.ndarray) -> str:
+    """A motor on the joint axis and the link to the next frame: along the axis, then across it."""
+    x, y, z = (float(v) for v in translation)
     shapes = [_cylinder((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), _MOTOR_RADIUS, _MOTOR_LENGTH, _MOTOR_RGBA)]
-    if abs(d) > 1e-9:
-        shapes.append(_cylinder((0.0, 0.0, d / 2), (0.0, 0.0, 0.0), _LINK_RADIUS, abs(d)))
-    if abs(a) > 1e-9:
-        shapes.append(_cylinder((a / 2, 0.0, d), (0.0, np.pi / 2, 0.0), _LINK_RADIUS, abs(a)))
+    if abs(z) > 1e-9:
+        shapes.append(_cylinder((0.0, 0.0, z / 2), (0.0, 0.0, 0.0), _LINK_RADIUS, abs(z)))
+    across = np.hypot(x, y)
+    if across > 1e-9:
+        shapes.append(_cylinder((x / 2, y / 2, z), (0.0, np.pi / 2, np.arctan2(y, x)), _LINK_RADIUS, across))
     return "".join(shapes)
 
 
-def urdf_text(geometry: DHGeometry, name: str = "puma560") -> str:
+def _origin(T: np.ndarray) -> str:
+    return f'<origin xyz="{_nums(T[:3, 3])}" rpy="{_nums(rpy_from_rotation(T[:3, :3]))}"/>'
+
+
+def urdf_text(geometry: ArmGeometry, name: str | None = None) -> str:
     """Return the URDF of ``geometry``'s links (without encoder offsets and tool).
 
     Parameters
     ----------
-    geometry : DHGeometry
-    name : str
-        Robot name written in the file.
+    geometry : ArmGeometry
+        Any arm description.
+    name : str, optional
+        Robot name written in the file; ``geometry.name`` by default.
 
     Returns
     -------
     str
-        A URDF document with links ``frame0`` .. ``frame6``, ``rotor1`` .. ``rotor6``.
+        A URDF document with links ``frame0`` .. ``frame6``, ``rotor1`` .. ``rotor6`` and ``wrist``.
     """
-    parts = [f'<?xml version="1.0"?>\n<robot name="{name}">']
+    chain = geometry.chain
+    parts = [f'<?xml version="1.0"?>\n<robot name="{geometry.name if name is None else name}">']
     pedestal = _cylinder((0.0, 0.0, -0.3), (0.0, 0.0, 0.0), 0.08, 0.6, _MOTOR_RGBA)
     parts.append(f'<link name="{frame_link_name(0)}">{_INERTIAL}{pedestal}</link>')
     for i in range(1, 7):
-        a, d, alpha = geometry.a[i - 1], geometry.d[i - 1], geometry.alpha[i - 1]
         low, high = geometry.joint_limits[i - 1]
-        parts.append(f'<link name="rotor{i}">{_INERTIAL}{_rotor_visuals(a, d)}</link>')
+        link = chain.links[i - 1]
+        parts.append(f'<link name="rotor{i}">{_INERTIAL}{_rotor_visuals(link[:3, 3])}</link>')
         parts.append(f'<link name="{frame_link_name(i)}">{_INERTIAL}</link>')
+        joint_origin = _origin(chain.base) if i == 1 else '<origin xyz="0 0 0" rpy="0 0 0"/>'
         parts.append(
             f'<joint name="{joint_name(i)}" type="revolute"><parent link="{frame_link_name(i - 1)}"/>'
-            f'<child link="rotor{i}"/><origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/>'
+            f'<child link="rotor{i}"/>{joint_origin}<axis xyz="0 0 1"/>'
             f'<limit lower="{_num(low)}" upper="{_num(high)}" effort="100" velocity="10"/></joint>'
         )
         parts.append(
             f'<joint name="fixed{i}" type="fixed"><parent link="rotor{i}"/><child link="{frame_link_name(i)}"/>'
-            f'<origin xyz="{_num(a)} 0 {_num(d)}" rpy="{_num(alpha)} 0 0"/></joint>'
+            f"{_origin(link)}</joint>"
         )
+        if i == 5:  # before joint 6, so that the flange stays the body's last link
+            parts.append(f'<link name="{WRIST_LINK}">{_INERTIAL}</link>')
+            parts.append(
+                f'<joint name="fixed_wrist" type="fixed"><parent link="{frame_link_name(5)}"/>'
+                f'<child link="{WRIST_LINK}"/><origin xyz="{_nums(chain.wrist_point)}" rpy="0 0 0"/></joint>'
+            )
     parts.append("</robot>\n")
     return "\n".join(parts)

@@ -7,15 +7,16 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ik_env.geometry import DHGeometry, is_real_number, real_array
+from ik_env.geometry import _PSOM_DEG, ArmGeometry, is_real_number, real_array
 
 __all__ = ["WORKSPACE_NAMES", "Workspace", "make_workspace"]
 
-_PSOM_DEG = np.array([[-150, -10], [-215, -100], [-35, 80], [-110, 170], [-100, 100], [-100, 100]], dtype=float)
 _PSOM_CENTRE_DEG = _PSOM_DEG.mean(axis=1)
+_SMALL_HALF_WIDTH_DEG = 15.0
 
-WORKSPACE_NAMES = ("paper-nn", "paper-psom", "full")
-"""Named workspaces: Sec. IV-A (30 deg a joint), Sec. IV-B, and the joint limits."""
+WORKSPACE_NAMES = ("paper-nn", "paper-psom", "full", "reference", "small")
+"""Named workspaces: the PUMA's Sec. IV-A (30 deg a joint) and Sec. IV-B boxes, the joint limits,
+an arm's reference box and the 30 deg box around its centre."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,15 +82,20 @@ class Workspace:
         return f"Workspace(name={self.name!r}, low_deg={low}, high_deg={high})"
 
 
-def make_workspace(workspace: str | tuple[ArrayLike, ArrayLike] | Workspace, geometry: DHGeometry) -> Workspace:
+def make_workspace(workspace: str | tuple[ArrayLike, ArrayLike] | Workspace, geometry: ArmGeometry) -> Workspace:
     """Resolve a workspace name or an explicit ``(low, high)`` box in rad.
 
     Parameters
     ----------
-    workspace : {"paper-nn", "paper-psom", "full"}, (low, high) or Workspace
-        ``low`` and ``high`` of shape (6,) in rad, inside the joint limits.
-    geometry : DHGeometry
-        Provides the joint limits that the box must respect.
+    workspace : {"paper-nn", "paper-psom", "full", "reference", "small"}, (low, high) or Workspace
+        ``"full"``: the joint limits. ``"reference"``: the arm's documented reference box
+        (``geometry.reference``; for the PUMA 560 ``paper-psom``), clear of the wrist, shoulder
+        and elbow singularities for the catalogue arms. ``"small"``: 30 deg in each joint around
+        the reference box's centre (for the PUMA ``paper-nn``). ``"paper-nn"``, ``"paper-psom"``:
+        the paper's PUMA boxes (Sec. IV-A and IV-B), on any arm whose limits contain them.
+        ``(low, high)``: shape (6,) each, in rad. Every box must lie inside the joint limits.
+    geometry : ArmGeometry
+        Provides the joint limits that the box must respect, and the reference box.
 
     Returns
     -------
@@ -105,6 +111,8 @@ def make_workspace(workspace: str | tuple[ArrayLike, ArrayLike] | Workspace, geo
             box = Workspace(np.radians(_PSOM_CENTRE_DEG - 15.0), np.radians(_PSOM_CENTRE_DEG + 15.0), workspace)
         elif workspace == "full":
             box = Workspace(limits[:, 0], limits[:, 1], workspace)
+        elif workspace in ("reference", "small"):
+            box = _reference_box(workspace, geometry)
         else:
             raise ValueError(
                 f"workspace must be one of {list(WORKSPACE_NAMES)} or a (low, high) pair, got {workspace!r}"
@@ -129,3 +137,19 @@ def make_workspace(workspace: str | tuple[ArrayLike, ArrayLike] | Workspace, geo
             f"workspace must lie inside the joint limits {np.round(np.degrees(limits)).tolist()} deg, got {box!r}"
         )
     return box
+
+
+def _reference_box(workspace: str, geometry: ArmGeometry) -> Workspace:
+    if geometry.reference is None:
+        raise ValueError(
+            f"workspace={workspace!r} needs the arm's reference box, and {geometry.name!r} has none: give it one "
+            "(reference=(6, 2) rad in its description, e.g. load_urdf(path, reference=...)), or use workspace='full' "
+            "or a (low, high) pair"
+        )
+    if workspace == "reference":
+        return Workspace(geometry.reference[:, 0], geometry.reference[:, 1], workspace)
+    # Centred in degrees, as paper-nn is, so that the PUMA's "small" is paper-nn to the last bit.
+    centre_deg = np.degrees(geometry.reference).mean(axis=1)
+    return Workspace(
+        np.radians(centre_deg - _SMALL_HALF_WIDTH_DEG), np.radians(centre_deg + _SMALL_HALF_WIDTH_DEG), workspace
+    )

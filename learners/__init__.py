@@ -21,6 +21,7 @@ The stable-baselines3 agents live in ``learners.rl`` (imported on demand: it nee
 from learners.kinematic import InverseByForward, KinematicBasis, forward_jacobian
 from learners.policy import PolicyIK
 from learners.psom import PSOM, LocalPSOM, grid_layout, lagrange_basis
+from learners.recommended import exact_decomposition, exact_direct
 
 __all__ = [
     "PSOM",
@@ -28,6 +29,8 @@ __all__ = [
     "KinematicBasis",
     "LocalPSOM",
     "PolicyIK",
+    "exact_decomposition",
+    "exact_direct",
     "forward_jacobian",
     "grid_layout",
     "lagrange_basis",

@@ -137,6 +137,7 @@ def multi_start_search(
     good_enough: float | Callable[[NDArray], float],
     max_iter: int,
     tol: float,
+    acceptable: Callable[[NDArray], NDArray] | None = None,
 ) -> tuple[NDArray, NDArray]:
     """Minimise |targets - f(s)|^2 per row by Levenberg-Marquardt from up to ``n_starts`` starts.
 
@@ -168,6 +169,10 @@ def multi_start_search(
         Levenberg-Marquardt iterations per attempt.
     tol : float
         A search stops when its step is below this, in the units of s.
+    acceptable : callable, optional
+        ``acceptable(s)`` with s (B, m) says (B,) bool whether an answer may be kept (e.g. inside
+        a robot's joint limits): an acceptable answer beats any other, and a query whose best
+        answer is not acceptable goes on to its next start.
 
     Returns
     -------
@@ -181,6 +186,7 @@ def multi_start_search(
     chosen, count = _choose_starts(candidates.reshape(len(targets), pool), n_starts, apart)
     best = starts[chosen[:, 0]].astype(np.float64)
     best_cost = np.full(len(targets), np.inf)
+    best_ok = np.zeros(len(targets), dtype=bool)
     pending = np.arange(len(targets))
     for attempt in range(n_starts):
         # A query out of distinct starts is done: a repeated start repeats its answer.
@@ -190,9 +196,12 @@ def multi_start_search(
         s, cost = levenberg_marquardt(
             model, targets[pending], starts[chosen[pending, attempt]], low, high, max_iter=max_iter, tol=tol
         )
-        better = cost < best_cost[pending]
-        best[pending[better]], best_cost[pending[better]] = s[better], cost[better]
+        ok = np.ones(len(s), dtype=bool) if acceptable is None else acceptable(s)
+        was_ok = best_ok[pending]
+        better = (ok & ~was_ok) | ((ok == was_ok) & (cost < best_cost[pending]))
+        rows = pending[better]
+        best[rows], best_cost[rows], best_ok[rows] = s[better], cost[better], ok[better]
         if attempt == 0:
             limit = good_enough(np.sqrt(cost)) if callable(good_enough) else good_enough
-        pending = pending[np.sqrt(best_cost[pending]) > limit]
+        pending = pending[(np.sqrt(best_cost[pending]) > limit) | ~best_ok[pending]]
     return best, best_cost

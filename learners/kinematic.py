@@ -129,6 +129,13 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         (random samples fall short of their workspace's edges by a few percent); the box is
         ``low_``, ``high_``.
     margin : float >= 0
+    limits : array-like, shape (d_out, 2), optional
+        Hard (low, high) limits of the answers, e.g. the robot's joint limits for the joints
+        this inverse answers. The searches still run in the widened box (a path through it
+        converges better than one stopped at a limit), but an answer beyond a limit does not
+        count: the search goes on from the next start, where a multivalued inverse has its
+        other solutions (the PUMA's wrist flip), then ends with a bounded trust-region solve;
+        whatever is left is clipped to the limits.
     max_iter : int >= 1
         Iterations per start.
     tol : float > 0
@@ -138,7 +145,9 @@ class InverseByForward(RegressorMixin, BaseEstimator):
     ----------
     forward_ : the fitted forward model, y -> X
     low_, high_ : ndarray, shape (d_out,)
-        The box answers stay in; -inf and inf with ``bounded=False``.
+        The box the searches run in; -inf and inf with ``bounded=False``.
+    limits_ : ndarray, shape (d_out, 2), or None
+        The hard limits of the answers.
     noise_level_ : float
         RMS norm of the forward model's residuals on its training data: a search whose
         residual is within 3x this (or 1e-9 of the scale of X) has found the answer.
@@ -149,15 +158,27 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         "n_starts": [NumericInterval(Integral, 1, None, closed="left")],
         "bounded": ["boolean"],
         "margin": [NumericInterval(Real, 0, None, closed="left")],
+        "limits": [None, "array-like"],
         "max_iter": [NumericInterval(Integral, 1, None, closed="left")],
         "tol": [NumericInterval(Real, 0, None, closed="neither")],
     }
 
-    def __init__(self, forward_estimator=None, *, n_starts=8, bounded=True, margin=0.25, max_iter=50, tol=1e-12):
+    def __init__(
+        self,
+        forward_estimator: Any = None,
+        *,
+        n_starts: int = 8,
+        bounded: bool = True,
+        margin: float = 0.25,
+        limits: ArrayLike | None = None,
+        max_iter: int = 50,
+        tol: float = 1e-12,
+    ) -> None:
         self.forward_estimator = forward_estimator
         self.n_starts = n_starts
         self.bounded = bounded
         self.margin = margin
+        self.limits = limits
         self.max_iter = max_iter
         self.tol = tol
 
@@ -179,11 +200,22 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         self.low_, self.high_ = Y.min(axis=0) - self.margin * width, Y.max(axis=0) + self.margin * width
         if not self.bounded:
             self.low_, self.high_ = np.full(Y.shape[1], -np.inf), np.full(Y.shape[1], np.inf)
+        self.limits_ = None
+        if self.limits is not None:
+            limits = np.asarray(self.limits, dtype=np.float64)
+            if limits.shape != (Y.shape[1], 2) or not np.all(limits[:, 0] < limits[:, 1]):
+                raise ValueError(
+                    f"limits must be (low, high) rows of shape ({Y.shape[1]}, 2) with low < high, got {self.limits!r}"
+                )
+            self.limits_ = limits
         residual = X - self._forward(Y)
         self.noise_level_ = float(np.sqrt(np.mean(np.sum(residual**2, axis=1))))
         self._enough = max(3.0 * self.noise_level_, 1e-9 * float(np.max(np.ptp(X, axis=0)) or 1.0))
         self._step = 1e-6 * np.maximum(np.ptp(Y, axis=0), 1e-3)
         return self
+
+    def _within_limits(self, Y: NDArray) -> NDArray[np.bool_]:
+        return np.all((Y >= self.limits_[:, 0]) & (Y <= self.limits_[:, 1]), axis=1)
 
     def _forward(self, Y: NDArray) -> NDArray:
         return np.asarray(self.forward_.predict(Y), dtype=np.float64).reshape(len(Y), -1)
@@ -218,20 +250,27 @@ class InverseByForward(RegressorMixin, BaseEstimator):
             good_enough=self._enough,
             max_iter=self.max_iter,
             tol=self.tol,
+            acceptable=None if self.limits_ is None else self._within_limits,
         )
-        pending = np.flatnonzero(np.sqrt(best_cost) > self._enough)
+        inside = np.ones(len(X), dtype=bool) if self.limits_ is None else self._within_limits(best)
+        low, high = self.low_, self.high_
+        if self.limits_ is not None:
+            low, high = np.maximum(low, self.limits_[:, 0]), np.minimum(high, self.limits_[:, 1])
+        pending = np.flatnonzero((np.sqrt(best_cost) > self._enough) | ~inside)
         for row in pending:  # the few left: one problem at a time, scipy's trust region
             solution = least_squares(
                 lambda v, x=X[row]: self._forward(v[None])[0] - x,
-                np.clip(best[row], self.low_, self.high_),
+                np.clip(best[row], low, high),
                 jac=(lambda v: self._jacobian(v[None])[0]) if self._jacobian is not None else "2-point",
-                bounds=(self.low_, self.high_),
+                bounds=(low, high),
                 xtol=1e-15,
                 ftol=1e-15,
                 gtol=1e-15,
             )
-            if 2 * solution.cost < best_cost[row]:
+            if 2 * solution.cost < best_cost[row] or not inside[row]:
                 best[row], best_cost[row] = solution.x, 2 * solution.cost
+        if self.limits_ is not None:
+            best = np.clip(best, self.limits_[:, 0], self.limits_[:, 1])
         return best[:, 0] if self._single_output else best
 
     def __sklearn_tags__(self):

@@ -68,3 +68,21 @@ def test_perturbed_needs_a_perturbation():
 def test_bad_joint_limits_are_rejected():
     with pytest.raises(ValueError, match="joint_limits"):
         DHGeometry(alpha=np.zeros(6), a=np.zeros(6), d=np.zeros(6), joint_limits=np.zeros((6, 2)))
+
+
+def test_angles_are_bounded_where_float32_still_resolves_them():
+    """PyBullet turns joints in float32: 1e39 rad would become inf, 1e4 rad loses 1e-3 rad."""
+    with pytest.raises(ValueError, match=r"Perturbation\.joint_offset\[1\] = 1e\+39 rad is beyond the 100 rad bound"):
+        Perturbation(joint_offset=[0.0, 1e39, 0.0, 0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match=r"DHGeometry\.joint_limits\[0, 0\] = -200 rad"):
+        DHGeometry(alpha=PUMA560.alpha, a=PUMA560.a, d=PUMA560.d, joint_limits=[[-200.0, 1.0]] + [[-1.0, 1.0]] * 5)
+    turned = PUMA560.perturbed(Perturbation(tool_rotation=[0.0, 60.0, 0.0]))
+    with pytest.raises(ValueError, match=r"DHGeometry\.tool_rotation\[1\] = 120 rad"):
+        turned.perturbed(Perturbation(tool_rotation=[0.0, 60.0, 0.0]))
+
+
+def test_a_fifth_link_length_breaks_the_cross_point_too():
+    """a_5 moves axis 6 off the crossing of axes 4 and 5 by |a_5|, like a_4 and d_5."""
+    perturbation = Perturbation(a=[0, 0, 0, 0, 0.01, 0])
+    assert perturbation.breaks_cross_point
+    assert PUMA560.perturbed(perturbation).wrist_offset == pytest.approx(0.01)

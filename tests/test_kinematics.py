@@ -106,3 +106,33 @@ def test_project_to_so3_returns_the_nearest_rotation(rng):
 def test_fk_rejects_bad_joints(joints, error, match):
     with pytest.raises(error, match=match):
         forward_kinematics(PUMA560, joints)
+
+
+def _dh_product(geometry, q):
+    """The DH product as written before arms other than DH existed: the oracle of bit-identity."""
+    q = q + geometry.theta_offset
+    n = len(q)
+    T = np.empty((n, 7, 4, 4))
+    T[:, 0] = np.eye(4)
+    for i in range(6):
+        ct, st = np.cos(q[:, i]), np.sin(q[:, i])
+        ca, sa, a, d = np.cos(geometry.alpha[i]), np.sin(geometry.alpha[i]), geometry.a[i], geometry.d[i]
+        A = np.zeros((n, 4, 4))
+        A[:, 0, 0], A[:, 0, 1], A[:, 0, 2], A[:, 0, 3] = ct, -st * ca, st * sa, a * ct
+        A[:, 1, 0], A[:, 1, 1], A[:, 1, 2], A[:, 1, 3] = st, ct * ca, -ct * sa, a * st
+        A[:, 2, 1], A[:, 2, 2], A[:, 2, 3] = sa, ca, d
+        A[:, 3, 3] = 1.0
+        T[:, i + 1] = T[:, i] @ A
+    return T
+
+
+def test_the_pumas_poses_are_bit_identical_to_the_dh_product(rng):
+    """Regression: the general chain must not move the PUMA's poses by a single bit."""
+    geometry = PUMA560.perturbed(Perturbation(joint_offset=[0.1, 0, 0.2, 0, 0, 0], a=[0, 0.01, 0, 0, 0, 0]))
+    for arm in (PUMA560, geometry):
+        q = rng.uniform(-3, 3, size=(500, 6))
+        T = _dh_product(arm, q)
+        pose = forward_kinematics(arm, q)
+        np.testing.assert_array_equal(pose.position, T[:, 6, :3, 3])
+        np.testing.assert_array_equal(pose.rotation, T[:, 6, :3, :3])
+        np.testing.assert_array_equal(pose.cross_point, T[:, 4, :3, 3])  # the origin of DH frame 4

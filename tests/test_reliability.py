@@ -14,7 +14,7 @@ from sklearn.linear_model import LinearRegression
 from sklearn.pipeline import make_pipeline
 
 from decomposition import STRATEGIES, DecomposedIK, DirectIK, evaluate, train
-from ik_env import PUMA560, PumaIKEnv, forward_kinematics, make_workspace
+from ik_env import PUMA560, Perturbation, PumaIKEnv, forward_kinematics, make_workspace
 from learners import PSOM, InverseByForward, KinematicBasis, LocalPSOM
 
 _SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -184,3 +184,156 @@ def test_evaluate_refuses_bad_arguments(kwargs, error, match):
         evaluate(_FITTED["decomposed"], env, **kwargs)
     assert env.movements == 0
     env.close()
+
+
+# --- the robot and the env ---------------------------------------------------------------------
+
+_BAD_JOINTS = st.one_of(
+    hnp.arrays(np.float64, hnp.array_shapes(min_dims=1, max_dims=3, max_side=7)).filter(
+        lambda a: not (a.ndim in (1, 2) and a.shape[-1] == 6 and np.isfinite(a).all())
+    ),
+    hnp.arrays(np.float64, (3, 6), elements=st.floats(-0.1, 0.1)).flatmap(
+        lambda a: st.tuples(st.integers(0, 2), st.integers(0, 5), st.sampled_from([np.nan, np.inf, 50.0])).map(
+            lambda where: _with_value(a, where)
+        )
+    ),
+    st.sampled_from([np.full(6, 1j), np.array(["0.1"] * 6), np.full(6, True), "joints", None]),
+)
+
+
+def _fresh_env():
+    env = PumaIKEnv("paper-nn")
+    env.reset(seed=0)
+    return env
+
+
+_ENV = _fresh_env()
+_PROBE = _WORKSPACE.sample(4, np.random.default_rng(9))
+
+
+def _state(env):
+    robot = env.unwrapped.robot
+    return robot.movements, robot.geometry, robot.joints.copy()
+
+
+def _assert_unchanged_then_like_fresh(env, before):
+    movements, geometry, joints = _state(env)
+    assert movements == before[0] and geometry == before[1]
+    np.testing.assert_array_equal(joints, before[2])
+    fresh = _fresh_env()
+    np.testing.assert_array_equal(env.unwrapped.true_pose(_PROBE).position, fresh.unwrapped.true_pose(_PROBE).position)
+    fresh.close()
+
+
+@_SETTINGS
+@given(joints=_BAD_JOINTS)
+def test_bad_joints_are_refused_by_move_and_nothing_moves(joints):
+    before = _state(_ENV)
+    if joints is not None and np.asarray(joints).dtype.kind == "f" and np.shape(joints)[-1:] == (6,):
+        shape = np.shape(joints)
+        if len(shape) in (1, 2) and np.isfinite(joints).all():  # in range after all: a valid command
+            return
+    with pytest.raises((ValueError, TypeError), match=r"q|joints"):
+        _ENV.unwrapped.robot.move(joints)
+    _assert_unchanged_then_like_fresh(_ENV, before)
+
+
+@_SETTINGS
+@given(action=st.one_of(
+    hnp.arrays(np.float64, hnp.array_shapes(max_dims=2, max_side=7)).filter(lambda a: a.shape != (6,)),
+    hnp.arrays(np.float64, (6,), elements=st.floats(-1, 1)).map(lambda a: np.where(np.arange(6) == 2, np.nan, a)),
+    st.just(np.full(6, 40.0)),
+))  # fmt: skip
+def test_bad_actions_are_refused_by_step(action):
+    env = gym_env()
+    before = env.unwrapped.robot.movements
+    with pytest.raises(ValueError, match="action"):
+        env.step(action)
+    assert env.unwrapped.robot.movements == before
+
+
+_GYM = {}
+
+
+def gym_env():
+    if "env" not in _GYM:
+        import gymnasium as gym
+
+        import ik_env
+
+        gym.register_envs(ik_env)
+        _GYM["env"] = gym.make("PumaIK-v0")
+        _GYM["env"].reset(seed=0)
+    return _GYM["env"]
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"target_pose": np.full(12, 2.0)}, "target_pose"),
+        ({"target_pose": np.zeros(12)}, "target_pose"),
+        ({"target_pose": np.r_[0.1, 0.2, 0.3, np.diag([1.0, 1.0, -1.0]).ravel()]}, "target_pose"),
+        ({"target_joints": np.full(6, 10.0)}, "target_joints"),
+        ({"target_joints": np.zeros((2, 6))}, "target_joints"),
+        ({"target_joints": np.zeros(6), "target_pose": np.zeros(12)}, "not both"),
+        ({"bogus": 1}, "unknown keys"),
+    ],
+)
+def test_bad_reset_options_are_refused(options, match):
+    env = gym_env()
+    with pytest.raises((ValueError, TypeError), match=match):
+        env.reset(options=options)
+
+
+@_SETTINGS
+@given(
+    field=st.sampled_from(["joint_offset", "a", "d", "alpha", "tool_translation", "tool_rotation"]),
+    value=st.one_of(st.just(np.nan), st.just(np.inf), st.just(1e39), st.just(1j), st.just("0.1"), st.just(True)),
+)
+def test_bad_perturbations_are_refused_and_the_robot_is_unchanged(field, value):
+    length = 3 if field.startswith("tool") else 6
+    vector = np.zeros(length, dtype=object)
+    vector[1] = value
+    env = _fresh_env()  # one per example: a wrongly accepted value must not spoil the next
+    before = _state(env)
+    with pytest.raises((ValueError, TypeError), match=field):
+        env.unwrapped.robot.perturb(Perturbation(**{field: vector.tolist()}))
+    _assert_unchanged_then_like_fresh(env, before)
+    env.close()
+
+
+def test_a_perturbation_too_large_to_represent_changes_nothing():
+    before = _state(_ENV)
+    with pytest.raises(ValueError, match="a\\[1\\]"):
+        _ENV.unwrapped.robot.perturb(Perturbation(a=[0.0, 1e6, 0.0, 0.0, 0.0, 0.0]))
+    _assert_unchanged_then_like_fresh(_ENV, before)
+
+
+@pytest.mark.parametrize(
+    ("workspace", "error"),
+    [
+        ("bogus", ValueError),
+        ((np.zeros(5), np.ones(5)), ValueError),
+        ((np.ones(6), np.zeros(6)), ValueError),
+        ((np.full(6, -100.0), np.full(6, 100.0)), ValueError),
+        ((np.full(6, "a"), np.ones(6)), TypeError),
+    ],
+)
+def test_bad_workspaces_are_refused(workspace, error):
+    with pytest.raises(error, match="workspace"):
+        make_workspace(workspace, PUMA560)
+
+
+@pytest.mark.parametrize(
+    "schedule",
+    [
+        [(-1, Perturbation())],
+        [(1.5, Perturbation())],
+        [(3, "shift")],
+        [(3,)],
+        "later",
+    ],
+)
+def test_bad_schedules_are_refused(schedule):
+    with pytest.raises((ValueError, TypeError), match="perturbations"):
+        PumaIKEnv("paper-nn", perturbations=schedule)

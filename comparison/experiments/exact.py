@@ -5,14 +5,12 @@ from __future__ import annotations
 from argparse import Namespace
 
 import numpy as np
-from sklearn.linear_model import LinearRegression
-from sklearn.pipeline import make_pipeline
 
 from comparison.perturbations import PERTURBATIONS
 from comparison.reporting import Report, group, log_axes, markdown_table, plt
 from decomposition import DecomposedIK, DirectIK, evaluate, train
-from ik_env import PumaIKEnv
-from learners import InverseByForward, KinematicBasis
+from ik_env import PUMA560, PumaIKEnv
+from learners import exact_decomposition, exact_direct
 
 NAME = "exact"
 HELP = "kinematic-basis learners that identify each component exactly, decomposed vs direct, with and without noise"
@@ -26,16 +24,13 @@ TARGET = (0.01, 1e-4)  # mm, rad: what counts as exact here, well below the pape
 
 
 def decomposed_ik() -> DecomposedIK:
-    """The recommended high-precision set-up: exact forward components, inverted numerically."""
-    basis = make_pipeline(KinematicBasis(), LinearRegression())
-    return DecomposedIK(
-        tau=InverseByForward(basis), phi0=InverseByForward(basis), omega0=basis, phi0_inverse=basis, normalize=False
-    )
+    """The recommended high-precision set-up, answering within the PUMA 560's joint limits."""
+    return exact_decomposition(PUMA560.joint_limits)
 
 
 def direct_ik() -> DirectIK:
     """The same basis over all six joints (729 terms), for a like-for-like direct comparison."""
-    return DirectIK(InverseByForward(make_pipeline(KinematicBasis(), LinearRegression())), normalize=False)
+    return exact_direct(PUMA560.joint_limits)
 
 
 def specs(options: Namespace) -> list[dict]:
@@ -89,6 +84,7 @@ def run(spec: dict) -> dict:
         "orientation_median_rad": float(np.median(o)),
         "orientation_p95_rad": float(np.percentile(o, 95)),
         "orientation_max_rad": float(o.max()),
+        "outside_limits_pct": 100.0 * result.n_outside_limits / len(p),
     }
 
 
@@ -100,10 +96,11 @@ def _cell(rows, key) -> str:
 def report(rows: list[dict], options: Namespace) -> Report:
     lines = ["# Structure-aware learners on paper-psom: the kinematic basis, exact from a few dozen movements", ""]
     lines += [
-        "Decomposed: tau and phi_0 are `InverseByForward(make_pipeline(KinematicBasis(), LinearRegression()))`,",
+        "Decomposed (`learners.exact_decomposition`): tau and phi_0 are",
+        "`InverseByForward(make_pipeline(KinematicBasis(), LinearRegression()))` within the PUMA 560's joint limits,",
         "Omega_0 and phi_0^-1 the pipeline itself (27 terms each), `normalize=False`, partially overlapped random",
         "movements.",
-        "Direct: the same over all six joints (729 terms). 400 queries; the mean over "
+        "Direct (`learners.exact_direct`): the same over all six joints (729 terms). 400 queries; the mean over "
         f"{len({r['seed'] for r in rows})} seed(s) of each statistic. Noisy: sensor noise of sd 0.1 mm per",
         "coordinate and 0.001 rad per rotation-vector component.",
         "",
@@ -117,6 +114,7 @@ def report(rows: list[dict], options: Namespace) -> Report:
                 [procedure, movements]
                 + [_cell(cell, f"position_{s}_mm") for s in ("mean", "median", "p95", "max")]
                 + [_cell(cell, f"orientation_{s}_rad") for s in ("mean", "median", "p95", "max")]
+                + [_cell(cell, "outside_limits_pct")]
             )
         header = [
             "procedure",
@@ -129,6 +127,7 @@ def report(rows: list[dict], options: Namespace) -> Report:
             "median",
             "95%",
             "max",
+            "outside the joint limits (%)",
         ]
         lines += [f"## {noise}", "", markdown_table(header, table), ""]
         for (procedure,), proc_rows in group(noise_rows, "procedure").items():

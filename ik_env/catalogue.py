@@ -1,0 +1,134 @@
+"""The catalogue of arms: published industrial arms by name, and the resolution of a ``robot`` argument.
+
+``ROBOTS`` maps a name to an arm description. Every number is sourced in ``docs/robots.md``:
+the kinematic tables, the joint limits, and the reference boxes (chosen here, and held clear of
+the singularities by ``tests/test_arms.py``).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from types import MappingProxyType
+
+import numpy as np
+
+from ik_env.arms import OPWGeometry
+from ik_env.geometry import PUMA560, ArmGeometry, DHGeometry
+
+__all__ = ["ROBOTS", "resolve_robot"]
+
+_HALF_PI = np.pi / 2
+
+ABB_IRB2400 = OPWGeometry(
+    a1=0.100,
+    a2=-0.135,
+    b=0.000,
+    c1=0.615,
+    c2=0.705,
+    c3=0.755,
+    c4=0.085,
+    offsets=[0.0, 0.0, -_HALF_PI, 0.0, 0.0, 0.0],
+    joint_limits=[
+        [-3.1416, 3.1416],
+        [-1.7453, 1.9199],
+        [-1.0472, 1.1345],
+        [-3.49, 3.49],
+        [-2.0944, 2.0944],
+        [-6.9813, 6.9813],
+    ],
+    name="abb-irb2400",
+    reference=np.radians([[-60, 60], [-20, 60], [0, 60], [-90, 90], [25, 110], [-90, 90]]),
+)
+"""ABB IRB 2400/10 (OPW; limits of ROS-Industrial's ``abb_irb2400_support``)."""
+
+KUKA_KR6_R700 = OPWGeometry(
+    a1=0.025,
+    a2=-0.035,
+    b=0.000,
+    c1=0.400,
+    c2=0.315,
+    c3=0.365,
+    c4=0.080,
+    offsets=[0.0, -_HALF_PI, 0.0, 0.0, 0.0, 0.0],
+    sign_corrections=[-1, 1, 1, -1, 1, -1],
+    joint_limits=np.radians([[-170, 170], [-190, 45], [-120, 156], [-185, 185], [-120, 120], [-350, 350]]),
+    name="kuka-kr6-r700",
+    reference=np.radians([[-60, 60], [-110, -30], [80, 140], [-90, 90], [25, 110], [-90, 90]]),
+)
+"""KUKA KR 6 R700 sixx (OPW and limits of ROS-Industrial's ``kuka_kr6_support``)."""
+
+FANUC_R2000IB_210F = OPWGeometry(
+    a1=0.312,
+    a2=-0.225,
+    b=0.000,
+    c1=0.670,
+    c2=1.075,
+    c3=1.280,
+    c4=0.235,
+    offsets=[0.0, 0.0, -_HALF_PI, 0.0, 0.0, np.pi],
+    sign_corrections=[1, 1, -1, -1, -1, -1],
+    joint_limits=np.radians([[-180, 180], [-60, 76], [-132, 230], [-360, 360], [-125, 125], [-360, 360]]),
+    name="fanuc-r2000ib-210f",
+    reference=np.radians([[-60, 60], [-40, 40], [-70, -10], [-90, 90], [25, 110], [-90, 90]]),
+)
+"""FANUC R-2000iB/210F (OPW from ROS-Industrial's ``fanuc_r2000ib_support`` URDF)."""
+
+UR5 = DHGeometry(
+    alpha=[_HALF_PI, 0.0, 0.0, _HALF_PI, -_HALF_PI, 0.0],
+    a=[0.0, -0.425, -0.39225, 0.0, 0.0, 0.0],
+    d=[0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823],
+    joint_limits=np.radians([[-360, 360], [-360, 360], [-180, 180], [-360, 360], [-360, 360], [-360, 360]]),
+    name="ur5",
+    reference=np.radians([[-60, 60], [-110, -30], [80, 140], [-180, 0], [25, 110], [-90, 90]]),
+)
+"""Universal Robots UR5 (standard DH of Universal Robots; its wrist is not spherical)."""
+
+ROBOTS: Mapping[str, ArmGeometry] = MappingProxyType(
+    {arm.name: arm for arm in (PUMA560, ABB_IRB2400, KUKA_KR6_R700, FANUC_R2000IB_210F, UR5)}
+)
+"""Catalogue name -> arm description (read-only): ``ik_env.ROBOTS["kuka-kr6-r700"]``."""
+
+
+def resolve_robot(robot: str | os.PathLike | ArmGeometry, name: str = "robot") -> ArmGeometry:
+    """The arm description that ``robot`` names.
+
+    Parameters
+    ----------
+    robot : str, path-like or ArmGeometry
+        A catalogue name (a key of :data:`ROBOTS`), a description itself, or the path of a URDF
+        file (a string ending in ``.urdf`` or any ``os.PathLike``), read by :func:`ik_env.load_urdf`
+        with its default base and tip links.
+    name : str
+        Argument name quoted in errors.
+
+    Returns
+    -------
+    ArmGeometry
+
+    Raises
+    ------
+    TypeError
+        For anything else.
+    ValueError
+        For an unknown catalogue name (the message lists the known ones), or a URDF that does not
+        describe a 6R arm.
+    FileNotFoundError
+        For a URDF path that does not exist.
+    """
+    if isinstance(robot, ArmGeometry):
+        return robot
+    if isinstance(robot, os.PathLike) or (isinstance(robot, str) and robot.lower().endswith(".urdf")):
+        from ik_env.urdf_loader import load_urdf  # yourdfpy loads in 0.4 s: only for URDF arms
+
+        return load_urdf(robot)
+    if isinstance(robot, str):
+        if robot not in ROBOTS:
+            raise ValueError(
+                f"{name} must be a catalogue name {sorted(ROBOTS)}, an arm description or a .urdf path, got {robot!r}"
+            )
+        return ROBOTS[robot]
+    raise TypeError(
+        f"{name} must be a catalogue name (str), an arm description (ik_env.ArmGeometry) or a URDF path, "
+        f"got {type(robot).__name__}"
+    )

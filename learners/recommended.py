@@ -1,0 +1,63 @@
+"""The recommended set-ups, built in one place: the structure-aware learners, exact from a few dozen movements.
+
+The kinematic basis (27 products of {1, cos, sin} of three joints) with least squares
+identifies each forward component exactly; ``InverseByForward`` inverts the two that are
+inverses (tau and phi_0). Give the robot's joint limits so that the inversions answer inside
+them: without, about 2% of answers on ``paper-psom`` put joint 4 past its limit, where the
+wrist-flip solution inside it exists.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+from sklearn.linear_model import LinearRegression
+from sklearn.pipeline import Pipeline, make_pipeline
+
+from decomposition import DecomposedIK, DirectIK
+from learners.kinematic import InverseByForward, KinematicBasis
+
+__all__ = ["exact_decomposition", "exact_direct"]
+
+
+def _basis() -> Pipeline:
+    return make_pipeline(KinematicBasis(), LinearRegression())
+
+
+def _limits(joint_limits: ArrayLike | None) -> np.ndarray | None:
+    if joint_limits is None:
+        return None
+    limits = np.asarray(joint_limits, dtype=np.float64)
+    if limits.shape != (6, 2):
+        raise ValueError(f"joint_limits must have shape (6, 2) (low, high per joint, rad), got {limits.shape}")
+    return limits
+
+
+def exact_decomposition(joint_limits: ArrayLike | None = None) -> DecomposedIK:
+    """``DecomposedIK`` with exact forward components, tau and phi_0 inverted numerically.
+
+    Parameters
+    ----------
+    joint_limits : array-like, shape (6, 2), rad, optional
+        The robot's (low, high) per joint, e.g. ``env.unwrapped.robot.geometry.joint_limits``.
+
+    Returns
+    -------
+    DecomposedIK
+        Unfitted; train it with ``decomposition.train`` (partially overlapped: exact from 64
+        movements on ``paper-psom``).
+    """
+    limits = _limits(joint_limits)
+    arm, wrist = (None, None) if limits is None else (limits[:3], limits[3:])
+    return DecomposedIK(
+        tau=InverseByForward(_basis(), limits=arm),
+        phi0=InverseByForward(_basis(), limits=wrist),
+        omega0=_basis(),
+        phi0_inverse=_basis(),
+        normalize=False,  # the basis needs radians
+    )
+
+
+def exact_direct(joint_limits: ArrayLike | None = None) -> DirectIK:
+    """The same basis over all six joints (729 terms) for the standard procedure, like for like."""
+    return DirectIK(InverseByForward(_basis(), limits=_limits(joint_limits)), normalize=False)

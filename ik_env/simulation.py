@@ -7,16 +7,40 @@ centre; encoder offsets, the tool, noise and movement counting live in :mod:`ik_
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import os
+import sys
 import tempfile
+from collections.abc import Iterator
 
 import numpy as np
-import pybullet
 from numpy.typing import NDArray
 
 from ik_env.geometry import ArmGeometry
 from ik_env.urdf import WRIST_LINK, frame_link_name, joint_name, urdf_text
+
+
+@contextlib.contextmanager
+def _c_stderr_silenced() -> Iterator[None]:
+    """Send file descriptor 2 to /dev/null: pybullet's C code prints a build banner on import.
+
+    Only the import itself runs inside; a failing import still raises, and its traceback is
+    printed after the descriptor is back.
+    """
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 2)
+            yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
+with _c_stderr_silenced():
+    import pybullet
 
 __all__ = ["BulletArm"]
 

@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
-from conftest import ADMISSIBLE_PERTURBATIONS, BREAKING_PERTURBATIONS
 
+from conftest import ADMISSIBLE_PERTURBATIONS, BREAKING_PERTURBATIONS
 from ik_env import (
     PUMA560,
     WORKSPACE_NAMES,

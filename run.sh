@@ -36,8 +36,8 @@ wheel_smoke() {
         > "$("$work/venv/bin/python" -c "import sysconfig; print(sysconfig.get_path('purelib'))")/deps.pth"
     (
         cd "$work"
-        venv/bin/python -c "import ik_env, decomposition, learners, comparison, pathlib; \
-assert 'site-packages' in ik_env.__file__ and str(pathlib.Path.cwd()) not in ik_env.__file__, ik_env.__file__"
+        venv/bin/python -c "import sysconfig, ik_env, decomposition, learners, comparison as c; \
+assert all(m.__file__.startswith(sysconfig.get_path('purelib')) for m in (ik_env, decomposition, learners, c))"
         venv/bin/ik-compare paper-nn --quick --out results --no-progress > /dev/null
         test -s results/paper-nn/results.md
         venv/bin/python -c "import gymnasium as gym, ik_env; env = gym.make('PumaIK-v0'); env.reset(seed=0); \

@@ -105,10 +105,8 @@ def _plan(name: str, options: argparse.Namespace) -> _Plan:
         raise ValueError(f"--jobs must be a positive number or -1 (every core), got {options.jobs}")
     require_backend(options.backend)
     options = argparse.Namespace(**{**vars(options), "seeds": seeds})
-    for attribute, default in (("param", []), ("workspace", "paper-nn")):
-        if not hasattr(options, attribute):
-            setattr(options, attribute, default)
-    if options.workspace not in WORKSPACE_NAMES:
+    # Only an experiment with a --workspace option has one to check (and to record in results.json).
+    if getattr(options, "workspace", None) is not None and options.workspace not in WORKSPACE_NAMES:
         raise ValueError(f"--workspace must be one of {list(WORKSPACE_NAMES)}, got {options.workspace!r}")
     # Also makes the learner, if the experiment takes one, so that it fails here and not in a worker.
     return _Plan(name, module, options, module.specs(options))

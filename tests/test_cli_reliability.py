@@ -113,7 +113,7 @@ def test_each_run_is_saved_as_it_finishes(tmp_path, monkeypatch):
     lines = [json.loads(text) for text in (tmp_path / "fake" / "rows.jsonl").read_text().splitlines()]
     assert [line["spec"] for line in lines] == [{"seed": 0, "x": x} for x in range(RUNS)]
     assert [line["result"] for line in lines] == [{"y": x} for x in range(RUNS)]
-    assert lines[0]["options"] == {"quick": False, "seeds": 1, "param": [], "workspace": "paper-nn"}
+    assert lines[0]["options"] == {"quick": False, "seeds": 1}  # only the options this experiment has
     assert lines[0]["versions"]["joblib"] == joblib.__version__
 
 

@@ -6,6 +6,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+import ik_env
 from ik_env import PUMA560, ROBOTS, ChainGeometry, SimulatedRobot, forward_kinematics, geodesic_angle, load_urdf
 
 DATA = Path(__file__).parent / "data"
@@ -101,3 +102,39 @@ def test_a_urdf_path_makes_an_env_and_a_simulated_robot(rng):
     assert np.max(np.linalg.norm(observed.position - expected.position, axis=1)) < 1e-6
     assert np.max(geodesic_angle(observed.rotation, expected.rotation)) < 1e-5
     robot.close()
+
+
+@pytest.mark.parametrize("strategy", ["partially-overlapped", "fully-overlapped", "independent"])
+def test_every_strategy_trains_on_every_arm_and_on_a_urdf_arm(strategy):
+    from decomposition import DecomposedIK, evaluate, train
+
+    arms = {name: (name, "small") for name in ROBOTS if name != "ur5"}
+    box = ik_env.make_workspace("small", ROBOTS["abb-irb2400"])
+    arms["irb2400 urdf"] = (str(DATA / "abb_irb2400_ros_industrial.urdf"), (box.low, box.high))
+    for label, (robot, workspace) in arms.items():
+        env = gym.make("ArmIK-v0", robot=robot, workspace=workspace)
+        env.reset(seed=0)
+        ik = train(DecomposedIK(), env, strategy=strategy, movements=300, random_state=0)
+        result = evaluate(ik, env, n_queries=50, random_state=1)
+        reach_mm = 1000 * env.unwrapped.robot.geometry.reach
+        assert result.position_mean < 0.1 * reach_mm, label  # 1-NN from 300 movements: a few % of reach
+        env.close()
+
+
+def test_a_manufacturer_urdf_trains_as_well_as_its_catalogue_arm():
+    from decomposition import evaluate, train
+    from learners import exact_decomposition
+
+    catalogue = ROBOTS["abb-irb2400"]
+    box = ik_env.make_workspace("reference", catalogue)
+    results = []
+    for robot in (catalogue, str(DATA / "abb_irb2400_ros_industrial.urdf")):
+        env = gym.make("ArmIK-v0", robot=robot, workspace=(box.low, box.high))
+        env.reset(seed=0)
+        limits = env.unwrapped.robot.geometry.joint_limits
+        ik = train(exact_decomposition(limits), env, strategy="partially-overlapped", movements=100, random_state=0)
+        results.append(evaluate(ik, env, n_queries=100, random_state=1))
+        env.close()
+    for result in results:
+        assert result.position_mean < 0.01 and result.orientation_mean < 1e-4  # mm, rad: exact on both
+    np.testing.assert_allclose(results[0].position_mm, results[1].position_mm, atol=1e-3)

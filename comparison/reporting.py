@@ -27,7 +27,9 @@ import matplotlib
 matplotlib.use("Agg")  # files only; no display is assumed
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from numpy.typing import NDArray
 
 __all__ = [
     "Report",
@@ -244,9 +246,9 @@ def markdown_table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
     return "\n".join(lines)
 
 
-def group(rows: list[dict[str, Any]], *keys: str) -> dict[tuple, list[dict[str, Any]]]:
+def group(rows: list[dict[str, Any]], *keys: str) -> dict[tuple[Any, ...], list[dict[str, Any]]]:
     """Rows grouped by the values of ``keys``, in first-seen order."""
-    groups: dict[tuple, list[dict[str, Any]]] = {}
+    groups: dict[tuple[Any, ...], list[dict[str, Any]]] = {}
     for row in rows:
         groups.setdefault(tuple(row[k] for k in keys), []).append(row)
     return groups
@@ -277,7 +279,7 @@ def movements_for(movements: Sequence[float], errors: Sequence[float], target: f
 
 def precision_curves(
     movements: Sequence[float], curves: dict[str, Sequence[float]], points: int = 40
-) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+) -> tuple[NDArray[np.float64], dict[str, NDArray[np.float64]]]:
     """Movements each curve needs for a log-spaced range of precisions all of them reach."""
     finest = max(float(np.min(c)) for c in curves.values())
     coarsest = min(float(np.max(c)) for c in curves.values())
@@ -285,7 +287,7 @@ def precision_curves(
     return levels, {name: np.array([movements_for(movements, c, p) for p in levels]) for name, c in curves.items()}
 
 
-def log_axes(ax, xlabel: str, ylabel: str | None = None) -> None:
+def log_axes(ax: Axes, xlabel: str, ylabel: str | None = None) -> None:
     """Log-log axes with a light grid, the style of every plot here."""
     ax.set(xscale="log", yscale="log", xlabel=xlabel)
     if ylabel is not None:

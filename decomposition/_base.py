@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from sklearn.base import BaseEstimator, MetaEstimatorMixin, RegressorMixin
 from sklearn.neighbors import KNeighborsRegressor
-from sklearn.utils import get_tags
+from sklearn.utils import Tags, get_tags
 from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
@@ -29,14 +29,14 @@ MEMORY_CONSTRAINTS = {
 }
 
 
-def orientation_features(rotation: NDArray, orientation: str) -> NDArray[np.float64]:
+def orientation_features(rotation: ArrayLike, orientation: str) -> NDArray[np.float64]:
     """Learner input for orientations (n, 3, 3): the paper's five elements, or all nine."""
     if orientation == "five":
         return orientation_five(rotation)
     return np.asarray(rotation).reshape(-1, 9)
 
 
-def split_poses(X: NDArray) -> tuple[NDArray, NDArray]:
+def split_poses(X: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Pose arrays (n, 12) as positions (n, 3) and rotations (n, 3, 3)."""
     return X[:, :3], X[:, 3:].reshape(-1, 3, 3)
 
@@ -66,7 +66,9 @@ class PoseRegressor(RegressorMixin, MetaEstimatorMixin, BaseEstimator):
             if integral and isinstance(getattr(self, name), bool | np.bool_):
                 raise ValueError(f"The {name!r} parameter of {type(self).__name__} must be an int, got a bool")
 
-    def _validate_training(self, X: ArrayLike, y: ArrayLike, reset: bool) -> tuple[NDArray, NDArray]:
+    def _validate_training(
+        self, X: ArrayLike, y: ArrayLike, reset: bool
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         _refuse_non_real(X, "X", "poses (n, 12)")
         _refuse_non_real(y, "y", "joint angles (n, 6) in rad")
         X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, reset=reset, dtype=np.float64)
@@ -76,7 +78,7 @@ class PoseRegressor(RegressorMixin, MetaEstimatorMixin, BaseEstimator):
             raise ValueError(f"y must be joint angles of shape (n, 6) in rad, got shape {y.shape}")
         return X, y
 
-    def _validate_query(self, X: ArrayLike) -> NDArray:
+    def _validate_query(self, X: ArrayLike) -> NDArray[np.float64]:
         check_is_fitted(self)
         _refuse_non_real(X, "X", "poses (n, 12)")
         return validate_data(self, X, reset=False, dtype=np.float64)
@@ -88,7 +90,7 @@ class PoseRegressor(RegressorMixin, MetaEstimatorMixin, BaseEstimator):
         """
         return super().score(X, y, sample_weight=sample_weight)
 
-    def __sklearn_tags__(self):
+    def __sklearn_tags__(self) -> Tags:
         tags = super().__sklearn_tags__()
         regressor = default_regressor(getattr(self, "estimator", None))
         if hasattr(regressor, "__sklearn_tags__"):  # what the user's regressor says of itself carries over

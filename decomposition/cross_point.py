@@ -20,7 +20,7 @@ from the data (the misfit of the least-squares t with the arm held), ``wrist_war
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from decomposition.records import Records
 from ik_env import ArmGeometry, Pose, rotation_from_rotvec, trig_basis
@@ -49,14 +49,16 @@ def nominal_offset(geometry: ArmGeometry) -> NDArray[np.float64]:
     return tool_R.T @ (geometry.tool_translation - geometry.wrist_centre_flange)
 
 
-def offset_from_sensed(position, rotation, cross_point) -> NDArray[np.float64]:
+def offset_from_sensed(
+    position: ArrayLike, rotation: NDArray[np.float64], cross_point: ArrayLike
+) -> NDArray[np.float64]:
     """Least-squares t from gripper poses and sensed cross-points: mean of Omega^T (X - X*).
 
     Parameters
     ----------
-    position : ndarray, shape (n, 3), m
+    position : array-like, shape (n, 3), m
     rotation : ndarray, shape (n, 3, 3)
-    cross_point : ndarray, shape (n, 3), m
+    cross_point : array-like, shape (n, 3), m
 
     Returns
     -------
@@ -66,7 +68,9 @@ def offset_from_sensed(position, rotation, cross_point) -> NDArray[np.float64]:
     return local.mean(axis=0)
 
 
-def axis_of_rotation_step(p0, R0, p1, R1) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def axis_of_rotation_step(
+    p0: NDArray[np.float64], R0: NDArray[np.float64], p1: NDArray[np.float64], R1: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The fixed axis of the rigid motion that took pose (p0, R0) to (p1, R1).
 
     Returns
@@ -89,7 +93,9 @@ def axis_of_rotation_step(p0, R0, p1, R1) -> tuple[NDArray[np.float64], NDArray[
     return c + direction * np.dot(middle - c, direction), direction
 
 
-def closest_point_between_lines(p1, u1, p2, u2) -> NDArray[np.float64]:
+def closest_point_between_lines(
+    p1: NDArray[np.float64], u1: NDArray[np.float64], p2: NDArray[np.float64], u2: NDArray[np.float64]
+) -> NDArray[np.float64]:
     """Midpoint of the shortest segment between lines p1 + s u1 and p2 + t u2 (unit u)."""
     w = p1 - p2
     b = np.dot(u1, u2)
@@ -101,14 +107,16 @@ def closest_point_between_lines(p1, u1, p2, u2) -> NDArray[np.float64]:
     return 0.5 * ((p1 + s * u1) + (p2 + t * u2))
 
 
-def offset_from_three_observations(position, rotation) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def offset_from_three_observations(
+    position: ArrayLike, rotation: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The paper's estimate of the cross-point from three observed poses.
 
     Parameters
     ----------
-    position : ndarray, shape (3, 3), m
+    position : array-like, shape (3, 3), m
         Gripper positions at a configuration, after a step of nu_3 alone, then of nu_2 alone.
-    rotation : ndarray, shape (3, 3, 3)
+    rotation : array-like, shape (3, 3, 3)
         The three orientations.
 
     Returns
@@ -128,7 +136,9 @@ def offset_from_three_observations(position, rotation) -> tuple[NDArray[np.float
     return offset, x_star
 
 
-def _fixed_arm_fit(position, rotation) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+def _fixed_arm_fit(
+    position: ArrayLike, rotation: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Least squares of X_i = X* + Omega_i t: (t, X*, residual vectors (n, 3) m)."""
     p, R = np.asarray(position, dtype=np.float64), np.asarray(rotation, dtype=np.float64)
     n = len(p)
@@ -141,7 +151,7 @@ def _fixed_arm_fit(position, rotation) -> tuple[NDArray[np.float64], NDArray[np.
     return solution[3:], solution[:3], (p.reshape(-1) - design @ solution).reshape(n, 3)
 
 
-def offset_from_fixed_arm(position, rotation) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def offset_from_fixed_arm(position: ArrayLike, rotation: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Least-squares t and X* from poses observed with the arm joints fixed and the wrist moving.
 
     With theta fixed the cross-point does not move, so X_i = X* + Omega_i t for every
@@ -151,8 +161,8 @@ def offset_from_fixed_arm(position, rotation) -> tuple[NDArray[np.float64], NDAr
 
     Parameters
     ----------
-    position : ndarray, shape (n, 3), m
-    rotation : ndarray, shape (n, 3, 3)
+    position : array-like, shape (n, 3), m
+    rotation : array-like, shape (n, 3, 3)
 
     Returns
     -------
@@ -163,7 +173,7 @@ def offset_from_fixed_arm(position, rotation) -> tuple[NDArray[np.float64], NDAr
     return offset, cross
 
 
-def fixed_arm_residual(position, rotation) -> float:
+def fixed_arm_residual(position: ArrayLike, rotation: ArrayLike) -> float:
     """How far poses with the arm held are from having one cross-point: RMS misfit (m).
 
     The root mean square, over the observations, of the distance between the observed
@@ -174,9 +184,9 @@ def fixed_arm_residual(position, rotation) -> float:
 
     Parameters
     ----------
-    position : ndarray, shape (n, 3), m
+    position : array-like, shape (n, 3), m
         Gripper positions, n >= 3, with theta fixed and the wrist moving.
-    rotation : ndarray, shape (n, 3, 3)
+    rotation : array-like, shape (n, 3, 3)
 
     Returns
     -------
@@ -186,14 +196,16 @@ def fixed_arm_residual(position, rotation) -> float:
     return float(np.sqrt(np.mean(np.sum(residual**2, axis=1))))
 
 
-def cross_point_inputs(pose: Pose, offset: NDArray, *, sensed: bool) -> NDArray[np.float64]:
+def cross_point_inputs(pose: Pose, offset: NDArray[np.float64], *, sensed: bool) -> NDArray[np.float64]:
     """The cross-points X* (n, 3) m of observed poses: sensed where asked and reported, else X - Omega t."""
     if sensed and pose.cross_point is not None:
         return pose.cross_point
     return pose.position - pose.rotation @ offset
 
 
-def offset_from_samples(joints, position, rotation) -> NDArray[np.float64]:
+def offset_from_samples(
+    joints: NDArray[np.float64], position: NDArray[np.float64], rotation: NDArray[np.float64]
+) -> NDArray[np.float64]:
     """Least-squares t from arbitrary (joints, pose) samples of a rigid arm.
 
     The cross-point X*(theta) is a combination of the 27 products of {1, cos, sin} of theta_1..3

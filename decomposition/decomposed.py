@@ -234,7 +234,7 @@ class DecomposedIK(TrainingRange, PoseRegressor):
         records.check_held(theta0, nu_ref)
         nominal = self.nominal_geometry or nominal_geometry or PUMA560
         offset = offset_from_records(records, self.cross_point, nominal)
-        self.wrist_residual_ = check_wrist(records, nominal)
+        self.wrist_residual_: float | None = check_wrist(records, nominal)
         components = self._components()
         wrist = (records.held == "wrist") & records.omega0
         labels = np.broadcast_to(_IDENTITY, (len(records), 3, 3)).copy()
@@ -258,9 +258,11 @@ class DecomposedIK(TrainingRange, PoseRegressor):
         memory = Memory(columns, locate="joints", roles=_ROLES)
         fitted = components.fit(memory, rounds=self.max_rounds, theta0=theta0)
         self.__dict__.update(fitted)
-        self.tool_offset_, self.theta0_, self.nu_ref_ = offset, theta0, nu_ref
-        self.memory_ = None if self._incremental() else memory
-        self.movements_ = len(records)
+        self.tool_offset_: NDArray[np.float64] = offset
+        self.theta0_: NDArray[np.float64] = theta0
+        self.nu_ref_: NDArray[np.float64] = nu_ref
+        self.memory_: Memory | None = None if self._incremental() else memory
+        self.movements_: int = len(records)
         self._bound(joints, columns["tau_input"][records.tau], reset=True)
         return self
 
@@ -323,14 +325,14 @@ class DecomposedIK(TrainingRange, PoseRegressor):
                 raise ValueError(f"cross_points must be finite with shape ({len(X)}, 3) in m, got shape {cross.shape}")
         return Records.observed(y, Pose(position, rotation, cross))
 
-    def _tau_inputs(self, pose: Pose, offset: NDArray) -> NDArray[np.float64]:
+    def _tau_inputs(self, pose: Pose, offset: NDArray[np.float64]) -> NDArray[np.float64]:
         return cross_point_inputs(pose, offset, sensed=self.cross_point == "sensed")
 
     def _components(self) -> Components:
         prototypes = {name: self._prototype(name) for name in COMPONENTS}
         return Components(prototypes, self.normalize, self.orientation, self.neighbours)
 
-    def _ask(self, name: str, X: NDArray, width: int) -> NDArray[np.float64]:
+    def _ask(self, name: str, X: NDArray[np.float64], width: int) -> NDArray[np.float64]:
         return predict_component(getattr(self, f"{name}_"), X, width, name)
 
     def __sklearn_is_fitted__(self) -> bool:

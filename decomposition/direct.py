@@ -39,7 +39,10 @@ class TrainingRange:
     training positions, which say which queries are outside.
     """
 
-    def _bound(self, joints: NDArray, positions: NDArray, *, reset: bool) -> None:
+    joint_low_: NDArray[np.float64]
+    joint_high_: NDArray[np.float64]
+
+    def _bound(self, joints: NDArray[np.float64], positions: NDArray[np.float64], *, reset: bool) -> None:
         """Add training joints (n, 6) and positions (n, 3), or start from them with ``reset``."""
         if reset:
             self._positions = cKDTree(positions)
@@ -53,11 +56,11 @@ class TrainingRange:
     def _diagonal(self) -> float:
         return float(np.linalg.norm(np.ptp(self._positions.data, axis=0)))
 
-    def _beyond(self, positions: NDArray) -> NDArray[np.bool_]:
+    def _beyond(self, positions: NDArray[np.float64]) -> NDArray[np.bool_]:
         distance, _ = self._positions.query(positions)
         return distance > _OUTSIDE_DISTANCE * self._diagonal()
 
-    def _kept(self, joints: NDArray, outside: NDArray, part: slice) -> NDArray[np.float64]:
+    def _kept(self, joints: NDArray[np.float64], outside: NDArray[np.bool_], part: slice) -> NDArray[np.float64]:
         """``joints`` (n, k) rad, clipped to the training box (its columns ``part``) in the rows ``outside``."""
         return np.where(outside[:, None], np.clip(joints, self.joint_low_[part], self.joint_high_[part]), joints)
 
@@ -125,11 +128,11 @@ class DirectIK(TrainingRange, PoseRegressor):
         self.forget_radius = forget_radius
         self.refit_every = refit_every
 
-    def _inputs(self, X: NDArray) -> NDArray:
+    def _inputs(self, X: NDArray[np.float64]) -> NDArray[np.float64]:
         position, rotation = split_poses(X)
         return np.hstack([position, orientation_features(rotation, self.orientation)])
 
-    def _memory(self, X: NDArray, y: NDArray) -> Memory:
+    def _memory(self, X: NDArray[np.float64], y: NDArray[np.float64]) -> Memory:
         return Memory({"X": X, "y": y, "learn": np.ones(len(X), dtype=bool)}, locate="y", roles={"learn": slice(0, 6)})
 
     def fit(self, X: ArrayLike, y: ArrayLike) -> DirectIK:
@@ -138,9 +141,9 @@ class DirectIK(TrainingRange, PoseRegressor):
         X, y = self._validate_training(X, y, reset=True)
         prototype = default_regressor(self.estimator)
         model = fit_component(prototype, self.normalize, self._inputs(X), y, "estimator")
-        self.model_ = model
-        self.memory_ = None if is_incremental(prototype) else self._memory(X, y)
-        self.movements_ = len(X)
+        self.model_: Any = model
+        self.memory_: Memory | None = None if is_incremental(prototype) else self._memory(X, y)
+        self.movements_: int = len(X)
         self._bound(y, X[:, :3], reset=True)
         return self
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -121,7 +122,7 @@ class Records:
     def __len__(self) -> int:
         return len(self.joints)
 
-    def check_held(self, theta0: NDArray, nu_ref: NDArray) -> None:
+    def check_held(self, theta0: NDArray[np.float64], nu_ref: NDArray[np.float64]) -> None:
         """Raise ``ValueError`` unless the movements marked held are at theta_0 (arm) and nu' (wrist)."""
         for held, part, value, name in (("arm", slice(0, 3), theta0, "theta0"), ("wrist", slice(3, 6), nu_ref, "nu'")):
             rows = self.held == held
@@ -147,19 +148,19 @@ class Memory:
         Role column name -> the part of ``locate`` that places a record for that role.
     """
 
-    def __init__(self, columns: Mapping[str, NDArray], *, locate: str, roles: Mapping[str, slice]) -> None:
-        self.locate = locate
-        self.roles = dict(roles)
-        self.columns = {name: np.asarray(value) for name, value in columns.items()}
-        self.since_fit = 0
+    def __init__(self, columns: Mapping[str, NDArray[Any]], *, locate: str, roles: Mapping[str, slice]) -> None:
+        self.locate: str = locate
+        self.roles: dict[str, slice] = dict(roles)
+        self.columns: dict[str, NDArray[Any]] = {name: np.asarray(value) for name, value in columns.items()}
+        self.since_fit: int = 0
 
     def __len__(self) -> int:
         return len(self.columns[self.locate])
 
-    def __getitem__(self, name: str) -> NDArray:
+    def __getitem__(self, name: str) -> NDArray[Any]:
         return self.columns[name]
 
-    def add(self, new: Mapping[str, NDArray], *, memory: int | None, forget_radius: float) -> None:
+    def add(self, new: Mapping[str, NDArray[Any]], *, memory: int | None, forget_radius: float) -> None:
         """Append records, retire the older ones they supersede, and cap the memory.
 
         Parameters
@@ -185,7 +186,7 @@ class Memory:
         self.columns = columns
         self.since_fit += len(new[self.locate])
 
-    def _forget(self, columns: dict[str, NDArray], old: int, radius: float) -> None:
+    def _forget(self, columns: dict[str, NDArray[Any]], old: int, radius: float) -> None:
         where = columns[self.locate]
         for role, part in self.roles.items():
             new_rows = old + np.flatnonzero(columns[role][old:])

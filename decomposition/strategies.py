@@ -68,17 +68,17 @@ class Stage:
     reference: NDArray[np.float64] | None = None
 
 
-def _grid(low: NDArray, high: NDArray, n: int) -> NDArray:
+def _grid(low: NDArray[np.float64], high: NDArray[np.float64], n: int) -> NDArray[np.float64]:
     axes = [np.linspace(lo, hi, n) for lo, hi in zip(low, high, strict=True)]
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(low))
 
 
-def _with(theta: NDArray, nu: NDArray) -> NDArray:
+def _with(theta: NDArray[np.float64], nu: NDArray[np.float64]) -> NDArray[np.float64]:
     n = max(len(np.atleast_2d(theta)), len(np.atleast_2d(nu)))
     return np.hstack([np.broadcast_to(theta, (n, 3)), np.broadcast_to(nu, (n, 3))])
 
 
-def _cross_point_steps(nu_start: NDArray, workspace: Workspace) -> NDArray:
+def _cross_point_steps(nu_start: NDArray[np.float64], workspace: Workspace) -> NDArray[np.float64]:
     """nu at the start, after a step of nu_3 alone, then of nu_2 alone (inside the workspace)."""
     step = 0.25 * workspace.half_width[3:]
     centre = workspace.center[3:]
@@ -108,7 +108,15 @@ class Strategy:
         return False
 
     def stages(
-        self, ik: Any, workspace: Workspace, budget: int, *, sampling: str, joints: NDArray | None, rng, continued: bool
+        self,
+        ik: Any,
+        workspace: Workspace,
+        budget: int,
+        *,
+        sampling: str,
+        joints: NDArray[np.float64] | None,
+        rng: np.random.Generator,
+        continued: bool,
     ) -> Iterator[Stage]:
         """The movements to make, at most ``budget`` in all, drawn from ``rng`` as they are needed."""
         raise NotImplementedError
@@ -124,7 +132,17 @@ class _Offline(Strategy):
             return 16  # 2 * 2^3
         return (3 if cross_point == "estimated" else 1) + (2 if self.three_phases else 1)
 
-    def stages(self, ik, workspace, budget, *, sampling, joints, rng, continued):
+    def stages(
+        self,
+        ik: Any,
+        workspace: Workspace,
+        budget: int,
+        *,
+        sampling: str,
+        joints: NDArray[np.float64] | None,
+        rng: np.random.Generator,
+        continued: bool,
+    ) -> Iterator[Stage]:
         theta0, nu_ref = ik.references(workspace.center)
         low, high = workspace.low, workspace.high
         if sampling == "grid":
@@ -163,7 +181,7 @@ class Independent(_Offline):
 class PartiallyOverlapped(_Offline):
     name = "partially-overlapped"
     learner = DecomposedIK
-    samplings = ("random", "grid")
+    samplings: ClassVar[tuple[str, ...]] = ("random", "grid")
     three_phases = False
 
 
@@ -180,10 +198,20 @@ class FullyOverlapped(Strategy):
     def continues(self, fitted: bool, sampling: str) -> bool:
         return fitted
 
-    def stages(self, ik, workspace, budget, *, sampling, joints, rng, continued):
+    def stages(
+        self,
+        ik: Any,
+        workspace: Workspace,
+        budget: int,
+        *,
+        sampling: str,
+        joints: NDArray[np.float64] | None,
+        rng: np.random.Generator,
+        continued: bool,
+    ) -> Iterator[Stage]:
         taken = 0
 
-        def take(size: int) -> NDArray:
+        def take(size: int) -> NDArray[np.float64]:
             """The next configurations: the task's, or random ones in the workspace."""
             nonlocal taken
             if joints is None:
@@ -215,7 +243,7 @@ class Standard(Strategy):
 
     name = "standard"
     learner = DirectIK
-    samplings = ("random", "grid")
+    samplings: ClassVar[tuple[str, ...]] = ("random", "grid")
 
     def minimum(self, cross_point: str, sampling: str) -> int:
         return 64 if sampling == "grid" else 1  # 2^6
@@ -223,7 +251,17 @@ class Standard(Strategy):
     def continues(self, fitted: bool, sampling: str) -> bool:
         return fitted and sampling == "random"
 
-    def stages(self, ik, workspace, budget, *, sampling, joints, rng, continued):
+    def stages(
+        self,
+        ik: Any,
+        workspace: Workspace,
+        budget: int,
+        *,
+        sampling: str,
+        joints: NDArray[np.float64] | None,
+        rng: np.random.Generator,
+        continued: bool,
+    ) -> Iterator[Stage]:
         if continued:
             spent = 0
             while spent < budget:

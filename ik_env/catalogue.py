@@ -90,7 +90,7 @@ ROBOTS: Mapping[str, ArmGeometry] = MappingProxyType(
 """Catalogue name -> arm description (read-only): ``ik_env.ROBOTS["kuka-kr6-r700"]``."""
 
 
-def resolve_robot(robot: str | os.PathLike | ArmGeometry, name: str = "robot") -> ArmGeometry:
+def resolve_robot(robot: str | os.PathLike[str] | ArmGeometry, name: str = "robot") -> ArmGeometry:
     """The arm description that ``robot`` names.
 
     Parameters

@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
     "JointChain",
@@ -35,7 +35,7 @@ __all__ = [
 _ROUNDING = 1e-12
 
 
-def transform(rotation: NDArray | None = None, translation: NDArray | None = None) -> NDArray[np.float64]:
+def transform(rotation: ArrayLike | None = None, translation: ArrayLike | None = None) -> NDArray[np.float64]:
     """Homogeneous transform (4, 4) from a rotation (3, 3) and a translation (3,) m."""
     T = np.eye(4)
     if rotation is not None:
@@ -45,14 +45,14 @@ def transform(rotation: NDArray | None = None, translation: NDArray | None = Non
     return T
 
 
-def rotation_about(axis: NDArray, angle: float) -> NDArray[np.float64]:
+def rotation_about(axis: ArrayLike, angle: float) -> NDArray[np.float64]:
     """Rotation (3, 3) by ``angle`` rad about the unit vector ``axis`` (Rodrigues)."""
     u = np.asarray(axis, dtype=np.float64)
     K = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
     return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * (K @ K)
 
 
-def align_z_with(axis: NDArray) -> NDArray[np.float64]:
+def align_z_with(axis: ArrayLike) -> NDArray[np.float64]:
     """A rotation Q (3, 3) with ``Q @ [0, 0, 1] == axis`` (unit), exact for the coordinate axes.
 
     The smallest rotation that does it, written without trigonometry so that axes such as
@@ -66,7 +66,7 @@ def align_z_with(axis: NDArray) -> NDArray[np.float64]:
     return np.eye(3) + K + (K @ K) / (1.0 + u[2])
 
 
-def rotation_from_rpy(rpy: NDArray) -> NDArray[np.float64]:
+def rotation_from_rpy(rpy: ArrayLike) -> NDArray[np.float64]:
     """URDF's rotation ``Rz(yaw) Ry(pitch) Rx(roll)`` (3, 3) from ``(roll, pitch, yaw)`` rad."""
     cr, cp, cy = np.cos(rpy)
     sr, sp, sy = np.sin(rpy)
@@ -79,7 +79,7 @@ def rotation_from_rpy(rpy: NDArray) -> NDArray[np.float64]:
     )
 
 
-def rpy_from_rotation(R: NDArray) -> NDArray[np.float64]:
+def rpy_from_rotation(R: NDArray[np.float64]) -> NDArray[np.float64]:
     """``(roll, pitch, yaw)`` rad of a rotation (3, 3), inverse of :func:`rotation_from_rpy`.
 
     At pitch = +-90 deg roll and yaw turn about the same axis; yaw is then set to 0.
@@ -92,12 +92,12 @@ def rpy_from_rotation(R: NDArray) -> NDArray[np.float64]:
     return np.array([np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])])
 
 
-def line_distance(p1: NDArray, u1: NDArray, p2: NDArray, u2: NDArray) -> NDArray[np.float64]:
+def line_distance(p1: ArrayLike, u1: ArrayLike, p2: ArrayLike, u2: ArrayLike) -> NDArray[np.float64]:
     """Distance (m) between lines ``p1 + s u1`` and ``p2 + t u2`` (unit u), vectorised over rows.
 
     Parameters
     ----------
-    p1, u1, p2, u2 : ndarray, shape (n, 3) or (3,)
+    p1, u1, p2, u2 : array-like, shape (n, 3) or (3,)
 
     Returns
     -------
@@ -112,7 +112,9 @@ def line_distance(p1: NDArray, u1: NDArray, p2: NDArray, u2: NDArray) -> NDArray
     return np.where(parallel, np.linalg.norm(np.cross(w, u1), axis=1), skew)
 
 
-def _closest_point_on_first(p1: NDArray, u1: NDArray, p2: NDArray, u2: NDArray) -> NDArray[np.float64] | None:
+def _closest_point_on_first(
+    p1: NDArray[np.float64], u1: NDArray[np.float64], p2: NDArray[np.float64], u2: NDArray[np.float64]
+) -> NDArray[np.float64] | None:
     """The point of line 1 nearest line 2 (unit directions), or None when they are parallel."""
     b = float(u1 @ u2)
     denominator = 1.0 - b * b
@@ -123,7 +125,7 @@ def _closest_point_on_first(p1: NDArray, u1: NDArray, p2: NDArray, u2: NDArray) 
     return p1 + s * u1
 
 
-def _inverse(T: NDArray) -> NDArray[np.float64]:
+def _inverse(T: NDArray[np.float64]) -> NDArray[np.float64]:
     R, t = T[:3, :3], T[:3, 3]
     return transform(R.T, -R.T @ t)
 
@@ -151,7 +153,9 @@ class JointChain:
     wrist_point: NDArray[np.float64]
 
     @classmethod
-    def from_joints(cls, origins: NDArray, axes: NDArray, flange: NDArray) -> JointChain:
+    def from_joints(
+        cls, origins: NDArray[np.float64], axes: NDArray[np.float64], flange: NDArray[np.float64]
+    ) -> JointChain:
         """The normalised chain of joints given as origin transforms and axes.
 
         Parameters
@@ -177,7 +181,7 @@ class JointChain:
         return cls(base, links, wrist)
 
     @staticmethod
-    def _wrist_point(links: NDArray) -> NDArray[np.float64]:
+    def _wrist_point(links: NDArray[np.float64]) -> NDArray[np.float64]:
         # In frame 5, axis 6 is the z axis through the origin; axis 5 is frame 4's z axis, which
         # frame 5 sees through the inverse of links[4] (joint 5's turn keeps that line in place).
         to_frame5 = _inverse(links[4])

@@ -29,7 +29,7 @@ __all__ = ["ArmIKEnv", "PumaIKEnv"]
 _MODES = ("query", "reach")
 
 
-class ArmIKEnv(gym.Env):
+class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
     """Inverse kinematics of a PyBullet-simulated 6R arm as a goal-conditioned task.
 
     ## Description
@@ -47,6 +47,22 @@ class ArmIKEnv(gym.Env):
     perturbations, noise) and ``task`` (:class:`ik_env.IKTask`: targets, errors, success,
     reward). Its ``move``, ``true_pose``, ``perturb``, ``workspace``, ``movements`` and
     ``geometry`` delegate to the robot, so the env itself is an :class:`ik_env.Robot` too.
+
+    ## Checkers, vector envs, stable-baselines3
+
+    Check ``env.unwrapped``: Gymnasium's and stable-baselines3's ``check_env`` pass on it. SB3's
+    ``check_env(gym.make("PumaIK-v0"))`` raises ``AttributeError: 'TimeLimit' object has no
+    attribute 'compute_reward'``: its checker asks the outermost wrapper for ``compute_reward``,
+    which Gymnasium 1.x wrappers do not forward. SB3's training reaches it through its own
+    vector env, so ``gym.make`` envs train as they are.
+
+    A query episode is one step, so Gymnasium vector envs should reset in that same step:
+    ``gym.make_vec("PumaIK-v0", num_envs=n, vectorization_mode="sync",
+    vector_kwargs={"autoreset_mode": gym.vector.AutoresetMode.SAME_STEP})``. Under the default
+    ``NEXT_STEP`` every other vector step is a reset that ignores its action (10 steps make 5
+    movements per env, against 10). With ``SAME_STEP`` the info of the step that answered is
+    ``infos["final_info"]``; ``infos`` itself is the next episode's. SB3's own vector envs reset
+    in the same step already. A saved HER model needs its env to load: ``SAC.load(path, env=env)``.
 
     ## Action Space
 
@@ -104,13 +120,13 @@ class ArmIKEnv(gym.Env):
     * v0: initial version.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}  # noqa: RUF012 - Gymnasium's convention
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 4}  # noqa: RUF012 - Gymnasium's convention
 
     def __init__(
         self,
         workspace: str | tuple[ArrayLike, ArrayLike] | Workspace | None = None,
         *,
-        robot: str | os.PathLike | ArmGeometry = "puma560",
+        robot: str | os.PathLike[str] | ArmGeometry = "puma560",
         mode: str = "query",
         perturbations: Iterable[tuple[int, Perturbation]] | None = None,
         position_noise: float = 0.0,
@@ -160,9 +176,9 @@ class ArmIKEnv(gym.Env):
         geometry = resolve_robot(robot)
         if workspace is None:
             workspace = "small" if geometry.reference is not None else "full"
-        self.mode = mode
-        self.render_mode = render_mode
-        self.robot = SimulatedRobot(
+        self.mode: str = mode
+        self.render_mode: str | None = render_mode
+        self.robot: SimulatedRobot = SimulatedRobot(
             geometry,
             workspace=workspace,
             perturbations=perturbations,
@@ -172,7 +188,7 @@ class ArmIKEnv(gym.Env):
             rng=self.np_random,  # one noise stream, whether the env or the learner moves the robot
         )
         try:
-            self.task = IKTask(
+            self.task: IKTask = IKTask(
                 self.robot,
                 reward_type=reward_type,
                 position_weight=position_weight,
@@ -183,7 +199,7 @@ class ArmIKEnv(gym.Env):
         except (TypeError, ValueError):
             self.robot.close()  # a half-built env is never closed by its caller
             raise
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(6,), dtype=np.float32)
+        self.action_space: spaces.Box = spaces.Box(-1.0, 1.0, shape=(6,), dtype=np.float32)
         # Positions cannot leave the reach sphere; the margin absorbs perturbations and noise.
         bound = np.ceil(2.0 * geometry.reach + 1.0)
         joint_low = np.floor(self.workspace.to_action(geometry.joint_limits[:, 0]))
@@ -193,7 +209,7 @@ class ArmIKEnv(gym.Env):
         obs_low = np.concatenate([joint_low, -pose_high, *(-c for c in cross_high)])
         obs_high = np.concatenate([joint_high, pose_high, *cross_high])
         goal = spaces.Box(-pose_high.astype(np.float32), pose_high.astype(np.float32), dtype=np.float32)
-        self.observation_space = spaces.Dict(
+        self.observation_space: spaces.Dict = spaces.Dict(
             {
                 "observation": spaces.Box(obs_low.astype(np.float32), obs_high.astype(np.float32), dtype=np.float32),
                 "achieved_goal": goal,
@@ -270,7 +286,9 @@ class ArmIKEnv(gym.Env):
         return self.robot.perturbation
 
     # --- Gymnasium API ------------------------------------------------------------------------
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, NDArray[np.float32]], dict[str, Any]]:
         super().reset(seed=seed)
         # super().reset replaces the generator without the setter when seeded.
         self.robot.np_random = self.np_random
@@ -286,7 +304,7 @@ class ArmIKEnv(gym.Env):
         success = self.task.is_success(observation["achieved_goal"], observation["desired_goal"])
         return observation, self._info(self.robot.last_pose, bool(success))
 
-    def step(self, action: ArrayLike):
+    def step(self, action: ArrayLike) -> tuple[dict[str, NDArray[np.float32]], float, bool, bool, dict[str, Any]]:
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (6,) or not np.all(np.isfinite(a)):
             raise ValueError(f"action must be a finite array of shape (6,), got {np.asarray(action).tolist()!r}")

@@ -8,6 +8,7 @@ row-major) that learners take as input.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -89,7 +90,7 @@ class Pose:
     def __len__(self) -> int:
         return len(self.position)
 
-    def __getitem__(self, index: int | slice | NDArray) -> Pose:
+    def __getitem__(self, index: int | slice | NDArray[np.integer[Any]] | NDArray[np.bool_]) -> Pose:
         cross = None if self.cross_point is None else np.atleast_2d(self.cross_point[index])
         return Pose(np.atleast_2d(self.position[index]), self.rotation[index].reshape(-1, 3, 3), cross)
 

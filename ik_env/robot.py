@@ -152,23 +152,23 @@ class SimulatedRobot:
         for name, value in (("position_noise", position_noise), ("orientation_noise", orientation_noise)):
             if not is_real_number(value) or not np.isfinite(value) or value < 0:
                 raise ValueError(f"{name} must be a finite standard deviation >= 0 (int or float), got {value!r}")
-        self.nominal_geometry = nominal_geometry
-        self.workspace = make_workspace(workspace, nominal_geometry)
-        self.schedule = validate_schedule(perturbations)
+        self.nominal_geometry: ArmGeometry = nominal_geometry
+        self.workspace: Workspace = make_workspace(workspace, nominal_geometry)
+        self.schedule: tuple[tuple[int, Perturbation], ...] = validate_schedule(perturbations)
         total = Perturbation()
         for entry, (index, perturbation) in enumerate(self.schedule):
             # Checked now, not at movement ``index`` in the middle of a batch.
             total = total + perturbation
             _perturbed(nominal_geometry, total, f"perturbations (sorted) entry {entry} at movement {index}")
-        self.position_noise = float(position_noise)
-        self.orientation_noise = float(orientation_noise)
-        self.cross_point_sensor = bool(cross_point_sensor)
+        self.position_noise: float = float(position_noise)
+        self.orientation_noise: float = float(orientation_noise)
+        self.cross_point_sensor: bool = bool(cross_point_sensor)
         self.np_random = as_generator(rng)
         home_joints = self.check_joints(self.workspace.center if home is None else home, "home")
         if len(home_joints) != 1:
             raise ValueError(f"home must be one joint vector of shape (6,), got shape {np.shape(home)}")
         self._home = home_joints[0].copy()
-        self.geometry = nominal_geometry
+        self.geometry: ArmGeometry = nominal_geometry
         self._arm = BulletArm(nominal_geometry)
         self.restart()
 
@@ -193,10 +193,10 @@ class SimulatedRobot:
 
         ``np_random`` is not reseeded: that is the caller's (the env reseeds on ``reset(seed=...)``).
         """
-        self.movements = 0
+        self.movements: int = 0
         self._next_scheduled = 0
         self._set_perturbation(Perturbation())
-        self.joints = self._home.copy()
+        self.joints: NDArray[np.float64] = self._home.copy()
         self._arm.set_joints(self.joints + self.geometry.theta_offset)
         self._apply_due_perturbations()
         home = self.true_pose(self.joints)
@@ -206,7 +206,7 @@ class SimulatedRobot:
         geometry = _perturbed(self.nominal_geometry, total, "perturbation")
         if not geometry.same_links(self.geometry):
             self._arm.rebuild(geometry)  # leaves the body as it was if it raises
-        self.perturbation = total
+        self.perturbation: Perturbation = total
         self.geometry = geometry
         self._tool_rotation = rotation_from_rotvec(geometry.tool_rotation)[0]
 
@@ -308,7 +308,13 @@ class SimulatedRobot:
         pose, row = self._last
         return pose[row]
 
-    def _observe(self, position: NDArray, rotation: NDArray, cross: NDArray, rng: np.random.Generator) -> Pose:
+    def _observe(
+        self,
+        position: NDArray[np.float64],
+        rotation: NDArray[np.float64],
+        cross: NDArray[np.float64],
+        rng: np.random.Generator,
+    ) -> Pose:
         if self.position_noise:
             position = position + rng.normal(0.0, self.position_noise, position.shape)
             cross = cross + rng.normal(0.0, self.position_noise, cross.shape)

@@ -170,7 +170,7 @@ class BulletArm:
         """The true joint angles the body is at, shape (6,), rad."""
         return self._joints.copy()
 
-    def read(self, joints: NDArray[np.float64]) -> tuple[NDArray, NDArray, NDArray]:
+    def read(self, joints: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Put the body at each row of true joint angles and read the flange and the wrist centre.
 
         Parameters

@@ -104,17 +104,17 @@ class IKTask:
         size = None
         if position_weight is None or position_tolerance is None:
             size = float(robot.geometry.reach) / PUMA560.reach  # exactly 1.0 for the PUMA
-        self.reward_type = reward_type
-        self.position_weight = _positive(
+        self.reward_type: str = reward_type
+        self.position_weight: float = _positive(
             "position_weight", _POSITION_WEIGHT / size if position_weight is None else position_weight
         )
-        self.orientation_weight = _positive("orientation_weight", orientation_weight)
-        self.position_tolerance = _positive(
+        self.orientation_weight: float = _positive("orientation_weight", orientation_weight)
+        self.position_tolerance: float = _positive(
             "position_tolerance", _POSITION_TOLERANCE * size if position_tolerance is None else position_tolerance
         )
-        self.orientation_tolerance = _positive("orientation_tolerance", orientation_tolerance)
-        self.robot = robot
-        self.goal = robot.true_pose(robot.workspace.center).to_array()[0]
+        self.orientation_tolerance: float = _positive("orientation_tolerance", orientation_tolerance)
+        self.robot: Robot = robot
+        self.goal: NDArray[np.float64] = robot.true_pose(robot.workspace.center).to_array()[0]
 
     def reset(
         self,

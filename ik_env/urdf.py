@@ -11,7 +11,10 @@ simulation, so only the fixed transforms are written.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
+from numpy.typing import NDArray
 
 from ik_env.chain import rpy_from_rotation
 from ik_env.geometry import ArmGeometry
@@ -45,7 +48,7 @@ def _num(x: float) -> str:
     return f"{float(x):.17g}"
 
 
-def _nums(values) -> str:
+def _nums(values: Iterable[float]) -> str:
     return " ".join(map(_num, values))
 
 
@@ -66,7 +69,7 @@ def _cylinder(
     )
 
 
-def _rotor_visuals(translation: np.ndarray) -> str:
+def _rotor_visuals(translation: NDArray[np.float64]) -> str:
     """A motor on the joint axis and the link to the next frame: along the axis, then across it."""
     x, y, z = (float(v) for v in translation)
     shapes = [_cylinder((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), _MOTOR_RADIUS, _MOTOR_LENGTH, _MOTOR_RGBA)]
@@ -78,7 +81,7 @@ def _rotor_visuals(translation: np.ndarray) -> str:
     return "".join(shapes)
 
 
-def _origin(T: np.ndarray) -> str:
+def _origin(T: NDArray[np.float64]) -> str:
     return f'<origin xyz="{_nums(T[:3, 3])}" rpy="{_nums(rpy_from_rotation(T[:3, :3]))}"/>'
 
 

@@ -91,7 +91,7 @@ def _axis(joint) -> NDArray[np.float64]:
 
 
 def load_urdf(
-    path: str | os.PathLike,
+    path: str | os.PathLike[str],
     base_link: str | None = None,
     tip_link: str | None = None,
     *,

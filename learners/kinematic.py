@@ -20,6 +20,7 @@ from scipy.spatial import cKDTree
 from sklearn.base import BaseEstimator, RegressorMixin, TransformerMixin
 from sklearn.linear_model import LinearRegression
 from sklearn.pipeline import Pipeline, make_pipeline
+from sklearn.utils import Tags
 from sklearn.utils._param_validation import HasMethods
 from sklearn.utils.validation import check_is_fitted, validate_data
 
@@ -44,7 +45,7 @@ class KinematicBasis(TransformerMixin, BaseEstimator):
 
     _parameter_constraints: ClassVar[dict[str, list]] = {"degree": [NumericInterval(Integral, 1, None, closed="left")]}
 
-    def __init__(self, degree: int = 1):
+    def __init__(self, degree: int = 1) -> None:
         self.degree = degree
 
     def fit(self, X: ArrayLike, y: ArrayLike | None = None) -> KinematicBasis:
@@ -71,15 +72,15 @@ class _LinearBasisJacobian:
     A class rather than a closure so that a fitted ``InverseByForward`` holding it pickles.
     """
 
-    def __init__(self, basis: KinematicBasis, coef: NDArray) -> None:
+    def __init__(self, basis: KinematicBasis, coef: NDArray[np.float64]) -> None:
         self.basis = basis
         self.coef = coef
 
-    def __call__(self, X: NDArray) -> NDArray[np.float64]:
+    def __call__(self, X: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.einsum("dk,nkm->ndm", self.coef, self.basis.jacobian(X))
 
 
-def forward_jacobian(estimator: Any) -> Callable[[NDArray], NDArray] | None:
+def forward_jacobian(estimator: Any) -> Callable[[NDArray[np.float64]], NDArray[np.float64]] | None:
     """A picklable function returning d estimator.predict / d X (n, d_out, d_in), or None if none is known.
 
     Known: estimators with a ``jacobian(X)`` method (a forward PSOM, ...), and pipelines of a
@@ -163,6 +164,12 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         "tol": [NumericInterval(Real, 0, None, closed="neither")],
     }
 
+    forward_: Any
+    low_: NDArray[np.float64]
+    high_: NDArray[np.float64]
+    limits_: NDArray[np.float64] | None
+    noise_level_: float
+
     def __init__(
         self,
         forward_estimator: Any = None,
@@ -214,13 +221,13 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         self._step = 1e-6 * np.maximum(np.ptp(Y, axis=0), 1e-3)
         return self
 
-    def _within_limits(self, Y: NDArray) -> NDArray[np.bool_]:
+    def _within_limits(self, Y: NDArray[np.float64]) -> NDArray[np.bool_]:
         return np.all((Y >= self.limits_[:, 0]) & (Y <= self.limits_[:, 1]), axis=1)
 
-    def _forward(self, Y: NDArray) -> NDArray:
+    def _forward(self, Y: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.asarray(self.forward_.predict(Y), dtype=np.float64).reshape(len(Y), -1)
 
-    def _model(self, Y: NDArray) -> tuple[NDArray, NDArray]:
+    def _model(self, Y: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         values = self._forward(Y)
         if self._jacobian is not None:
             return values, self._jacobian(Y)
@@ -273,7 +280,7 @@ class InverseByForward(RegressorMixin, BaseEstimator):
             best = np.clip(best, self.limits_[:, 0], self.limits_[:, 1])
         return best[:, 0] if self._single_output else best
 
-    def __sklearn_tags__(self):
+    def __sklearn_tags__(self) -> Tags:
         tags = super().__sklearn_tags__()
         tags.target_tags.multi_output = True  # y of any number of columns: the forward model's inputs
         # Meant for X = f(y): on data where X is no function of y (scikit-learn's generic

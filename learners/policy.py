@@ -41,7 +41,7 @@ class PolicyIK:
             raise TypeError(f"env must be a PumaIK env, got {type(env.unwrapped).__name__}")
         self.model = model
         self.env = env
-        self.movements_ = int(getattr(model, "num_timesteps", -1))
+        self.movements_: int = int(getattr(model, "num_timesteps", -1))
 
     def predict(self, X: ArrayLike) -> NDArray[np.float64]:
         """Joints (n, 6) rad for query poses X (n, 12)."""

@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 from sklearn.base import BaseEstimator, RegressorMixin
+from sklearn.utils import Tags
 from sklearn.utils._param_validation import StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
@@ -49,7 +50,7 @@ _SPACING_SPREAD = 1e-6
 _SLACK = 1e-9
 
 
-def grid_layout(A: NDArray) -> tuple[list[NDArray], NDArray] | str:
+def grid_layout(A: NDArray[np.float64]) -> tuple[list[NDArray[np.float64]], NDArray[np.intp]] | str:
     """The regular product grid the rows of ``A`` (n, m) lie on, or a description of why not.
 
     A regular grid has at least two distinct values per column, each column's distinct values
@@ -81,7 +82,9 @@ def grid_layout(A: NDArray) -> tuple[list[NDArray], NDArray] | str:
     return axes, np.argsort(flat)
 
 
-def lagrange_basis(points: NDArray, s: NDArray) -> tuple[NDArray, NDArray]:
+def lagrange_basis(
+    points: NDArray[np.float64], s: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Lagrange polynomials through ``points`` and their derivatives, at ``s``.
 
     Parameters
@@ -110,7 +113,7 @@ def lagrange_basis(points: NDArray, s: NDArray) -> tuple[NDArray, NDArray]:
     return values.T, derivatives.T
 
 
-def _contract(nodes: NDArray, factors: list[NDArray]) -> NDArray:
+def _contract(nodes: NDArray[np.float64], factors: list[NDArray[np.float64]]) -> NDArray[np.float64]:
     """sum over the grid of nodes (B, k_1..k_m, d) times prod of factors[mu] (B, k_mu)."""
     out = nodes
     for factor in factors:
@@ -124,6 +127,12 @@ class PSOM(RegressorMixin, BaseEstimator):
     The samples must lie on a full regular product grid of X or of y (see ``grid_layout``).
     ``fit`` checks every parameter and raises ``InvalidParameterError`` (a ``ValueError``)
     naming the parameter and its value when it is out of its range.
+
+    Queries outside the grid are answered from its box: ``predict`` and ``predict_inverse`` clip
+    a forward query (the grid variable) to it and an inverse search stays in it. ``jacobian`` is
+    taken at the clipped query too: beyond the grid, the edge's derivative rather than the flat
+    clipped map's zero, so that a search through the map (``InverseByForward``) that stepped out
+    is led back. ``manifold`` evaluates the polynomials anywhere.
 
     Parameters
     ----------
@@ -141,12 +150,6 @@ class PSOM(RegressorMixin, BaseEstimator):
     learning_rate : float in (0, 1]
         epsilon of the on-line rule delta w_a = epsilon H(a, s*) (x - w(s*)) in ``partial_fit``.
 
-    Queries outside the grid are answered from its box: ``predict`` and ``predict_inverse`` clip
-    a forward query (the grid variable) to it and an inverse search stays in it. ``jacobian`` is
-    taken at the clipped query too: beyond the grid, the edge's derivative rather than the flat
-    clipped map's zero, so that a search through the map (``InverseByForward``) that stepped out
-    is led back. ``manifold`` evaluates the polynomials anywhere.
-
     Attributes
     ----------
     axes_ : list of ndarray
@@ -154,6 +157,10 @@ class PSOM(RegressorMixin, BaseEstimator):
     nodes_ : ndarray, shape (n_1, ..., n_m, d_in + d_out)
         The node vectors: input components, then output components.
     grid_on_ : {"input", "output"}
+    n_inputs_ : int
+        d_in, the number of input components of a node.
+    window_ : list of int
+        Points per axis of the sub-grid each query uses (the whole axis without ``n_local``).
     """
 
     _parameter_constraints: ClassVar[dict[str, list]] = {
@@ -165,7 +172,22 @@ class PSOM(RegressorMixin, BaseEstimator):
         "learning_rate": [NumericInterval(Real, 0, 1, closed="right")],
     }
 
-    def __init__(self, *, grid="auto", n_local=None, max_iter=30, tol=1e-10, n_restarts=6, learning_rate=0.1):
+    axes_: list[NDArray[np.float64]]
+    nodes_: NDArray[np.float64]
+    grid_on_: str
+    n_inputs_: int
+    window_: list[int]
+
+    def __init__(
+        self,
+        *,
+        grid: str = "auto",
+        n_local: int | None = None,
+        max_iter: int = 30,
+        tol: float = 1e-10,
+        n_restarts: int = 6,
+        learning_rate: float = 0.1,
+    ) -> None:
         self.grid = grid
         self.n_local = n_local
         self.max_iter = max_iter
@@ -253,7 +275,7 @@ class PSOM(RegressorMixin, BaseEstimator):
             jacobian[:, :, mu] = _contract(nodes, factors)
         return values, jacobian
 
-    def manifold(self, s: ArrayLike) -> tuple[NDArray, NDArray]:
+    def manifold(self, s: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The map's point w(s) and its Jacobian, at grid coordinates ``s`` (B, m).
 
         Returns
@@ -297,19 +319,19 @@ class PSOM(RegressorMixin, BaseEstimator):
             return values[:, : self.n_inputs_]
         return self._search(Y, slice(self.n_inputs_, None))
 
-    def _search(self, x: NDArray, mask: slice) -> NDArray:
+    def _search(self, x: NDArray[np.float64], mask: slice) -> NDArray[np.float64]:
         """Best match of the ``mask`` components to ``x``; returns the other components."""
         flat = self.nodes_.reshape(-1, self.nodes_.shape[-1])
         tree = self._tree if mask == slice(0, self.n_inputs_) else cKDTree(flat[:, mask])
         shape = self.nodes_.shape[:-1]
         cells = np.indices(shape).reshape(len(shape), -1).T  # each node's grid index, (N, m)
 
-        def model(s: NDArray) -> tuple[NDArray, NDArray]:
+        def model(s: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
             # A local PSOM moves its window with the search, so that s* stays central.
             values, jacobian = self._evaluate(self._windows_at(s), s, derivative=True)
             return values[:, mask], jacobian[:, mask, :]
 
-        def poor(first: NDArray) -> float:
+        def poor(first: NDArray[np.float64]) -> float:
             # An inverse query fixing more components than the grid has axes (five or nine
             # orientation elements) rarely matches exactly: the interpolated manifold misses
             # the true one. Poor is then well above the batch's typical miss.
@@ -356,7 +378,7 @@ class PSOM(RegressorMixin, BaseEstimator):
             self.nodes_[np.ix_(*index)] += self.learning_rate * H[..., None] * (full[row] - value[0])
         return self
 
-    def __sklearn_tags__(self):
+    def __sklearn_tags__(self) -> Tags:
         tags = super().__sklearn_tags__()
         tags.target_tags.multi_output = True  # y of any number of columns, as nodes hold them
         return tags
@@ -370,7 +392,16 @@ class LocalPSOM(PSOM):
     an even ``n_local`` s* ends in a central interval where the grid allows.
     """
 
-    def __init__(self, n_local=4, *, grid="auto", max_iter=30, tol=1e-10, n_restarts=6, learning_rate=0.1):
+    def __init__(
+        self,
+        n_local: int | None = 4,
+        *,
+        grid: str = "auto",
+        max_iter: int = 30,
+        tol: float = 1e-10,
+        n_restarts: int = 6,
+        learning_rate: float = 0.1,
+    ) -> None:
         super().__init__(
             grid=grid, n_local=n_local, max_iter=max_iter, tol=tol, n_restarts=n_restarts, learning_rate=learning_rate
         )

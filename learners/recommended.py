@@ -10,7 +10,7 @@ wrist-flip solution inside it exists.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 from sklearn.linear_model import LinearRegression
 from sklearn.pipeline import Pipeline, make_pipeline
 
@@ -24,7 +24,7 @@ def _basis() -> Pipeline:
     return make_pipeline(KinematicBasis(), LinearRegression())
 
 
-def _limits(joint_limits: ArrayLike | None) -> np.ndarray | None:
+def _limits(joint_limits: ArrayLike | None) -> NDArray[np.float64] | None:
     if joint_limits is None:
         return None
     limits = np.asarray(joint_limits, dtype=np.float64)

@@ -35,6 +35,36 @@ def test_checkers_pass_without_warnings(env_id, workspace, cross_point_sensor):
     env.close()
 
 
+def test_sb3_checker_needs_the_unwrapped_env():
+    # The limitation the env's docstring and docs/env.md warn of: when this passes, update them.
+    env = gym.make("PumaIK-v0")
+    with pytest.raises(AttributeError, match="compute_reward"):
+        sb3_env_checker.check_env(env)
+    env.close()
+
+
+@pytest.mark.parametrize(
+    ("autoreset_mode", "movements"),
+    [(gym.vector.AutoresetMode.NEXT_STEP, 5), (gym.vector.AutoresetMode.SAME_STEP, 10)],
+)
+def test_vector_envs_move_every_step_under_same_step_autoreset(autoreset_mode, movements):
+    # The numbers docs/env.md quotes: under NEXT_STEP the step after a one-step episode only resets.
+    envs = gym.make_vec(
+        "PumaIK-v0", num_envs=4, vectorization_mode="sync", vector_kwargs={"autoreset_mode": autoreset_mode}
+    )
+    envs.reset(seed=0)
+    envs.action_space.seed(1)
+    for _ in range(10):
+        _, rewards, _, _, infos = envs.step(envs.action_space.sample())
+    assert envs.get_attr("movements") == (movements,) * 4
+    assert [env.unwrapped.movements for env in envs.envs] == [movements] * 4
+    if autoreset_mode == gym.vector.AutoresetMode.SAME_STEP:
+        # The answering step's info is final_info; its dense terms add up to the step's reward.
+        answered = infos["final_info"]
+        np.testing.assert_allclose(answered["reward_position"] + answered["reward_orientation"], rewards, atol=1e-5)
+    envs.close()
+
+
 def test_registration_through_module_prefix_and_time_limits():
     env = gym.make("ik_env:PumaIK-v0")
     assert env.spec.max_episode_steps == 1

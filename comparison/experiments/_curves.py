@@ -6,6 +6,7 @@ on the paper's protocol: ``paper-nn``, ``strategies`` and ``learners``.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
@@ -39,7 +40,16 @@ LABELS = {
 _ERRORS = (("position_mean_mm", "position", "mm"), ("orientation_mean_rad", "orientation", "rad"))
 
 
-def curve_specs(procedures, budgets, seeds: int, *, workspace: str, queries: int, learner: str, params: dict) -> list:
+def curve_specs(
+    procedures: Iterable[str],
+    budgets: Iterable[int],
+    seeds: int,
+    *,
+    workspace: str,
+    queries: int,
+    learner: str,
+    params: dict[str, Any],
+) -> list[dict[str, Any]]:
     """One run per (budget, procedure, seed)."""
     return [
         {

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from argparse import Namespace
+from typing import Any
 
 import numpy as np
 
@@ -33,7 +34,7 @@ def direct_ik() -> DirectIK:
     return exact_direct(PUMA560.joint_limits)
 
 
-def specs(options: Namespace) -> list[dict]:
+def specs(options: Namespace) -> list[dict[str, Any]]:
     rows = []
     for noise in NOISE:
         for procedure, budgets in (
@@ -55,7 +56,7 @@ def specs(options: Namespace) -> list[dict]:
     return rows
 
 
-def run(spec: dict) -> dict:
+def run(spec: dict[str, Any]) -> dict[str, Any]:
     position_noise, orientation_noise = NOISE[spec["noise"]]
     schedule = [(0, PERTURBATIONS[spec["kind"]])] if spec["part"] == "relearn" else None
     env = PumaIKEnv(
@@ -88,12 +89,12 @@ def run(spec: dict) -> dict:
     }
 
 
-def _cell(rows, key) -> str:
+def _cell(rows: list[dict[str, Any]], key: str) -> str:
     values = np.array([r[key] for r in rows])
     return f"{values.mean():.3g}"
 
 
-def report(rows: list[dict], options: Namespace) -> Report:
+def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
     lines = ["# Structure-aware learners on paper-psom: the kinematic basis, exact from a few dozen movements", ""]
     lines += [
         "Decomposed (`learners.exact_decomposition`): tau and phi_0 are",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from argparse import ArgumentParser, Namespace
+from typing import Any
 
 from comparison.experiments._curves import curve_specs, report_curves
 from comparison.experiments._curves import run as run  # the experiment's run function
@@ -23,7 +24,7 @@ def add_arguments(parser: ArgumentParser) -> None:
     parser.add_argument("--workspace", default="paper-nn", help="paper-nn, paper-psom or full (default: %(default)s)")
 
 
-def specs(options: Namespace) -> list[dict]:
+def specs(options: Namespace) -> list[dict[str, Any]]:
     params = parse_params(options.param)
     make_regressor(options.learner, params)  # fail now, not in a worker
     return curve_specs(
@@ -37,7 +38,7 @@ def specs(options: Namespace) -> list[dict]:
     )
 
 
-def report(rows: list[dict], options: Namespace) -> Report:
+def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
     params = ", ".join(f"{k}={v!r}" for k, v in rows[0]["params"].items())
     return report_curves(
         rows,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from argparse import Namespace
+from typing import Any
 
 from comparison.experiments._curves import curve_specs, report_curves
 from comparison.experiments._curves import run as run  # the experiment's run function
@@ -31,7 +32,7 @@ FIGURES = {
 DEFAULT_SEEDS = 5
 
 
-def specs(options: Namespace) -> list[dict]:
+def specs(options: Namespace) -> list[dict[str, Any]]:
     budgets = QUICK_BUDGETS if options.quick else BUDGETS
     return curve_specs(
         ("partially-overlapped", "standard"),
@@ -44,7 +45,7 @@ def specs(options: Namespace) -> list[dict]:
     )
 
 
-def report(rows: list[dict], options: Namespace) -> Report:
+def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
     return report_curves(
         rows,
         title="Sec. IV-A: nearest neighbour on paper-nn, decomposed vs standard",

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from argparse import Namespace
+from typing import Any
 
 import numpy as np
 
@@ -16,7 +17,7 @@ NAME = "paper-psom"
 HELP = "Sec. IV-B: Tables II and III, local PSOM (4 points per axis) on paper-psom with grid sampling"
 DEFAULT_SEEDS = 3  # query sets: grid training draws nothing at random
 # (movements) -> (position mean, sd (mm), orientation mean, sd (rad)), paper Tables III and II.
-PAPER = {
+PAPER: dict[str, dict[int, tuple[float, float, float, float]]] = {
     "decomposed": {
         54: (57.7, 27.2, 0.420, 0.255),
         128: (9.7, 6.0, 0.158, 0.150),
@@ -27,11 +28,11 @@ PAPER = {
     },
     "standard": {64: (591, 234, 2.145, 0.655), 729: (195, 132, 0.316, 0.253), 4096: (38, 50, 0.138, 0.163)},
 }
-QUICK = {"decomposed": (54, 128, 250), "standard": (64, 729)}
+QUICK: dict[str, tuple[int, ...]] = {"decomposed": (54, 128, 250), "standard": (64, 729)}
 VARIANTS = (("decomposed", "five"), ("decomposed", "matrix"), ("standard", "five"))
 
 
-def specs(options: Namespace) -> list[dict]:
+def specs(options: Namespace) -> list[dict[str, Any]]:
     rows = []
     for procedure, orientation in VARIANTS:
         budgets = QUICK[procedure] if options.quick else tuple(PAPER[procedure])
@@ -51,7 +52,7 @@ def specs(options: Namespace) -> list[dict]:
     return rows
 
 
-def run(spec: dict) -> dict:
+def run(spec: dict[str, Any]) -> dict[str, Any]:
     env = PumaIKEnv("paper-psom")
     env.reset(seed=0)
     if spec["procedure"] == "decomposed":
@@ -74,7 +75,7 @@ def run(spec: dict) -> dict:
     }
 
 
-def report(rows: list[dict], options: Namespace) -> Report:
+def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
     lines = ["# Sec. IV-B: local PSOM on paper-psom, Tables II and III", ""]
     seeds = sorted({r["seed"] for r in rows})
     lines += [

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 from argparse import Namespace
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from comparison.perturbations import PERTURBATIONS
 from comparison.reporting import Report, group, markdown_table, plt
@@ -21,7 +23,7 @@ LEARNERS = ("decomposed", "decomposed, Omega_0 suspended", "standard")
 OMEGA0_SLACK = 1.5  # Omega_0 counts as still accurate if the change left its error within this factor
 
 
-def specs(options: Namespace) -> list[dict]:
+def specs(options: Namespace) -> list[dict[str, Any]]:
     before, after, every = (600, 900, 150) if options.quick else (3000, 6000, 500)
     kinds = ("encoder shift", "bent gripper") if options.quick else tuple(PERTURBATIONS)
     return [
@@ -32,7 +34,7 @@ def specs(options: Namespace) -> list[dict]:
     ]
 
 
-def run(spec: dict) -> dict:
+def run(spec: dict[str, Any]) -> dict[str, Any]:
     """Learn on-line, evaluating every ``every`` movements; the robot changes at ``before``.
 
     At the change the learner is evaluated twice, on the robot as it was and as it is now, so the
@@ -80,7 +82,7 @@ def run(spec: dict) -> dict:
     }
 
 
-def _recovery(movements, errors, change_row: int) -> tuple[float, float, float]:
+def _recovery(movements: ArrayLike, errors: ArrayLike, change_row: int) -> tuple[float, float, float]:
     """Error just before the change, just after it, and movements after it until back there."""
     movements, errors = np.asarray(movements), np.asarray(errors)
     pre, post = errors[change_row - 1], errors[change_row]
@@ -89,7 +91,7 @@ def _recovery(movements, errors, change_row: int) -> tuple[float, float, float]:
     return float(pre), float(post), needed
 
 
-def report(rows: list[dict], options: Namespace) -> Report:
+def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
     before = rows[0]["before"]
     lines = ["# Relearning after a perturbation (fully overlapped on-line learning, 1-NN, paper-nn)", ""]
     lines += [

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from argparse import Namespace
+from typing import Any
 
 import gymnasium as gym
 
@@ -18,11 +19,11 @@ HELP = "SAC, TD3, PPO and SAC+HER on PumaIK-v0 (paper-nn) vs 1-NN decomposed and
 DEFAULT_SEEDS = 3
 CHECKPOINTS = (1000, 3000, 10000, 30000, 100000)
 QUICK_CHECKPOINTS = (300, 1000)
-TARGETS = {"position": (50.0, 30.0, 20.0), "orientation": (0.1, 0.05)}
+TARGETS: dict[str, tuple[float, ...]] = {"position": (50.0, 30.0, 20.0), "orientation": (0.1, 0.05)}
 _CURVE_PROCEDURES = ("partially-overlapped", "standard")
 
 
-def specs(options: Namespace) -> list[dict]:
+def specs(options: Namespace) -> list[dict[str, Any]]:
     checkpoints = QUICK_CHECKPOINTS if options.quick else CHECKPOINTS
     agents = [
         {"procedure": agent, "checkpoints": list(checkpoints), "seed": seed, "queries": 200, "quick": options.quick}
@@ -41,7 +42,7 @@ def specs(options: Namespace) -> list[dict]:
     return agents + supervised
 
 
-def run(spec: dict) -> dict:
+def run(spec: dict[str, Any]) -> dict[str, Any]:
     """An agent trained once, evaluated at each checkpoint; or a supervised run (``_curves.run``)."""
     if spec["procedure"] not in ALGORITHMS:
         return _curves.run(spec)
@@ -74,7 +75,7 @@ def run(spec: dict) -> dict:
     return {"curve": results}
 
 
-def _as_curve_rows(rows: list[dict]) -> list[dict]:
+def _as_curve_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Agent rows (one per training run, a curve each) as one row per checkpoint."""
     flat = []
     for row in rows:
@@ -96,7 +97,7 @@ def _as_curve_rows(rows: list[dict]) -> list[dict]:
     return flat
 
 
-def report(rows: list[dict], options: Namespace) -> Report:
+def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
     return _curves.report_curves(
         _as_curve_rows(rows),
         title="Reinforcement learning from reward alone vs 1-NN, PumaIK-v0 on paper-nn",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from argparse import Namespace
+from typing import Any
 
 from comparison.experiments._curves import curve_specs, report_curves
 from comparison.experiments._curves import run as run  # the experiment's run function
@@ -17,7 +18,7 @@ TARGETS = {"position": (50.0, 30.0, 20.0, 10.0), "orientation": (0.1, 0.05, 0.03
 DEFAULT_SEEDS = 3
 
 
-def specs(options: Namespace) -> list[dict]:
+def specs(options: Namespace) -> list[dict[str, Any]]:
     return curve_specs(
         ("independent", "partially-overlapped", "fully-overlapped", "standard"),
         QUICK_BUDGETS if options.quick else BUDGETS,
@@ -29,5 +30,5 @@ def specs(options: Namespace) -> list[dict]:
     )
 
 
-def report(rows: list[dict], options: Namespace) -> Report:
+def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
     return report_curves(rows, title="Learning strategies, 1-NN on paper-nn", targets=TARGETS)

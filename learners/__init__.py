@@ -18,13 +18,16 @@ All plug into ``decomposition.DecomposedIK`` and ``DirectIK``::
 The stable-baselines3 agents live in ``learners.rl`` (imported on demand: it needs torch).
 """
 
+from learners.calibration import PARAMETER_NAMES, CalibratedIK
 from learners.kinematic import InverseByForward, KinematicBasis, forward_jacobian
 from learners.policy import PolicyIK
 from learners.psom import PSOM, LocalPSOM, grid_layout, lagrange_basis
 from learners.recommended import exact_decomposition, exact_direct
 
 __all__ = [
+    "PARAMETER_NAMES",
     "PSOM",
+    "CalibratedIK",
     "InverseByForward",
     "KinematicBasis",
     "LocalPSOM",

@@ -1,0 +1,429 @@
+"""``CalibratedIK``: model-based kinematic calibration, the baseline practitioners pick over a learned IK.
+
+The nominal arm plus a small rigid error at every fixed transform of its chain is identified
+from (pose, joints) pairs by nonlinear least squares; inverse kinematics is then solved on the
+calibrated model, started from the nominal arm's closed form where it has one.
+"""
+
+from __future__ import annotations
+
+from numbers import Integral, Real
+from typing import ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import least_squares
+from scipy.spatial import cKDTree
+from sklearn.utils.validation import check_is_fitted
+
+from decomposition import DirectIK
+from ik_env import ArmGeometry, ChainGeometry, as_joints, forward_kinematics, frames
+from learners._closed_form import OPWStructure, homogeneous, invert, opw_structure
+from learners._error_model import PARAMETER_NAMES, ErrorModel, hat, identifiable, residuals
+from learners._search import NumericInterval, _choose_starts, levenberg_marquardt
+
+__all__ = ["PARAMETER_NAMES", "CalibratedIK"]
+
+# An IK answer whose residual (m: position, and length_scale times the rotation matrix) is below
+# this is exact: float64 rounding over a 2 m arm leaves 1e-15.
+_SOLVED = 1e-10
+# Closed-form answers corrected for the calibrated model's difference before the searches: each
+# correction divides the pose error by about 10 (bent gripper, shifted encoders).
+_CORRECTIONS = 2
+# An answer counts as on the training data's branch inside their joint box widened by this fraction
+# of its width on each side: a dozen random samples fall short of their workspace's edges.
+_MARGIN = 0.25
+# Starts beyond a joint limit are moved inside it by this fraction of the joint's range.
+_INSET = 0.01
+# Training samples whose joints lie this far apart (rad, Euclidean over the six) start separate
+# searches: closer ones fall in the same basin.
+_APART = 0.3
+
+
+class CalibratedIK(DirectIK):
+    """Inverse kinematics on a calibrated model of the arm: kinematic calibration, then model-based IK.
+
+    Same interface as :class:`decomposition.DirectIK` (poses X (n, 12), joints y (n, 6) rad,
+    ``fit_records`` and ``partial_fit_records`` for ``decomposition.train``), so it trains with
+    the ``"standard"`` strategy and is evaluated like any learner.
+
+    Parameters
+    ----------
+    nominal : ArmGeometry
+        The arm's nominal description (``ik_env.DHGeometry``, ``ModifiedDHGeometry``,
+        ``OPWGeometry``, ``ChainGeometry``); its joint limits bound every answer.
+    length_scale : float > 0, m/rad
+        Weight of the orientation residuals: rotation errors (rad) count as position errors of
+        this length. The ratio of the position noise to the orientation noise makes the fit a
+        maximum-likelihood one (0.1 m: 0.1 mm and 1 mrad).
+    rcond : float in (0, 1)
+        Relative threshold of identifiability (Notes): singular values of the scaled
+        identification Jacobian below ``rcond`` times the largest are unidentifiable directions,
+        and as many parameters are held at nominal.
+    closed_form : bool
+        Start each IK search from the nominal arm's closed-form solutions where it has one (OPW
+        arms, the PUMA 560 among them); otherwise, and always after those, from training samples.
+    n_starts : int >= 1
+        Searches started from training samples (the nearest in pose, then ones with joints apart
+        from the starts before) for a query not yet solved.
+    max_iter : int >= 1
+        Levenberg-Marquardt iterations per IK search.
+
+    Attributes
+    ----------
+    parameters_ : ndarray, shape (48,)
+        The identified errors in the order of :data:`PARAMETER_NAMES` (rad and m); exactly 0
+        for the parameters held at nominal.
+    standard_errors_ : ndarray, shape (48,)
+        Their standard errors, from the Jacobian at the solution and the residual variance; 0
+        for those held at nominal, NaN with fewer equations than identified parameters.
+    identifiable_ : ndarray of bool, shape (48,)
+        The parameters estimated (the others are held at nominal).
+    identified_ : dict of str to (float, float)
+        ``name -> (estimate, standard error)`` for the estimated parameters, e.g.
+        ``identified_["joint_offset[1]"]``, ``identified_["tool.tz"]``.
+    rank_ : int
+        Number of identifiable parameters (30 for a general 6R arm measured in full pose on
+        varied joints: ``4 R + 2 P + 6``).
+    condition_number_ : float
+        Condition number of the column-scaled identification Jacobian of the identifiable
+        parameters, at nominal.
+    singular_values_ : ndarray, shape (48,)
+        Singular values of the column-scaled identification Jacobian of all 48, at nominal,
+        descending: the redundant directions' are rounding (1e-16 of the largest).
+    position_rms_, orientation_rms_ : float
+        RMS residuals at the solution, m (norm per sample) and rad.
+    calibrated_geometry_ : ChainGeometry
+        The calibrated model as an arm description: ``ik_env.forward_kinematics`` takes it.
+    closed_form_ : OPWStructure or None
+        The nominal arm's closed form when ``closed_form`` and it is an OPW arm.
+    movements_ : int
+        Samples (movements) learned from.
+    joint_low_, joint_high_ : ndarray, shape (6,), rad
+        The box of the training joints (:meth:`outside` as for ``DirectIK``; answers are not
+        clipped to it: the model holds beyond the training data, the joint limits bound).
+
+    Notes
+    -----
+    Error model: a local product-of-exponentials model (Chen, Yang, Tan & Yeo, "Local POE model
+    for robot kinematic calibration", Mech. Mach. Theory 36, 2001). Every fixed transform of the
+    nominal chain (:mod:`ik_env.chain`: base, five links, flange with tool) is followed by an error
+    transform of three translations (m) and a rotation vector (rad), and each joint gets an
+    encoder offset: 48 parameters, none singular where DH is (parallel consecutive axes such as
+    the PUMA's joints 2 and 3), and complete: any 6R chain near the nominal one is exactly some
+    value of them. Only 30 combinations act on the tool pose (Everett, Driels & Mooring,
+    "Kinematic modelling for robot calibration", ICRA 1987: ``4 R + 2 P + 6``); each joint's
+    turn and slide along its axis can be traded between the transforms before and after it.
+
+    Identifiability: at the nominal parameters, the identification Jacobian of the training
+    joints (all 48 columns, each scaled to unit norm) is decomposed by SVD. Its singular values
+    below ``rcond`` times the largest are the unidentifiable directions; as many parameters as
+    there are identifiable ones are estimated, the others held exactly at nominal (0). Which
+    ones: subset selection on the identifiable right singular vectors (Golub, Klema & Stewart,
+    1976), QR with column pivoting that keeps the columns farthest from dependence, weighted to
+    prefer encoder offsets, then the tool, then the link and base errors other than their
+    ``tz, rz`` (the turn and slide along the next joint's axis, which a DH table does without).
+    The kept set is a base parameter set in the sense of Khalil & Dombre, "Modeling,
+    Identification and Control of Robots" (2002): it represents every other parameter with
+    small coefficients, so the fit in its span reaches any nearby arm (choosing the kept set by
+    order alone would, on the PUMA, trade the wrist's distance along axis 4 for turns of joint
+    3 of 1/a_3 = 49 rad per m), and the estimates mean what their names say. ``rank_``,
+    ``condition_number_`` and ``singular_values_`` report the analysis; joints held still in
+    the training data, or too few samples, show as a lower rank, never as drifting parameters.
+
+    Fit: ``scipy.optimize.least_squares`` (Levenberg-Marquardt, analytic Jacobian) on the
+    residuals of position (m) and ``length_scale`` times the rotation vector of ``R_measured
+    R_model^T``, from the nominal arm. With noise sigma per weighted residual the calibrated
+    model's pose errors have RMS about ``sigma sqrt(rank / equations)`` per coordinate at the
+    training joints (the least-squares floor); :meth:`pose_covariance` gives them at any joints.
+
+    IK (``predict``): where the nominal arm has a closed form (Brandstötter, Angerer & Hofbaur
+    2014, eight solutions per pose, see :mod:`learners._closed_form`), each of its eight branches
+    is corrected twice for the calibrated model (the nominal arm is asked for the pose that puts
+    the calibrated one at the query, given their difference at the last answer), and its
+    solutions are ordered: reachable and inside the joint limits first, then inside the box of
+    the training joints (or least beyond it), then nearest a training sample's joints, so the
+    training data's configuration branch comes first. These (a solution beyond a joint limit in
+    every turn once from each side of the gap, each start moved inside the limits by 1% of the
+    range), then the joints of training samples near the query in pose (``n_starts``, apart from
+    each other), start Levenberg-Marquardt searches on the calibrated model, inside the nominal
+    joint limits, until one reaches the pose (1e-10 m) within the training joints' box widened by
+    a quarter. A query no start reaches gets a bounded trust-region solve from its best answer.
+    Measured from 12 noise-free movements: every query of the PUMA's ``paper-psom`` and the OPW
+    arms' reference boxes answered to 1e-10 mm; over the whole joint ranges, 11 of 48000 queries
+    (next to a joint limit, or with the wrist centre near axis 1) end at a local minimum, worst
+    3.7 mm. Without a closed form (``closed_form=False``, the UR5, non-OPW chains) the starts are
+    the training samples only: exact on the UR5's reference box, less sure on wide ones.
+    """
+
+    _parameter_constraints: ClassVar[dict[str, list]] = {
+        "nominal": [ArmGeometry],
+        "length_scale": [NumericInterval(Real, 0, None, closed="neither")],
+        "rcond": [NumericInterval(Real, 0, 1, closed="neither")],
+        "closed_form": ["boolean"],
+        "n_starts": [NumericInterval(Integral, 1, None, closed="left")],
+        "max_iter": [NumericInterval(Integral, 1, None, closed="left")],
+    }
+
+    def __init__(
+        self,
+        nominal: ArmGeometry,
+        *,
+        length_scale: float = 0.1,
+        rcond: float = 1e-6,
+        closed_form: bool = True,
+        n_starts: int = 8,
+        max_iter: int = 100,
+    ) -> None:
+        self.nominal = nominal
+        self.length_scale = length_scale
+        self.rcond = rcond
+        self.closed_form = closed_form
+        self.n_starts = n_starts
+        self.max_iter = max_iter
+
+    # --- learning ---------------------------------------------------------------------------------
+    def fit(self, X: ArrayLike, y: ArrayLike) -> CalibratedIK:
+        """Identify the arm from poses X (n, 12) observed at joints y (n, 6) rad; forgets earlier fits."""
+        self._check_params()
+        X, y = self._validate_training(X, y, reset=True)
+        _check_rotations(X)
+        self._identify(X, y, start=np.zeros(48))
+        self._bound(y, X[:, :3], reset=True)
+        self.movements_: int = len(X)
+        return self
+
+    def partial_fit(self, X: ArrayLike, y: ArrayLike) -> CalibratedIK:
+        """Add samples and identify again on all of them, from the current estimate (the first call is ``fit``)."""
+        if not hasattr(self, "parameters_"):
+            return self.fit(X, y)
+        self._check_params()
+        X, y = self._validate_training(X, y, reset=False)
+        _check_rotations(X)
+        self._identify(np.vstack([self._X, X]), np.vstack([self._joints, y]), start=self.parameters_)
+        self._bound(y, X[:, :3], reset=False)
+        self.movements_ += len(X)
+        return self
+
+    def _identify(self, X: NDArray, y: NDArray, start: NDArray) -> None:
+        """Run the identifiability analysis and the fit; set every fitted attribute, or none on failure."""
+        model = ErrorModel(self.nominal)
+        L = float(self.length_scale)
+        _, J0 = residuals(model, np.zeros(48), X, y, L)
+        norms = np.linalg.norm(J0, axis=0)
+        scale = np.where(norms > 0.0, norms, 1.0)
+        kept, singular = identifiable(J0 / scale, float(self.rcond))
+        kept_singular = np.linalg.svd(J0[:, kept] / scale[kept], compute_uv=False)
+
+        def full(z: NDArray) -> NDArray:
+            p = np.zeros(48)
+            p[kept] = z / scale[kept]
+            return p
+
+        solution = least_squares(
+            lambda z: residuals(model, full(z), X, y, L)[0],
+            start[kept] * scale[kept],
+            jac=lambda z: residuals(model, full(z), X, y, L)[1][:, kept] / scale[kept],
+            method="lm",  # kept columns are independent, so there are at least as many residuals
+            xtol=1e-15,
+            ftol=1e-15,
+            gtol=1e-15,
+        )
+        p = full(solution.x)
+        residual, J = residuals(model, p, X, y, L)
+        covariance = _covariance(J[:, kept] / scale[kept], residual) / np.outer(scale[kept], scale[kept])
+        errors = np.zeros(48)
+        errors[kept] = np.sqrt(np.diag(covariance))
+        pairs = residual.reshape(-1, 2, 3)
+
+        self.parameters_: NDArray[np.float64] = np.asarray(p, dtype=np.float64)
+        self.standard_errors_ = errors
+        self.identifiable_: NDArray[np.bool_] = np.isin(np.arange(48), kept)
+        self.identified_: dict[str, tuple[float, float]] = {
+            PARAMETER_NAMES[j]: (float(p[j]), float(errors[j])) for j in kept
+        }
+        self.rank_: int = len(kept)
+        self.condition_number_: float = float(kept_singular[0] / kept_singular[-1])
+        self.singular_values_: NDArray[np.float64] = np.concatenate([singular, np.zeros(48 - len(singular))])
+        self.position_rms_: float = float(np.sqrt(np.mean(np.sum(pairs[:, 0] ** 2, axis=1))))
+        self.orientation_rms_: float = float(np.sqrt(np.mean(np.sum(pairs[:, 1] ** 2, axis=1)))) / L
+        self.calibrated_geometry_: ChainGeometry = model.geometry(p, self.nominal)
+        self.closed_form_: OPWStructure | None = opw_structure(self.nominal) if self.closed_form else None
+        self._model, self._covariance, self._kept = model, covariance, kept
+        self._X, self._joints = X.copy(), y.copy()
+        self._tree = cKDTree(self._features(X))
+        self._joint_tree = cKDTree(y)
+
+    # --- the calibrated model -----------------------------------------------------------------
+    def pose_covariance(self, joints: ArrayLike) -> NDArray[np.float64]:
+        """Covariance of the calibrated model's tool pose at ``joints`` from the parameters' uncertainty.
+
+        Parameters
+        ----------
+        joints : array-like, shape (6,) or (n, 6), rad
+
+        Returns
+        -------
+        ndarray, shape (n, 6, 6)
+            Over the position (m) and the orientation error as a world rotation vector (rad): the
+            pose errors to expect of the answers, sensor noise propagated through the fit.
+        """
+        check_is_fitted(self)
+        q = as_joints(joints, "joints")
+        _, _, J = self._model.pose_jacobian(self.parameters_, q)
+        G = J[:, :, self._kept]
+        return G @ self._covariance @ np.swapaxes(G, 1, 2)
+
+    def _features(self, X: NDArray) -> NDArray[np.float64]:
+        """What IK matches, (n, 12) m: the position, and length_scale times the rotation row-major."""
+        return np.hstack([X[:, :3], float(self.length_scale) * X[:, 3:]])
+
+    def _forward(self, q: NDArray) -> tuple[NDArray, NDArray]:
+        """The calibrated model's features (B, 12) at joints q (B, 6) and their Jacobian (B, 12, 6)."""
+        T = frames(self.calibrated_geometry_, q)
+        end = T[:, 6]
+        position, rotation = end[:, :3, 3], end[:, :3, :3]
+        axes, origins = T[:, :6, :3, 2], T[:, :6, :3, 3]
+        jacobian = np.empty((len(q), 12, 6))
+        jacobian[:, :3] = np.swapaxes(np.cross(axes, position[:, None] - origins), 1, 2)
+        turned = hat(axes) @ rotation[:, None]  # d R / d q_i = [axis_i] R
+        jacobian[:, 3:] = float(self.length_scale) * np.moveaxis(turned.reshape(len(q), 6, 9), 1, 2)
+        return self._features(np.hstack([position, rotation.reshape(-1, 9)])), jacobian
+
+    # --- answering ------------------------------------------------------------------------------
+    def predict(self, X: ArrayLike) -> NDArray[np.float64]:
+        """Joints (n, 6) rad that put the calibrated model at poses X (n, 12), inside the joint limits."""
+        X = self._validate_query(X)
+        _check_rotations(X)
+        targets = self._features(X)
+        low, high = self.nominal.joint_limits[:, 0], self.nominal.joint_limits[:, 1]
+        pool = min(8 * int(self.n_starts), len(self._joints))
+        _, nearest = self._tree.query(targets, k=pool)
+        nearest = nearest.reshape(len(X), pool)
+        joints = self._joints
+
+        def apart(a: NDArray, b: NDArray) -> NDArray[np.bool_]:
+            return np.linalg.norm(joints[a] - joints[b], axis=1) >= _APART
+
+        chosen, count = _choose_starts(nearest, int(self.n_starts), apart)
+        starts = joints[chosen]
+        usable = np.arange(starts.shape[1]) < count[:, None]
+        if self.closed_form_ is not None:
+            solutions = self._closed_form_starts(X, low, high)
+            # A solution beyond a joint limit in every turn starts once from each side of the gap.
+            other = np.where(solutions > high, solutions - 2.0 * np.pi, solutions)
+            other = np.where(solutions < low, solutions + 2.0 * np.pi, other)
+            differs = np.any(other != solutions, axis=2)
+            starts = np.concatenate([solutions, other, starts], axis=1)
+            usable = np.concatenate([np.ones(differs.shape, dtype=bool), differs, usable], axis=1)
+        # A start beyond a limit begins just inside it: one on the limit stops at a minimum there.
+        inset = _INSET * (high - low)
+        return self._search(targets, np.clip(starts, low + inset, high - inset), usable, low, high)
+
+    def _closed_form_starts(self, X: NDArray, low: NDArray, high: NDArray) -> NDArray[np.float64]:
+        """The nominal arm's eight solutions of each pose (n, 8, 6), those like the training joints first.
+
+        Each angle is moved by whole turns to the one nearest the middle of the training box, or, if
+        that is beyond a joint limit, to the next inside. Solutions reachable and inside the limits
+        come first, then those inside the training box (or least beyond it), then those nearest a
+        training sample's joints: the training data's configuration branch. The others still start
+        searches, later: the calibrated arm may reach what the nominal one does not.
+        """
+        n, branch = len(X), np.arange(8)
+        goal = homogeneous(X[:, :3], X[:, 3:].reshape(-1, 3, 3))[:, None]
+        solutions, reachable = self.closed_form_.solve(X[:, :3], X[:, 3:].reshape(-1, 3, 3))
+        for _ in range(_CORRECTIONS):
+            # Ask the nominal arm, on each branch, for the pose that puts the calibrated one at X if
+            # their tool-side difference stayed as at the last answer: a Newton step on the branch.
+            q = solutions.reshape(-1, 6)
+            nominal, calibrated = (forward_kinematics(g, q) for g in (self.nominal, self.calibrated_geometry_))
+            difference = invert(homogeneous(nominal.position, nominal.rotation)) @ homogeneous(
+                calibrated.position, calibrated.rotation
+            )
+            asked = (goal @ invert(difference).reshape(n, 8, 4, 4)).reshape(-1, 4, 4)
+            every, every_reachable = self.closed_form_.solve(asked[:, :3, 3], asked[:, :3, :3])
+            solutions = every.reshape(n, 8, 8, 6)[:, branch, branch]
+            reachable = every_reachable.reshape(n, 8, 8)[:, branch, branch]
+        middle = (self.joint_low_ + self.joint_high_) / 2.0
+        turned = solutions + 2.0 * np.pi * np.round((middle - solutions) / (2.0 * np.pi))
+        turned = np.where((turned > high) & (turned - 2.0 * np.pi >= low), turned - 2.0 * np.pi, turned)
+        turned = np.where((turned < low) & (turned + 2.0 * np.pi <= high), turned + 2.0 * np.pi, turned)
+        inside = np.all((turned >= low) & (turned <= high), axis=2)
+        beyond = np.sum(np.maximum(self.joint_low_ - turned, 0.0) + np.maximum(turned - self.joint_high_, 0.0), axis=2)
+        nearest, _ = self._joint_tree.query(turned.reshape(-1, 6))
+        # Lexicographic: unreachable or beyond the limits, then beyond the training box, then the nearest.
+        key = np.lexsort((nearest.reshape(beyond.shape), beyond, ~(reachable & inside)), axis=-1)
+        return np.take_along_axis(turned, key[:, :, None], axis=1)
+
+    def _search(self, targets: NDArray, starts: NDArray, usable: NDArray, low: NDArray, high: NDArray) -> NDArray:
+        """Levenberg-Marquardt from each query's usable starts (n, K, 6) in order until one solves it.
+
+        An answer solves a query when it reaches the pose and lies in the training box widened by
+        :data:`_MARGIN`. Failing that, an answer that reaches the pose beats one that does not,
+        among those that do the one least beyond the box wins (the earlier on a tie), and among
+        the others the lower residual.
+        """
+        n = len(targets)
+        width = self.joint_high_ - self.joint_low_
+        box_low, box_high = self.joint_low_ - _MARGIN * width, self.joint_high_ + _MARGIN * width
+        best = starts[:, 0].copy()
+        best_cost, best_beyond, best_reached = np.full(n, np.inf), np.full(n, np.inf), np.zeros(n, dtype=bool)
+        pending = np.arange(n)
+        for k in range(starts.shape[1]):
+            rows = pending[usable[pending, k]]
+            if len(rows):
+                s, cost = levenberg_marquardt(
+                    self._forward, targets[rows], starts[rows, k], low, high, max_iter=int(self.max_iter), tol=1e-13
+                )
+                reached = np.sqrt(cost) <= _SOLVED
+                beyond = np.sum(np.maximum(box_low - s, 0.0) + np.maximum(s - box_high, 0.0), axis=1)
+                was = best_reached[rows]
+                better = (reached & ~was) | (reached & was & (beyond < best_beyond[rows]))
+                better |= ~reached & ~was & (cost < best_cost[rows])
+                chosen = rows[better]
+                best[chosen], best_cost[chosen] = s[better], cost[better]
+                best_beyond[chosen], best_reached[chosen] = beyond[better], reached[better]
+            pending = pending[~best_reached[pending] | (best_beyond[pending] > 0.0)]
+            if not len(pending):
+                break
+        for row in pending[~best_reached[pending]]:
+            # The batched search only clips its steps at the joint limits, which can stall it on one:
+            # a trust-region solve that treats the limits as bounds, from the best answer.
+            solution = least_squares(
+                lambda v, target=targets[row]: self._forward(v[None])[0][0] - target,
+                best[row],
+                jac=lambda v: self._forward(v[None])[1][0],
+                bounds=(low, high),
+                xtol=1e-15,
+                ftol=1e-15,
+                gtol=1e-15,
+            )
+            if 2.0 * solution.cost < best_cost[row]:
+                best[row] = solution.x
+        return best
+
+    def __sklearn_is_fitted__(self) -> bool:
+        return hasattr(self, "parameters_")
+
+
+def _covariance(J: NDArray, residual: NDArray) -> NDArray[np.float64]:
+    """``sigma^2 (J^T J)^-1`` with sigma^2 the residual variance; NaN without spare equations."""
+    dof = J.shape[0] - J.shape[1]
+    if dof <= 0:
+        return np.full((J.shape[1], J.shape[1]), np.nan)
+    _, s, Vt = np.linalg.svd(J, full_matrices=False)
+    variance = float(residual @ residual) / dof
+    return variance * (Vt.T / s**2) @ Vt
+
+
+def _check_rotations(X: NDArray) -> None:
+    """Refuse pose rows whose rotation part is no rotation matrix (1e-6), naming the first."""
+    R = X[:, 3:].reshape(-1, 3, 3)
+    drift = np.abs(np.swapaxes(R, 1, 2) @ R - np.eye(3)).max(axis=(1, 2))
+    bad = (drift > 1e-6) | (np.linalg.det(R) < 0.0)
+    if bad.any():
+        row = int(np.argmax(bad))
+        raise ValueError(
+            f"X[{row}, 3:] must be a rotation matrix, row-major (orthonormal within 1e-6, det +1), "
+            f"got {np.round(R[row], 6).tolist()}"
+        )

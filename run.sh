@@ -39,7 +39,8 @@ wheel_smoke() {
     local work purelib pyright packages=(ik_env decomposition learners comparison)
     work=$(mktemp -d)
     pyright="$(cd "$VENV" && pwd)/bin/pyright"
-    "$VENV/bin/python" -m build --wheel --outdir "$work/dist" . > "$work/build.log" 2>&1 || { cat "$work/build.log"; return 1; }
+    # The sdist first, then the wheel built from it: a file the sdist leaves out fails here too.
+    "$VENV/bin/python" -m build --outdir "$work/dist" . > "$work/build.log" 2>&1 || { cat "$work/build.log"; return 1; }
     "$PY" -m venv "$work/venv"
     "$work/venv/bin/python" -m pip install --quiet --no-deps "$work"/dist/*.whl
     purelib=$("$work/venv/bin/python" -c "import sysconfig; print(sysconfig.get_path('purelib'))")
@@ -88,7 +89,7 @@ if failures:
 EOF
     )
     rm -rf "$work"
-    echo "wheel smoke test: built, installed in a fresh venv, ik-compare paper-nn --quick, the env and the typing ran"
+    echo "wheel smoke test: sdist and wheel built, the wheel installed in a fresh venv, ik-compare paper-nn --quick, the env and the typing ran"
 }
 
 job=${1:-}

@@ -22,6 +22,7 @@ from ik_env.arms import OPW_PARAMETERS, ChainGeometry, ModifiedDHGeometry, OPWGe
 from ik_env.catalogue import ROBOTS, resolve_robot
 from ik_env.chain import JointChain
 from ik_env.env import ArmIKEnv, PumaIKEnv
+from ik_env.errors import PUMA560_MASSES, LinkMasses, default_masses
 from ik_env.geometry import PUMA560, ArmGeometry, DHGeometry, Perturbation, real_array
 from ik_env.kinematics import (
     Pose,
@@ -47,6 +48,7 @@ __all__ = [
     "ENV_IDS",
     "OPW_PARAMETERS",
     "PUMA560",
+    "PUMA560_MASSES",
     "ROBOTS",
     "WORKSPACE_NAMES",
     "ArmGeometry",
@@ -55,6 +57,7 @@ __all__ = [
     "DHGeometry",
     "IKTask",
     "JointChain",
+    "LinkMasses",
     "ModifiedDHGeometry",
     "OPWGeometry",
     "Perturbation",
@@ -67,6 +70,7 @@ __all__ = [
     "as_joints",
     "as_robot",
     "cross_point",
+    "default_masses",
     "forward_kinematics",
     "frames",
     "geodesic_angle",

@@ -43,6 +43,12 @@ _PERTURBATION_SHAPES = {
     "origin_rotation": (6, 3),
     "tool_translation": (3,),
     "tool_rotation": (3,),
+    "joint_compliance": (6,),
+    "payload": (),
+    "periodic_amplitude": (6, 2),
+    "periodic_phase": (6, 2),
+    "thermal_growth": (),
+    "thermal_time_constant": (),
 }
 # Perturbation fields that change one kind of table; each description names those it has.
 _TABLE_FIELDS = ("a", "d", "alpha", "opw")
@@ -101,7 +107,12 @@ def _holds_bool(value: object) -> bool:
 
 def _frozen_array(value: ArrayLike, name: str, shape: tuple[int, ...]) -> NDArray[np.float64]:
     """Return ``value`` as a read-only finite float64 array of ``shape``, or raise naming it."""
-    expected = f"a sequence of {shape[0]} numbers" if len(shape) == 1 else f"an array of shape {shape}"
+    if not shape:
+        expected = "a number"
+    elif len(shape) == 1:
+        expected = f"a sequence of {shape[0]} numbers"
+    else:
+        expected = f"an array of shape {shape}"
     array = real_array(value, name, expected)
     if array.shape != shape:
         raise ValueError(f"{name} must have shape {shape}, got shape {array.shape}")
@@ -141,12 +152,15 @@ def _joint_box(value: ArrayLike, name: str) -> NDArray[np.float64]:
 
 @dataclass(frozen=True, eq=False)
 class Perturbation:
-    """A change of the robot's geometry, as deltas added to the nominal values.
+    """A change of the robot: its geometry, and its non-geometric errors, as deltas added to it.
 
     Perturbations add (``p1 + p2``), so a schedule of them composes; the zero perturbation is
-    ``Perturbation()``. ``joint_offset``, the tool and the origin deviations apply to every
-    kind of arm; ``a``, ``d`` and ``alpha`` to DH tables (standard or modified), ``opw`` to
-    OPW arms. A table field given to an arm without that table raises ``ValueError`` when
+    ``Perturbation()``. The geometric fields change :attr:`SimulatedRobot.geometry`; the
+    non-geometric ones (``joint_compliance``, ``payload``, ``periodic_*``, ``thermal_*``) act
+    between the commanded joints and the observed pose (see :mod:`ik_env.errors`).
+    ``joint_offset``, the tool, the origin deviations and the non-geometric fields apply to
+    every kind of arm; ``a``, ``d`` and ``alpha`` to DH tables (standard or modified), ``opw``
+    to OPW arms. A table field given to an arm without that table raises ``ValueError`` when
     applied.
 
     Parameters
@@ -174,6 +188,23 @@ class Perturbation:
     tool_rotation : array-like, shape (3,), rad
         Change of the gripper orientation, as a rotation vector in the flange frame. Rotation
         vectors add as vectors, which is composition to first order.
+    joint_compliance : array-like, shape (6,), rad/(N m)
+        Added joint compliance (the inverse of stiffness): each joint deflects by this times
+        the gravity torque it holds, in the direction gravity pulls. The total must be >= 0.
+    payload : float, kg
+        Added point mass at the tool point (the gripper point); negative removes one. The
+        total must be >= 0.
+    periodic_amplitude, periodic_phase : array-like, shape (6, 2), rad
+        Periodic joint error: joint ``i+1``'s true angle gains
+        ``A[i, 0] sin(q_i + phi[i, 0]) + A[i, 1] sin(2 q_i + phi[i, 1])``. Amplitudes are
+        >= 0, and a phase is set only where its amplitude is. Sums of sines of one frequency
+        are one sine, so two perturbations add as phasors ``A exp(i phi)``.
+    thermal_growth : float, m per m
+        Relative growth of every length of the arm at saturation (negative: shrinkage).
+    thermal_time_constant : float, movements
+        ``tau`` of the warm-up ``length = nominal (1 + growth (1 - exp(-movements / tau)))``,
+        movements counted by the robot since its start; >= 0, 0 is saturated at once. Two
+        perturbations with different non-zero time constants do not add (``ValueError``).
     """
 
     joint_offset: NDArray[np.float64] = field(default_factory=lambda: np.zeros(6))
@@ -185,13 +216,34 @@ class Perturbation:
     opw: NDArray[np.float64] = field(default_factory=lambda: np.zeros(7))
     origin_translation: NDArray[np.float64] = field(default_factory=lambda: np.zeros((6, 3)))
     origin_rotation: NDArray[np.float64] = field(default_factory=lambda: np.zeros((6, 3)))
+    joint_compliance: NDArray[np.float64] = field(default_factory=lambda: np.zeros(6))
+    payload: NDArray[np.float64] = field(default_factory=lambda: np.zeros(()))
+    periodic_amplitude: NDArray[np.float64] = field(default_factory=lambda: np.zeros((6, 2)))
+    periodic_phase: NDArray[np.float64] = field(default_factory=lambda: np.zeros((6, 2)))
+    thermal_growth: NDArray[np.float64] = field(default_factory=lambda: np.zeros(()))
+    thermal_time_constant: NDArray[np.float64] = field(default_factory=lambda: np.zeros(()))
 
     def __post_init__(self) -> None:
         for name, shape in _PERTURBATION_SHAPES.items():
             object.__setattr__(self, name, _frozen_array(getattr(self, name), f"Perturbation.{name}", shape))
         # Lengths are bounded where they are added to a geometry; no angle change this large makes sense.
-        for name in ("joint_offset", "alpha", "tool_rotation", "origin_rotation"):
+        angles = ("joint_offset", "alpha", "tool_rotation", "origin_rotation", "periodic_amplitude", "periodic_phase")
+        for name in angles:
             _check_angles(getattr(self, name), f"Perturbation.{name}")
+        if np.any(self.periodic_amplitude < 0):
+            raise ValueError(
+                "Perturbation.periodic_amplitude must be >= 0 (a negative one is a phase of pi), "
+                f"got {self.periodic_amplitude.tolist()}"
+            )
+        if np.any((self.periodic_amplitude == 0) & (self.periodic_phase != 0)):
+            raise ValueError(
+                "Perturbation.periodic_phase is set where periodic_amplitude is 0 (a phase without an amplitude), "
+                f"got amplitude {self.periodic_amplitude.tolist()} and phase {self.periodic_phase.tolist()}"
+            )
+        if self.thermal_time_constant < 0:
+            raise ValueError(
+                f"Perturbation.thermal_time_constant must be >= 0 movements, got {float(self.thermal_time_constant)!r}"
+            )
 
     def __reduce__(self) -> tuple[type, tuple[NDArray[np.float64], ...]]:
         # Copies and pickles go through the constructor: numpy copies come back writeable.
@@ -200,7 +252,18 @@ class Perturbation:
     def __add__(self, other: Perturbation) -> Perturbation:
         if not isinstance(other, Perturbation):
             return NotImplemented
-        return Perturbation(**{f.name: getattr(self, f.name) + getattr(other, f.name) for f in fields(self)})
+        plain = (f.name for f in fields(self) if f.name not in _OWN_SUM)
+        summed = {name: getattr(self, name) + getattr(other, name) for name in plain}
+        tau, other_tau = float(self.thermal_time_constant), float(other.thermal_time_constant)
+        if tau and other_tau and tau != other_tau:
+            raise ValueError(
+                f"Perturbation.thermal_time_constant {tau!r} and {other_tau!r} differ: thermal growths with different "
+                "time constants do not add to one; give one time constant"
+            )
+        amplitude, phase = _phasor_sum(self, other)
+        return Perturbation(
+            **summed, periodic_amplitude=amplitude, periodic_phase=phase, thermal_time_constant=tau or other_tau
+        )
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Perturbation):
@@ -220,6 +283,11 @@ class Perturbation:
         return not any(np.any(getattr(self, f.name)) for f in fields(self))
 
     @property
+    def is_geometric(self) -> bool:
+        """True when no non-geometric field (compliance, payload, periodic, thermal) is set."""
+        return not any(np.any(getattr(self, name)) for name in _NONGEOMETRIC_FIELDS)
+
+    @property
     def changes_links(self) -> bool:
         """True when a table parameter or a joint origin changes (the simulated body must be rebuilt)."""
         return any(np.any(getattr(self, name)) for name in (*_TABLE_FIELDS, "origin_translation", "origin_rotation"))
@@ -234,6 +302,31 @@ class Perturbation:
         """
         dh = self.a[3] != 0.0 or self.a[4] != 0.0 or self.d[4] != 0.0
         return bool(dh or np.any(self.origin_translation[4:]) or np.any(self.origin_rotation[4:]))
+
+
+_NONGEOMETRIC_FIELDS = (
+    "joint_compliance",
+    "payload",
+    "periodic_amplitude",
+    "periodic_phase",
+    "thermal_growth",
+    "thermal_time_constant",
+)
+# Fields that do not add as plain deltas (see Perturbation.__add__).
+_OWN_SUM = ("periodic_amplitude", "periodic_phase", "thermal_time_constant")
+
+
+def _phasor_sum(p: Perturbation, q: Perturbation) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Amplitudes and phases of ``p``'s periodic errors plus ``q``'s, added as phasors ``A exp(i phi)``.
+
+    Where only one of the two is set its values are kept as they are, bit for bit.
+    """
+    a, b = p.periodic_amplitude, q.periodic_amplitude
+    total = a * np.exp(1j * p.periodic_phase) + b * np.exp(1j * q.periodic_phase)
+    amplitude, phase = np.abs(total), np.angle(total)
+    amplitude = np.where(b == 0, a, np.where(a == 0, b, amplitude))
+    phase = np.where(b == 0, p.periodic_phase, np.where(a == 0, q.periodic_phase, phase))
+    return amplitude, np.where(amplitude == 0, 0.0, phase)
 
 
 class ArmGeometry:

@@ -2,7 +2,9 @@
 
 ``SimulatedRobot`` implements :class:`ik_env.Robot`. It wraps the PyBullet body with what the
 body does not know: encoder offsets and the tool (applied in software, no reload needed), the
-movement counter, the schedule of perturbations keyed by movement index, and sensor noise.
+movement counter, the schedule of perturbations keyed by movement index, sensor noise, and the
+non-geometric errors (:mod:`ik_env.errors`) between the commanded joints and the observed pose:
+periodic joint errors, joint compliance under gravity and payload, thermal growth.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from collections.abc import Iterable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ik_env.errors import MAX_THERMAL_GROWTH, LinkMasses, periodic_error, thermal_scale
 from ik_env.geometry import PUMA560, ArmGeometry, Perturbation, is_real_number
 from ik_env.kinematics import Pose, as_joints, forward_kinematics, rotation_from_rotvec
 from ik_env.simulation import BulletArm
@@ -75,7 +78,23 @@ def as_generator(rng: np.random.Generator | int | None, name: str = "rng") -> np
 
 
 def _perturbed(nominal: ArmGeometry, total: Perturbation, what: str) -> ArmGeometry:
-    """``nominal.perturbed(total)``; its ``ValueError`` is raised again, saying ``what`` caused it."""
+    """``nominal.perturbed(total)``; its ``ValueError`` is raised again, saying ``what`` caused it.
+
+    The non-geometric totals are checked too: compliance and payload >= 0, the thermal growth
+    within :data:`ik_env.errors.MAX_THERMAL_GROWTH`.
+    """
+    if np.any(total.joint_compliance < 0):
+        raise ValueError(
+            f"{what} would make a negative total joint_compliance {total.joint_compliance.tolist()} rad/(N m); "
+            "expected every joint's total >= 0"
+        )
+    if total.payload < 0:
+        raise ValueError(f"{what} would make a negative total payload {float(total.payload)!r} kg; expected >= 0")
+    if abs(total.thermal_growth) > MAX_THERMAL_GROWTH:
+        raise ValueError(
+            f"{what} would make a total thermal_growth of {float(total.thermal_growth)!r} m per m; expected at most "
+            f"{MAX_THERMAL_GROWTH:g} in magnitude (micrometres per metre are 1e-6)"
+        )
     try:
         return nominal.perturbed(total)
     except ValueError as error:
@@ -110,6 +129,11 @@ class SimulatedRobot:
     rng : numpy.random.Generator, int or None
         Source of sensor noise when :meth:`move` is given none: a generator (used, not
         copied), a seed, or None for a fresh unpredictable one. Kept as :attr:`np_random`.
+    masses : LinkMasses, optional
+        The links' masses, for the gravity torques of joint compliance: by default the PUMA
+        560's published ones (:data:`ik_env.errors.PUMA560_MASSES`) for an arm with its links,
+        rods of :data:`ik_env.errors.DEFAULT_LINK_DENSITY` for any other
+        (:func:`ik_env.errors.default_masses`). They stay with the links as perturbations change them.
 
     Attributes
     ----------
@@ -123,6 +147,8 @@ class SimulatedRobot:
         Movements executed since construction or the last :meth:`restart`.
     joints : ndarray, shape (6,), rad
         The joints last commanded.
+    masses : LinkMasses
+        The links' masses.
 
     Notes
     -----
@@ -142,6 +168,7 @@ class SimulatedRobot:
         orientation_noise: float = 0.0,
         cross_point_sensor: bool = False,
         rng: np.random.Generator | int | None = None,
+        masses: LinkMasses | None = None,
     ) -> None:
         # Everything is checked before the PyBullet client exists, so bad input leaks nothing.
         if not isinstance(nominal_geometry, ArmGeometry):
@@ -149,6 +176,8 @@ class SimulatedRobot:
                 "nominal_geometry must be an ik_env.DHGeometry or another arm description (ik_env.ArmGeometry: "
                 f"ModifiedDHGeometry, OPWGeometry, ChainGeometry), got {type(nominal_geometry).__name__}"
             )
+        if masses is not None and not isinstance(masses, LinkMasses):
+            raise TypeError(f"masses must be an ik_env.errors.LinkMasses or None, got {type(masses).__name__}")
         for name, value in (("position_noise", position_noise), ("orientation_noise", orientation_noise)):
             if not is_real_number(value) or not np.isfinite(value) or value < 0:
                 raise ValueError(f"{name} must be a finite standard deviation >= 0 (int or float), got {value!r}")
@@ -169,7 +198,8 @@ class SimulatedRobot:
             raise ValueError(f"home must be one joint vector of shape (6,), got shape {np.shape(home)}")
         self._home = home_joints[0].copy()
         self.geometry: ArmGeometry = nominal_geometry
-        self._arm = BulletArm(nominal_geometry)
+        self._arm = BulletArm(nominal_geometry, masses)
+        self.masses: LinkMasses = self._arm.masses
         self.restart()
 
     @property
@@ -204,8 +234,11 @@ class SimulatedRobot:
 
     def _set_perturbation(self, total: Perturbation) -> None:
         geometry = _perturbed(self.nominal_geometry, total, "perturbation")
-        if not geometry.same_links(self.geometry):
-            self._arm.rebuild(geometry)  # leaves the body as it was if it raises
+        payload = float(total.payload)
+        # The payload sits at the tool point inside the body: a new mass, or a moved tool under one, reloads it.
+        moved_payload = payload and not np.array_equal(geometry.tool_translation, self.geometry.tool_translation)
+        if not geometry.same_links(self.geometry) or payload != self._arm.payload or moved_payload:
+            self._arm.rebuild(geometry, payload)  # leaves the body as it was if it raises
         self.perturbation: Perturbation = total
         self.geometry = geometry
         self._tool_rotation = rotation_from_rotvec(geometry.tool_rotation)[0]
@@ -287,9 +320,16 @@ class SimulatedRobot:
             stop = n
             if self._next_scheduled < len(self.schedule):
                 stop = min(n, start + self.schedule[self._next_scheduled][0] - self.movements)
-            geometry = self.geometry
-            flange_p, flange_R, wrist = self._arm.read(q[start:stop] + geometry.theta_offset)
-            chunks.append((flange_p + flange_R @ geometry.tool_translation, flange_R @ self._tool_rotation, wrist))
+            geometry, commanded = self.geometry, q[start:stop]
+            true_joints = commanded + geometry.theta_offset
+            if not self.perturbation.is_geometric:  # skipped entirely without them: today's poses, bit for bit
+                true_joints = true_joints + self._joint_error(commanded)
+            flange_p, flange_R, wrist = self._arm.read(true_joints)
+            position = flange_p + flange_R @ geometry.tool_translation
+            if self.perturbation.thermal_growth:
+                scale = self._thermal_scale(self.movements + np.arange(stop - start))[:, None]
+                position, wrist = position * scale, wrist * scale
+            chunks.append((position, flange_R @ self._tool_rotation, wrist))
             self.movements += stop - start
             start = stop
         self._apply_due_perturbations()
@@ -323,11 +363,53 @@ class SimulatedRobot:
         return Pose(position, rotation, cross if self.cross_point_sensor else None)
 
     def true_pose(self, joints: ArrayLike) -> Pose:
-        """Noise-free pose (n, ...) of joints (6,) or (n, 6) rad on the current true geometry.
+        """Noise-free pose (n, ...) of joints (6,) or (n, 6) rad on the current true robot.
 
-        Not counted and not limited to the joint limits: for evaluation only.
+        The analytic forward kinematics of the current geometry at the joints the robot really
+        reaches (periodic errors and compliance included, :meth:`true_joints`), grown by the
+        thermal growth of the next movement. Not counted and not limited to the joint limits:
+        for evaluation only.
         """
-        return forward_kinematics(self.geometry, as_joints(joints, "q"))
+        q = as_joints(joints, "q")
+        if self.perturbation.is_geometric:
+            return forward_kinematics(self.geometry, q)
+        pose = forward_kinematics(self.geometry, q + self._joint_error(q))
+        if not self.perturbation.thermal_growth:
+            return pose
+        scale = float(self._thermal_scale(self.movements))
+        cross = None if pose.cross_point is None else pose.cross_point * scale
+        return Pose(pose.position * scale, pose.rotation, cross)
+
+    def true_joints(self, joints: ArrayLike) -> NDArray[np.float64]:
+        """The joint angles (n, 6) rad the robot really reaches when commanded ``joints`` (6,) or (n, 6).
+
+        The commanded angles plus the encoder offsets, the periodic errors and the deflection
+        under gravity and payload: the angles the simulated body is put at. Not counted.
+        """
+        q = as_joints(joints, "q")
+        return q + self.geometry.theta_offset + self._joint_error(q)
+
+    def _joint_error(self, commanded: NDArray[np.float64]) -> NDArray[np.float64]:
+        """True minus commanded joint angles (n, 6) rad beyond the encoder offsets.
+
+        The periodic error of the commanded angles, then the compliance deflection
+        ``-C tau(q_true)``: the torques depend on the deflected angles, so they are computed at
+        the undeflected ones and once more at the once-deflected ones (one fixed-point step;
+        the residual is about ``C dtau/dq`` times the deflection, 1e-3 of it for 1e-5 rad/(N m)).
+        """
+        p = self.perturbation
+        error = np.zeros_like(commanded)
+        if np.any(p.periodic_amplitude):
+            error = periodic_error(commanded, p.periodic_amplitude, p.periodic_phase)
+        if np.any(p.joint_compliance):
+            undeflected = commanded + self.geometry.theta_offset + error
+            deflected = undeflected - p.joint_compliance * self._arm.gravity_torques(undeflected)
+            error = error - p.joint_compliance * self._arm.gravity_torques(deflected)
+        return error
+
+    def _thermal_scale(self, movements: ArrayLike) -> NDArray[np.float64]:
+        p = self.perturbation
+        return thermal_scale(movements, float(p.thermal_growth), float(p.thermal_time_constant))
 
     def image(self, width: int = 320, height: int = 240) -> NDArray[np.uint8]:
         """RGB picture of the simulated body, shape (height, width, 3)."""

@@ -1,8 +1,10 @@
 """The PyBullet facade: the only module of the project that imports ``pybullet``.
 
 ``BulletArm`` owns one DIRECT client and one kinematic body built from an arm description's
-chain (:mod:`ik_env.urdf`). It sets true joint angles and reads back the flange and the wrist
-centre; encoder offsets, the tool, noise and movement counting live in :mod:`ik_env.robot`.
+chain (:mod:`ik_env.urdf`), with link masses and gravity. It sets true joint angles and reads
+back the flange and the wrist centre, and gives the joints' gravity torques (PyBullet's inverse
+dynamics); encoder offsets, the tool, the non-geometric errors, noise and movement counting live
+in :mod:`ik_env.robot`.
 """
 
 from __future__ import annotations
@@ -17,8 +19,9 @@ from collections.abc import Iterator
 import numpy as np
 from numpy.typing import NDArray
 
+from ik_env.errors import GRAVITY, LinkMasses
 from ik_env.geometry import ArmGeometry
-from ik_env.urdf import WRIST_LINK, frame_link_name, joint_name, urdf_text
+from ik_env.urdf import WRIST_LINK, frame_link_name, joint_name, masses_for, urdf_text
 
 
 @contextlib.contextmanager
@@ -52,12 +55,12 @@ _CAMERA_REACH = 1.1
 """Reach (m) of the arm the default camera frames; larger arms move it away in proportion."""
 
 
-def _write_urdf(geometry: ArmGeometry) -> str:
+def _write_urdf(geometry: ArmGeometry, masses: LinkMasses, payload: float) -> str:
     """Write ``geometry``'s URDF to a new temporary file and return its path."""
     handle, path = tempfile.mkstemp(prefix=f"ik_env_{os.getpid()}_{next(_URDF_COUNTER)}_", suffix=".urdf")
     try:
         with os.fdopen(handle, "w") as file:
-            file.write(urdf_text(geometry))
+            file.write(urdf_text(geometry, masses=masses, payload=payload))
     except BaseException:
         os.remove(path)
         raise
@@ -73,10 +76,18 @@ class BulletArm:
     Parameters
     ----------
     geometry : ArmGeometry
-        Any arm description; only its chain's fixed transforms and its joint limits are used.
+        Any arm description; its chain's fixed transforms, its joint limits and its tool point
+        (where a payload sits) are used.
+    masses : LinkMasses, optional
+        The links' masses; :func:`ik_env.urdf.masses_for` ``(geometry)`` by default. Kept for
+        every rebuild, whatever the geometry becomes.
+    payload : float, kg
+        Point mass at the tool point.
     """
 
-    def __init__(self, geometry: ArmGeometry) -> None:
+    def __init__(self, geometry: ArmGeometry, masses: LinkMasses | None = None, payload: float = 0.0) -> None:
+        self.masses: LinkMasses = masses_for(geometry) if masses is None else masses
+        self._payload = float(payload)
         self._connect(geometry, np.zeros(6))
 
     def _connect(self, geometry: ArmGeometry, joints: NDArray[np.float64]) -> None:
@@ -85,20 +96,32 @@ class BulletArm:
         self._geometry: ArmGeometry | None = None
         self._body = -1
         try:
-            self.rebuild(geometry)
+            self.rebuild(geometry, self._payload)
         except BaseException:
             self.close()  # nobody else holds the client of a body that never loaded
             raise
 
     def __getstate__(self) -> dict[str, object]:
         # The client id is only meaningful in this process and to this object: copy what rebuilds it.
-        return {"geometry": self._geometry, "joints": self._joints.copy(), "connected": self.connected}
+        return {
+            "geometry": self._geometry,
+            "joints": self._joints.copy(),
+            "connected": self.connected,
+            "masses": self.masses,
+            "payload": self._payload,
+        }
 
     def __setstate__(self, state: dict[str, object]) -> None:
+        self.masses, self._payload = state["masses"], state["payload"]
         if state["connected"]:
             self._connect(state["geometry"], state["joints"])
         else:  # a copy of a closed arm is closed too
             self._client, self._geometry, self._joints, self._body = None, state["geometry"], state["joints"], -1
+
+    @property
+    def payload(self) -> float:
+        """The point mass (kg) at the tool point of the body."""
+        return self._payload
 
     @property
     def connected(self) -> bool:
@@ -110,8 +133,10 @@ class BulletArm:
             raise RuntimeError("the PyBullet client of this robot is closed; make a new env")
         return self._client
 
-    def rebuild(self, geometry: ArmGeometry) -> None:
+    def rebuild(self, geometry: ArmGeometry, payload: float | None = None) -> None:
         """Replace the body by one with ``geometry``'s links, keeping the joint angles.
+
+        ``payload`` (kg, at ``geometry``'s tool point) replaces the body's; None keeps it.
 
         PyBullet cannot move joint frames in place. ``resetSimulation`` (not ``removeBody``,
         which leaks its shapes) empties the world before the new body loads.
@@ -122,7 +147,8 @@ class BulletArm:
         closed, so the arm refuses to move rather than move a body that is not its geometry.
         """
         client = self._require_client()
-        path = _write_urdf(geometry)
+        payload = self._payload if payload is None else float(payload)
+        path = _write_urdf(geometry, self.masses, payload)
         try:
             self._load(client, path)
         except BaseException:
@@ -132,10 +158,11 @@ class BulletArm:
         finally:
             os.remove(path)
         self._geometry = geometry
+        self._payload = payload
 
     def _restore(self, client: int) -> None:
         try:
-            path = _write_urdf(self._geometry)
+            path = _write_urdf(self._geometry, self.masses, self._payload)
             try:
                 self._load(client, path)
             finally:
@@ -148,6 +175,7 @@ class BulletArm:
         pybullet.resetSimulation(physicsClientId=client)
         pybullet.setPhysicsEngineParameter(enableFileCaching=0, physicsClientId=client)
         self._body = pybullet.loadURDF(path, useFixedBase=True, physicsClientId=client)
+        pybullet.setGravity(0.0, 0.0, -GRAVITY, physicsClientId=client)
         names = {}
         for index in range(pybullet.getNumJoints(self._body, physicsClientId=client)):
             info = pybullet.getJointInfo(self._body, index, physicsClientId=client)
@@ -203,6 +231,25 @@ class BulletArm:
         if n:
             self._joints = np.array(joints[-1], dtype=np.float64)
         return position, rotation.reshape(n, 3, 3), cross
+
+    def gravity_torques(self, joints: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The torques (n, 6) N m the joints hold against gravity at each row of true joint angles.
+
+        PyBullet's inverse dynamics at zero velocity and acceleration: the torque each motor
+        must apply to keep the arm still, links and payload included. Gravity pulls each joint
+        the opposite way. The body's pose is left alone.
+
+        Parameters
+        ----------
+        joints : ndarray, shape (n, 6), rad
+            True joint angles.
+        """
+        client = self._require_client()
+        body, inverse_dynamics, zeros = self._body, pybullet.calculateInverseDynamics, [0.0] * 6
+        torques = np.empty((len(joints), 6))
+        for row, q in enumerate(joints.tolist()):
+            torques[row] = inverse_dynamics(body, q, zeros, zeros, physicsClientId=client)
+        return torques
 
     def image(self, width: int = 320, height: int = 240) -> NDArray[np.uint8]:
         """An RGB picture of the arm from a fixed camera, shape (height, width, 3)."""

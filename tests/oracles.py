@@ -1,4 +1,7 @@
-"""Exact component functions of the decomposition, as plug-in regressors for tests.
+"""Test helpers: exact component functions of the decomposition as plug-in regressors, a plain
+fit/predict regressor, and a pure-numpy robot.
+
+Exact component functions:
 
 Each solves its function from the robot's analytic kinematics: the forward ones directly, the
 inverse ones by Gauss-Newton to machine precision, started at the output of the nearest
@@ -10,7 +13,7 @@ from scipy.optimize import least_squares
 from scipy.spatial import cKDTree
 
 from decomposition import orientation_features
-from ik_env import cross_point, forward_kinematics
+from ik_env import PUMA560, Perturbation, as_joints, cross_point, forward_kinematics, make_workspace
 
 
 class _Inverse:
@@ -78,3 +81,37 @@ class OraclePhi0Inverse(OracleOmega0):
         return forward_kinematics(self.geometry, np.hstack([np.broadcast_to(self.theta0, (n, 3)), X])).rotation.reshape(
             n, 9
         )
+
+
+class PlainNearest:
+    """Not a scikit-learn estimator: only fit and predict (a 1-NN written by hand)."""
+
+    def fit(self, X, y):
+        self.X_, self.y_ = np.asarray(X), np.asarray(y)
+        return self
+
+    def predict(self, X):
+        distances = ((np.asarray(X)[:, None, :] - self.X_[None]) ** 2).sum(axis=2)
+        return self.y_[distances.argmin(axis=1)]
+
+
+class NumpyPuma:
+    """A robot that is not the PyBullet one: the analytic PUMA 560 (perturbed if asked), five members
+    of ik_env.Robot and a counter."""
+
+    def __init__(self, perturbation=None, workspace="paper-nn"):
+        self.nominal_geometry = PUMA560
+        self.geometry = PUMA560.perturbed(perturbation or Perturbation())
+        self.workspace = make_workspace(workspace, PUMA560)
+        self.movements = 0
+
+    def move(self, joints, rng=None):
+        q = as_joints(joints, "joints")
+        self.movements += len(q)
+        return forward_kinematics(self.geometry, q)
+
+    def true_pose(self, joints):
+        return forward_kinematics(self.geometry, as_joints(joints, "joints"))
+
+    def perturb(self, perturbation):
+        self.geometry = self.geometry.perturbed(perturbation)

@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from oracles import NumpyPuma
 from sklearn.base import clone
 
 from decomposition import evaluate, train
@@ -14,7 +15,6 @@ from ik_env import (
     Perturbation,
     Pose,
     PumaIKEnv,
-    as_joints,
     forward_kinematics,
     geodesic_angle,
     load_urdf,
@@ -284,29 +284,8 @@ def test_bad_data_is_refused_naming_the_argument(rng):
         ik.pose_covariance(np.zeros(5))
 
 
-class PerturbedNumpyPuma:
-    """A robot that is not the PyBullet one: the analytic PUMA 560, changed, with a movement counter."""
-
-    def __init__(self, perturbation):
-        self.nominal_geometry = PUMA560
-        self.geometry = PUMA560.perturbed(perturbation)
-        self.workspace = PSOM
-        self.movements = 0
-
-    def move(self, joints, rng=None):
-        q = as_joints(joints, "joints")
-        self.movements += len(q)
-        return forward_kinematics(self.geometry, q)
-
-    def true_pose(self, joints):
-        return forward_kinematics(self.geometry, as_joints(joints, "joints"))
-
-    def perturb(self, perturbation):
-        self.geometry = self.geometry.perturbed(perturbation)
-
-
 def test_it_trains_by_the_standard_strategy_and_evaluates_on_any_robot():
-    robot = PerturbedNumpyPuma(PUMA_CHANGE)
+    robot = NumpyPuma(PUMA_CHANGE, workspace="paper-psom")
     ik = train(CalibratedIK(PUMA560), robot, strategy="standard", movements=12, random_state=0)
     result = evaluate(ik, robot, n_queries=200, random_state=1)
     assert ik.movements_ == robot.movements == 12

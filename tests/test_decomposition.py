@@ -4,7 +4,7 @@ import pickle
 
 import numpy as np
 import pytest
-from oracles import OracleOmega0, OraclePhi0, OraclePhi0Inverse, OracleTau
+from oracles import OracleOmega0, OraclePhi0, OraclePhi0Inverse, OracleTau, PlainNearest
 from sklearn.base import clone
 from sklearn.exceptions import NotFittedError
 from sklearn.model_selection import GridSearchCV
@@ -277,21 +277,9 @@ def test_omega0_check_and_suspension_after_damage_to_the_last_links():
     env.close()
 
 
-class _PlainRegressor:
-    """Not a scikit-learn estimator: only fit and predict (a 1-NN written by hand)."""
-
-    def fit(self, X, y):
-        self.X_, self.y_ = np.asarray(X), np.asarray(y)
-        return self
-
-    def predict(self, X):
-        distances = ((np.asarray(X)[:, None, :] - self.X_[None]) ** 2).sum(axis=2)
-        return self.y_[distances.argmin(axis=1)]
-
-
 def test_any_fit_predict_object_plugs_in(samples):
     X, q = samples
-    plain = DecomposedIK(_PlainRegressor()).fit(X, q).predict(X[:40])
+    plain = DecomposedIK(PlainNearest()).fit(X, q).predict(X[:40])
     sklearn = DecomposedIK(KNeighborsRegressor(n_neighbors=1, algorithm="brute")).fit(X, q).predict(X[:40])
     np.testing.assert_allclose(plain, sklearn, atol=1e-12)
 

@@ -11,7 +11,7 @@ from sklearn.pipeline import make_pipeline
 
 from decomposition import DecomposedIK, DirectIK, orientation_features, train
 from ik_env import PUMA560, PumaIKEnv, cross_point, forward_kinematics, make_workspace, project_to_so3
-from learners import PSOM, InverseByForward, KinematicBasis, LocalPSOM
+from learners import PSOM, InverseByForward, KinematicBasis, LocalPSOM, exact_decomposition
 
 WORKSPACE = make_workspace("paper-nn", PUMA560)
 
@@ -88,19 +88,9 @@ def test_a_forward_psom_does_not_extrapolate_beyond_its_grid(make, rng):
 # --- the meta-estimators, trained on the robot ------------------------------------------------------
 
 
-def _exact():
-    return DecomposedIK(
-        tau=InverseByForward(_basis()),
-        phi0=InverseByForward(_basis()),
-        omega0=_basis(),
-        phi0_inverse=_basis(),
-        normalize=False,
-    )
-
-
 _SETUPS = {
     "decomposed-1nn": (lambda: DecomposedIK(KNeighborsRegressor(n_neighbors=1)), "partially-overlapped", "random", 200),
-    "decomposed-exact": (_exact, "partially-overlapped", "random", 200),
+    "decomposed-exact": (exact_decomposition, "partially-overlapped", "random", 200),
     "decomposed-local-psom": (lambda: DecomposedIK(LocalPSOM()), "partially-overlapped", "grid", 128),
     # A linear regressor extrapolates without bound: only the meta-estimator's box keeps it in.
     "decomposed-linear": (lambda: DecomposedIK(LinearRegression()), "partially-overlapped", "random", 200),

@@ -14,7 +14,7 @@ from sklearn.pipeline import make_pipeline
 
 from decomposition import STRATEGIES, DecomposedIK, DirectIK, train
 from ik_env import PUMA560, PumaIKEnv, cross_point, make_workspace
-from learners import PSOM, InverseByForward, KinematicBasis, LocalPSOM, PolicyIK
+from learners import PSOM, InverseByForward, KinematicBasis, LocalPSOM, PolicyIK, exact_decomposition
 
 WORKSPACE = make_workspace("paper-nn", PUMA560)
 TESTS = pathlib.Path(__file__).resolve().parent
@@ -62,16 +62,6 @@ def _components():
     }
 
 
-def _exact():
-    return DecomposedIK(
-        tau=InverseByForward(_basis()),
-        phi0=InverseByForward(_basis()),
-        omega0=_basis(),
-        phi0_inverse=_basis(),
-        normalize=False,
-    )
-
-
 @pytest.fixture(scope="module")
 def learners():
     env = PumaIKEnv("paper-nn")
@@ -86,7 +76,7 @@ def learners():
         fitted[strategy] = (train(ik, env, strategy=strategy, movements=200, random_state=0), queries)
     for name, ik, sampling, movements in (
         ("decomposed-local-psom", DecomposedIK(LocalPSOM()), "grid", 128),
-        ("decomposed-exact", _exact(), "random", 200),
+        ("decomposed-exact", exact_decomposition(), "random", 200),
     ):
         trained = train(
             ik, env, strategy="partially-overlapped", movements=movements, sampling=sampling, random_state=0

@@ -102,13 +102,6 @@ def test_odd_dtypes_are_refused(name, values):
     np.testing.assert_array_equal(_FITTED[name].predict(_QUERIES), _ANSWERS[name])
 
 
-def _exact():
-    basis = make_pipeline(KinematicBasis(), LinearRegression())
-    return DecomposedIK(
-        tau=InverseByForward(basis), phi0=InverseByForward(basis), omega0=basis, phi0_inverse=basis, normalize=False
-    )
-
-
 @pytest.mark.parametrize(
     "make",
     [PSOM, LocalPSOM, InverseByForward, lambda: make_pipeline(KinematicBasis(), LinearRegression())],

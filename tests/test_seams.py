@@ -5,6 +5,7 @@ import re
 
 import numpy as np
 import pytest
+from oracles import NumpyPuma, PlainNearest
 from sklearn.base import clone
 from sklearn.exceptions import NotFittedError
 from sklearn.neighbors import KNeighborsRegressor
@@ -12,7 +13,7 @@ from sklearn.svm import SVR
 from sklearn.utils.validation import check_is_fitted
 
 from decomposition import STRATEGIES, DecomposedIK, DirectIK, evaluate, train
-from ik_env import PUMA560, PumaIKEnv, as_joints, forward_kinematics, make_workspace
+from ik_env import PUMA560, PumaIKEnv, forward_kinematics, make_workspace
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -40,19 +41,7 @@ def samples():
     return forward_kinematics(PUMA560, q).to_array(), q
 
 
-class _Plain:
-    """Not a scikit-learn estimator: only fit and predict (a 1-NN written by hand)."""
-
-    def fit(self, X, y):
-        self.X_, self.y_ = np.asarray(X), np.asarray(y)
-        return self
-
-    def predict(self, X):
-        distances = ((np.asarray(X)[:, None, :] - self.X_[None]) ** 2).sum(axis=2)
-        return self.y_[distances.argmin(axis=1)]
-
-
-@pytest.mark.parametrize("regressor", [KNeighborsRegressor(n_neighbors=2), _Plain()])
+@pytest.mark.parametrize("regressor", [KNeighborsRegressor(n_neighbors=2), PlainNearest()])
 @pytest.mark.parametrize("normalize", [True, False])
 def test_fitted_components_are_clonable_estimators_that_answer_on_their_inputs(samples, regressor, normalize):
     X, q = samples
@@ -203,26 +192,6 @@ def test_a_component_answering_the_wrong_shape_is_named(samples):
     standardised = DecomposedIK(tau=_Flat()).fit(X, q)
     with pytest.raises(ValueError, match=r"tau must predict shape \(5, 3\) for 5 inputs"):
         standardised.predict(X[:5])
-
-
-class NumpyPuma:
-    """A robot that is not the PyBullet one: the analytic PUMA 560, five members and a counter."""
-
-    def __init__(self):
-        self.geometry = PUMA560
-        self.workspace = make_workspace("paper-nn", PUMA560)
-        self.movements = 0
-
-    def move(self, joints, rng=None):
-        q = as_joints(joints, "joints")
-        self.movements += len(q)
-        return forward_kinematics(self.geometry, q)
-
-    def true_pose(self, joints):
-        return forward_kinematics(self.geometry, as_joints(joints, "joints"))
-
-    def perturb(self, perturbation):
-        self.geometry = self.geometry.perturbed(perturbation)
 
 
 @pytest.mark.parametrize("strategy", list(STRATEGIES))

@@ -240,6 +240,9 @@ class SimulatedRobot:
         if not geometry.same_links(self.geometry) or payload != self._arm.payload or moved_payload:
             self._arm.rebuild(geometry, payload)  # leaves the body as it was if it raises
         self.perturbation: Perturbation = total
+        # Asked before every chunk of movements: derived once here, where the perturbation changes.
+        self._geometric_only = total.is_geometric
+        self._thermal = bool(total.thermal_growth)
         self.geometry = geometry
         self._tool_rotation = rotation_from_rotvec(geometry.tool_rotation)[0]
 
@@ -322,11 +325,11 @@ class SimulatedRobot:
                 stop = min(n, start + self.schedule[self._next_scheduled][0] - self.movements)
             geometry, commanded = self.geometry, q[start:stop]
             true_joints = commanded + geometry.theta_offset
-            if not self.perturbation.is_geometric:  # skipped entirely without them: today's poses, bit for bit
+            if not self._geometric_only:  # skipped entirely without them: today's poses, bit for bit
                 true_joints = true_joints + self._joint_error(commanded)
             flange_p, flange_R, wrist = self._arm.read(true_joints)
             position = flange_p + flange_R @ geometry.tool_translation
-            if self.perturbation.thermal_growth:
+            if self._thermal:
                 scale = self._thermal_scale(self.movements + np.arange(stop - start))[:, None]
                 position, wrist = position * scale, wrist * scale
             chunks.append((position, flange_R @ self._tool_rotation, wrist))
@@ -371,10 +374,10 @@ class SimulatedRobot:
         for evaluation only.
         """
         q = as_joints(joints, "q")
-        if self.perturbation.is_geometric:
+        if self._geometric_only:
             return forward_kinematics(self.geometry, q)
         pose = forward_kinematics(self.geometry, q + self._joint_error(q))
-        if not self.perturbation.thermal_growth:
+        if not self._thermal:
             return pose
         scale = float(self._thermal_scale(self.movements))
         cross = None if pose.cross_point is None else pose.cross_point * scale

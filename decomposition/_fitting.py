@@ -19,7 +19,10 @@ from decomposition.labels import relabel
 from decomposition.records import Memory, Records
 from ik_env import project_to_so3
 
-__all__ = ["Components"]
+__all__ = ["COMPONENTS", "Components"]
+
+COMPONENTS = ("tau", "omega0", "phi0", "phi0_inverse")
+"""The four component learners, by the names of their parameters and fitted attributes."""
 
 _IDENTITY9 = np.eye(3).reshape(1, 9)
 

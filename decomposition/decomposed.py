@@ -13,7 +13,6 @@ Operation (Fig. 7): theta = tau(X - Omega t); nu = phi_0(Omega_0(theta) Omega).
 
 from __future__ import annotations
 
-import copy
 from numbers import Integral
 from typing import Any
 
@@ -30,9 +29,10 @@ from decomposition._base import (
     split_poses,
 )
 from decomposition._component import is_incremental, predict_component
-from decomposition._fitting import Components
+from decomposition._fitting import COMPONENTS, Components
 from decomposition.cross_point import cross_point_inputs, offset_from_records
 from decomposition.direct import TrainingRange
+from decomposition.online import OnlineLearning
 from decomposition.records import Memory, Records
 from decomposition.wrist import check_wrist
 from ik_env import PUMA560, ArmGeometry, Pose, project_to_so3
@@ -40,7 +40,6 @@ from ik_env import PUMA560, ArmGeometry, Pose, project_to_so3
 __all__ = ["COMPONENTS", "CROSS_POINTS", "DecomposedIK"]
 
 CROSS_POINTS = ("estimated", "sensed", "nominal")
-COMPONENTS = ("tau", "omega0", "phi0", "phi0_inverse")
 _ROLES = {"tau": slice(0, 3), "omega0": slice(0, 3), "nu": slice(3, 6)}
 _IDENTITY = np.eye(3)
 
@@ -52,7 +51,7 @@ def _vector(name: str, value: Any, length: int) -> NDArray[np.float64]:
     return array
 
 
-class DecomposedIK(TrainingRange, PoseRegressor):
+class DecomposedIK(OnlineLearning, TrainingRange, PoseRegressor):
     """The paper's decomposition of the IK into four 3-input component learners.
 
     Parameters
@@ -264,54 +263,6 @@ class DecomposedIK(TrainingRange, PoseRegressor):
         self.memory_: Memory | None = None if self._incremental() else memory
         self.movements_: int = len(records)
         self._bound(joints, columns["tau_input"][records.tau], reset=True)
-        return self
-
-    def partial_fit(self, X: ArrayLike, y: ArrayLike, cross_points: ArrayLike | None = None) -> DecomposedIK:
-        """Learn on-line from new (pose, joints) samples (paper Fig. 10); the first call is ``fit``.
-
-        When every component's regressor has ``partial_fit``, each is updated with the new
-        samples labelled by the current components (the paper's on-line rule, the known point
-        (theta_0, I) presented with every update). Otherwise the records are kept in
-        ``memory_`` and the components refitted, after two labelling rounds over it, once the
-        new records reach ``refit_every`` of it, so the cost per sample stays bounded.
-        """
-        if not hasattr(self, "tau_"):
-            return self.fit(X, y, cross_points)
-        return self.partial_fit_records(self._records(X, y, cross_points, reset=False))
-
-    def partial_fit_records(self, records: Records) -> DecomposedIK:
-        """``partial_fit`` on a strategy's records (their roles are those of arbitrary movements)."""
-        if not hasattr(self, "tau_"):
-            return self.fit_records(records)
-        self._check_params()
-        self._validate_training(records.pose.to_array(), records.joints, reset=False)
-        theta, nu, rotation = records.joints[:, :3], records.joints[:, 3:], records.pose.rotation
-        tau_input = self._tau_inputs(records.pose, self.tool_offset_)
-        components = self._components()
-        if self.memory_ is None:
-            fitted = {name: getattr(self, f"{name}_") for name in COMPONENTS}
-            learned = components.update(fitted, self.theta0_, theta, nu, rotation, tau_input, self.learn_omega0)
-            self.__dict__.update({f"{name}_": value for name, value in learned.items()})
-        else:
-            labels = project_to_so3(self._ask("omega0", theta, 9))
-            n = len(records)
-            new = {"joints": records.joints, "rotation": rotation, "tau_input": tau_input, "labels": labels}
-            new.update(
-                known=np.zeros(n, dtype=bool),
-                tau=records.tau,
-                omega0=records.omega0,
-                nu=records.nu,
-            )
-            memory = copy.copy(self.memory_)  # all or nothing: kept only once every refit succeeded
-            memory.add(new, memory=self.memory, forget_radius=self.forget_radius)
-            if memory.refit_due(self.refit_every):
-                kept = None if self.learn_omega0 else self.omega0_
-                fitted = components.fit(memory, rounds=2, theta0=self.theta0_, omega0=kept)
-                fitted["consistency_"] = self.consistency_ + fitted["consistency_"]
-                self.__dict__.update(fitted)
-            self.memory_ = memory
-        self.movements_ += len(records)
-        self._bound(records.joints, tau_input[records.tau], reset=False)
         return self
 
     # --- internals --------------------------------------------------------------------------------

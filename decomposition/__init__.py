@@ -27,6 +27,7 @@ from decomposition.direct import DirectIK
 from decomposition.evaluation import Evaluation, check_omega0, evaluate
 from decomposition.labels import relabel
 from decomposition.records import Memory, Records
+from decomposition.residual import NominalComponent, Residual
 from decomposition.strategies import SAMPLINGS, STRATEGIES, Stage, Strategy
 from decomposition.training import minimum_movements, train
 from decomposition.wrist import WristOffsetWarning, wrist_residual, wrist_warning
@@ -38,7 +39,9 @@ __all__ = [
     "DirectIK",
     "Evaluation",
     "Memory",
+    "NominalComponent",
     "Records",
+    "Residual",
     "Stage",
     "Strategy",
     "WristOffsetWarning",

@@ -39,15 +39,19 @@ class Components:
     orientation : {"five", "matrix"}
     neighbours : int
         The label solver's neighbours.
+    scaled_inside : frozenset of str
+        Components whose regressors standardise (or must not standardise) their own inputs:
+        ``normalize`` does not wrap them (residual learning).
     """
 
     prototypes: dict[str, Any]
     normalize: bool
     orientation: str
     neighbours: int
+    scaled_inside: frozenset[str] = frozenset()
 
     def _fit(self, name: str, X: NDArray, Y: NDArray) -> Any:
-        return fit_component(self.prototypes[name], self.normalize, X, Y, name)
+        return fit_component(self.prototypes[name], self.normalize and name not in self.scaled_inside, X, Y, name)
 
     def reference_rotation(self, records: Records, nu_ref: NDArray) -> NDArray[np.float64]:
         """Omega(theta_0, nu') (3, 3) as phi_0^-1 estimates it from the movements at theta_0.

@@ -34,6 +34,7 @@ from decomposition.cross_point import cross_point_inputs, offset_from_records
 from decomposition.direct import TrainingRange
 from decomposition.online import OnlineLearning
 from decomposition.records import Memory, Records
+from decomposition.residual import residual_prototype
 from decomposition.wrist import check_wrist
 from ik_env import PUMA560, ArmGeometry, Pose, project_to_so3
 
@@ -78,6 +79,11 @@ class DecomposedIK(OnlineLearning, TrainingRange, PoseRegressor):
         Standardise each component's input and output columns; ``False`` keeps natural units.
     nominal_geometry : ArmGeometry, optional
         Source of the nominal offset; default the robot's (``train``), else the PUMA 560.
+    residual : bool
+        Learn from the nominal model: each component is the nominal arm's (closed form, at
+        theta_0) plus a correction the regressor learns, so that a small change of the arm needs
+        few movements (``decomposition.residual``). Needs an arm with a closed-form IK. Answers
+        to poses ``outside`` the training data are then the nominal arm's corrected, not clipped.
     learn_omega0 : bool
         On-line, keep learning Omega_0. Set ``False`` after damage to the last links when
         Omega_0 is still accurate (paper Sec. III-C; see ``decomposition.check_omega0``).
@@ -105,6 +111,8 @@ class DecomposedIK(OnlineLearning, TrainingRange, PoseRegressor):
         ``wrist_offset`` is not zero, ``fit`` warns (``WristOffsetWarning``): the last three
         axes do not cross at one point and the decomposition is approximate.
     theta0_, nu_ref_ : ndarray, shape (3,), rad
+    nominal_geometry_ : ArmGeometry
+        The nominal description used (the offset's source, and the nominal arm of ``residual``).
     memory_ : Memory or None
         The records kept for on-line learning; None when every component learns incrementally.
     consistency_ : list of float
@@ -121,6 +129,7 @@ class DecomposedIK(OnlineLearning, TrainingRange, PoseRegressor):
         "theta0": [None, "array-like"],
         "nu_ref": [None, "array-like"],
         "nominal_geometry": [None, ArmGeometry],
+        "residual": ["boolean"],
         "learn_omega0": ["boolean"],
         "max_rounds": [Interval(Integral, 1, None, closed="left")],
         "neighbours": [Interval(Integral, 1, None, closed="left")],
@@ -141,6 +150,7 @@ class DecomposedIK(OnlineLearning, TrainingRange, PoseRegressor):
         nu_ref: ArrayLike | None = None,
         normalize: bool = True,
         nominal_geometry: ArmGeometry | None = None,
+        residual: bool = False,
         learn_omega0: bool = True,
         max_rounds: int = 50,
         neighbours: int = 6,
@@ -159,6 +169,7 @@ class DecomposedIK(OnlineLearning, TrainingRange, PoseRegressor):
         self.nu_ref = nu_ref
         self.normalize = normalize
         self.nominal_geometry = nominal_geometry
+        self.residual = residual
         self.learn_omega0 = learn_omega0
         self.max_rounds = max_rounds
         self.neighbours = neighbours
@@ -179,7 +190,8 @@ class DecomposedIK(OnlineLearning, TrainingRange, PoseRegressor):
         return default_regressor(self.estimator) if override is None else override
 
     def _incremental(self) -> bool:
-        return all(is_incremental(self._prototype(name)) for name in COMPONENTS)
+        # A residual component's correction is refitted from memory: its nominal part is not incremental.
+        return not self.residual and all(is_incremental(self._prototype(name)) for name in COMPONENTS)
 
     # --- fitting ----------------------------------------------------------------------------------
     def fit(self, X: ArrayLike, y: ArrayLike, cross_points: ArrayLike | None = None) -> DecomposedIK:
@@ -234,7 +246,7 @@ class DecomposedIK(OnlineLearning, TrainingRange, PoseRegressor):
         nominal = self.nominal_geometry or nominal_geometry or PUMA560
         offset = offset_from_records(records, self.cross_point, nominal)
         self.wrist_residual_: float | None = check_wrist(records, nominal)
-        components = self._components()
+        components = self._components(theta0, nominal)
         wrist = (records.held == "wrist") & records.omega0
         labels = np.broadcast_to(_IDENTITY, (len(records), 3, 3)).copy()
         if wrist.any():
@@ -260,6 +272,7 @@ class DecomposedIK(OnlineLearning, TrainingRange, PoseRegressor):
         self.tool_offset_: NDArray[np.float64] = offset
         self.theta0_: NDArray[np.float64] = theta0
         self.nu_ref_: NDArray[np.float64] = nu_ref
+        self.nominal_geometry_: ArmGeometry = nominal
         self.memory_: Memory | None = None if self._incremental() else memory
         self.movements_: int = len(records)
         self._bound(joints, columns["tau_input"][records.tau], reset=True)
@@ -279,12 +292,23 @@ class DecomposedIK(OnlineLearning, TrainingRange, PoseRegressor):
     def _tau_inputs(self, pose: Pose, offset: NDArray[np.float64]) -> NDArray[np.float64]:
         return cross_point_inputs(pose, offset, sensed=self.cross_point == "sensed")
 
-    def _components(self) -> Components:
+    def _components(self, theta0: NDArray | None = None, nominal: ArmGeometry | None = None) -> Components:
+        """The components' settings; residual ones about theta0 and nominal (default: the fitted ones)."""
         prototypes = {name: self._prototype(name) for name in COMPONENTS}
-        return Components(prototypes, self.normalize, self.orientation, self.neighbours)
+        if not self.residual:
+            return Components(prototypes, self.normalize, self.orientation, self.neighbours)
+        theta0 = self.theta0_ if theta0 is None else theta0
+        nominal = self.nominal_geometry_ if nominal is None else nominal
+        for name, prototype in prototypes.items():
+            prototypes[name] = residual_prototype(prototype, name, nominal, theta0, self.orientation, self.normalize)
+        return Components(prototypes, self.normalize, self.orientation, self.neighbours, frozenset(COMPONENTS))
 
     def _ask(self, name: str, X: NDArray[np.float64], width: int) -> NDArray[np.float64]:
         return predict_component(getattr(self, f"{name}_"), X, width, name)
+
+    def _kept(self, joints: NDArray[np.float64], outside: NDArray[np.bool_], part: slice) -> NDArray[np.float64]:
+        # Beyond the training data the nominal arm still answers: clipping would only make it worse.
+        return joints if self.residual else super()._kept(joints, outside, part)
 
     def __sklearn_is_fitted__(self) -> bool:
         return hasattr(self, "tau_")

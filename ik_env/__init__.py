@@ -21,6 +21,7 @@ from gymnasium.envs.registration import register, registry
 from ik_env.arms import OPW_PARAMETERS, ChainGeometry, ModifiedDHGeometry, OPWGeometry
 from ik_env.catalogue import ROBOTS, resolve_robot
 from ik_env.chain import JointChain
+from ik_env.closed_form import OPWStructure, opw_structure
 from ik_env.env import ArmIKEnv, PumaIKEnv
 from ik_env.errors import PUMA560_MASSES, LinkMasses, default_masses
 from ik_env.geometry import PUMA560, ArmGeometry, DHGeometry, Perturbation, real_array
@@ -60,6 +61,7 @@ __all__ = [
     "LinkMasses",
     "ModifiedDHGeometry",
     "OPWGeometry",
+    "OPWStructure",
     "Perturbation",
     "Pose",
     "PumaIKEnv",
@@ -76,6 +78,7 @@ __all__ = [
     "geodesic_angle",
     "load_urdf",
     "make_workspace",
+    "opw_structure",
     "orientation_five",
     "pose_array",
     "project_to_so3",

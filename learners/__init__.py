@@ -22,7 +22,7 @@ from learners.calibration import PARAMETER_NAMES, CalibratedIK
 from learners.kinematic import InverseByForward, KinematicBasis, forward_jacobian
 from learners.policy import PolicyIK
 from learners.psom import PSOM, LocalPSOM, grid_layout, lagrange_basis
-from learners.recommended import exact_decomposition, exact_direct
+from learners.recommended import exact_decomposition, exact_direct, residual_decomposition
 
 __all__ = [
     "PARAMETER_NAMES",
@@ -37,4 +37,5 @@ __all__ = [
     "forward_jacobian",
     "grid_layout",
     "lagrange_basis",
+    "residual_decomposition",
 ]

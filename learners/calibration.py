@@ -18,7 +18,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from decomposition import DirectIK
 from ik_env import ArmGeometry, ChainGeometry, as_joints, forward_kinematics, frames
-from learners._closed_form import OPWStructure, homogeneous, invert, opw_structure
+from ik_env.closed_form import OPWStructure, homogeneous, invert, opw_structure
 from learners._error_model import PARAMETER_NAMES, ErrorModel, hat, identifiable, residuals
 from learners._search import NumericInterval, _choose_starts, levenberg_marquardt
 
@@ -138,7 +138,7 @@ class CalibratedIK(DirectIK):
     training joints (the least-squares floor); :meth:`pose_covariance` gives them at any joints.
 
     IK (``predict``): where the nominal arm has a closed form (Brandstötter, Angerer & Hofbaur
-    2014, eight solutions per pose, see :mod:`learners._closed_form`), each of its eight branches
+    2014, eight solutions per pose, see :mod:`ik_env.closed_form`), each of its eight branches
     is corrected twice for the calibrated model (the nominal arm is asked for the pose that puts
     the calibrated one at the query, given their difference at the last answer), and its
     solutions are ordered: reachable and inside the joint limits first, then inside the box of

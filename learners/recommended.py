@@ -17,7 +17,7 @@ from sklearn.pipeline import Pipeline, make_pipeline
 from decomposition import DecomposedIK, DirectIK
 from learners.kinematic import InverseByForward, KinematicBasis
 
-__all__ = ["exact_decomposition", "exact_direct"]
+__all__ = ["exact_decomposition", "exact_direct", "residual_decomposition"]
 
 
 def _basis() -> Pipeline:
@@ -61,3 +61,24 @@ def exact_decomposition(joint_limits: ArrayLike | None = None) -> DecomposedIK:
 def exact_direct(joint_limits: ArrayLike | None = None) -> DirectIK:
     """The same basis over all six joints (729 terms) for the standard procedure, like for like."""
     return DirectIK(InverseByForward(_basis(), limits=_limits(joint_limits)), normalize=False)
+
+
+def residual_decomposition(joint_limits: ArrayLike | None = None) -> DecomposedIK:
+    """``exact_decomposition`` learning from the nominal model (``DecomposedIK(residual=True)``).
+
+    Each forward model is the nominal arm's plus a correction in the kinematic basis. Once the
+    basis is determined (64 movements on ``paper-psom``) it is the exact decomposition; below,
+    the least-norm correction starts from the nominal arm instead of from nothing
+    (``comparison calibration``).
+
+    Parameters
+    ----------
+    joint_limits : array-like, shape (6, 2), rad, optional
+        As for ``exact_decomposition``.
+
+    Returns
+    -------
+    DecomposedIK
+        Unfitted; ``decomposition.train`` gives it the robot's nominal description.
+    """
+    return exact_decomposition(joint_limits).set_params(residual=True)

@@ -19,9 +19,9 @@ from ik_env import (
     geodesic_angle,
     load_urdf,
     make_workspace,
+    opw_structure,
     rotation_from_rotvec,
 )
-from learners._closed_form import opw_structure
 from learners._error_model import ErrorModel, residuals
 from learners.calibration import PARAMETER_NAMES, CalibratedIK
 

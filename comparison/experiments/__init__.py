@@ -6,11 +6,23 @@ each is checked against the protocol as it is registered.
 """
 
 from comparison.experiment import Experiment, check_experiment
-from comparison.experiments import exact, learners, paper_nn, paper_psom, relearn, rl, robots, strategies
+from comparison.experiments import (
+    calibration,
+    exact,
+    learners,
+    paper_nn,
+    paper_psom,
+    relearn,
+    rl,
+    robots,
+    strategies,
+)
 
 EXPERIMENTS: dict[str, Experiment] = {
     experiment.NAME: experiment
-    for experiment in map(check_experiment, (paper_nn, paper_psom, strategies, relearn, learners, rl, exact, robots))
+    for experiment in map(
+        check_experiment, (paper_nn, paper_psom, strategies, relearn, learners, rl, exact, robots, calibration)
+    )
 }
 
 __all__ = ["EXPERIMENTS"]

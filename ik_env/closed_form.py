@@ -23,7 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ik_env import ArmGeometry, forward_kinematics, rotation_from_rotvec
+from ik_env.geometry import ArmGeometry
+from ik_env.kinematics import forward_kinematics, rotation_from_rotvec
 
 __all__ = ["OPWStructure", "homogeneous", "invert", "opw_structure"]
 

@@ -1,0 +1,206 @@
+"""``calibration``: learned or calibrated? CalibratedIK against learned IKs on geometric and non-geometric errors."""
+
+from __future__ import annotations
+
+from argparse import Namespace
+from typing import Any
+
+import numpy as np
+
+from comparison.perturbations import PERTURBATIONS
+from comparison.reporting import Report, group, log_axes, markdown_table, movements_for, plt
+from decomposition import DecomposedIK, DirectIK, evaluate, minimum_movements, train
+from ik_env import PUMA560, Perturbation, PumaIKEnv
+from learners import CalibratedIK, exact_decomposition, residual_decomposition
+
+NAME = "calibration"
+HELP = "CalibratedIK against learned IKs on geometric and non-geometric errors, with and without sensor noise"
+DEFAULT_SEEDS = 3
+BUDGETS = (6, 12, 16, 40, 64, 400, 4000)
+QUICK_BUDGETS = (12, 64)
+NOISE = {"noise-free": (0.0, 0.0), "noisy": (1e-4, 1e-3)}  # position m, orientation rad (sd)
+TARGETS_MM = (0.1, 0.01)
+# Joint compliance of the PUMA: 1e5 N m/rad on joints 1-3, 2e4 on the wrist (docs/env.md: the
+# order of magnitude, not a measured table); periodic errors of 20 and 10 arcsec once and twice a
+# revolution; thermal growth of 1e-4 (about 8 K of steel) with a time constant of 1000 movements.
+COMPLIANCE = np.array([1e-5, 1e-5, 1e-5, 5e-5, 5e-5, 5e-5])
+KINDS: dict[str, Perturbation] = {
+    **PERTURBATIONS,
+    "compliance 2 kg": Perturbation(joint_compliance=COMPLIANCE, payload=2.0),
+    "compliance 5 kg": Perturbation(joint_compliance=COMPLIANCE, payload=5.0),
+    "periodic": Perturbation(
+        periodic_amplitude=np.tile([1e-4, 5e-5], (6, 1)), periodic_phase=np.tile([0.3, 1.1], (6, 1))
+    ),
+    "thermal": Perturbation(thermal_growth=1e-4, thermal_time_constant=1000.0),
+}
+QUICK_KINDS = ("encoder shift", "compliance 5 kg")
+LEARNERS = ("calibrated", "exact", "residual exact", "residual 1-NN", "1-NN decomposed", "1-NN standard")
+STRATEGY = {
+    name: "standard" if name in ("calibrated", "1-NN standard") else "partially-overlapped" for name in LEARNERS
+}
+# At 64 movements and more the exact basis spans the correction: the residual exact learner is the
+# exact one there (tests/test_residual.py), at several times its cost (a forward model without an
+# analytic Jacobian).
+RESIDUAL_EXACT_UP_TO = 400
+
+
+def make_learner(name: str) -> Any:
+    """An unfitted learner by its name in ``LEARNERS``."""
+    limits = PUMA560.joint_limits
+    if name == "calibrated":
+        return CalibratedIK(PUMA560)
+    if name == "exact":
+        return exact_decomposition(limits)
+    if name == "residual exact":
+        return residual_decomposition(limits)
+    if name == "residual 1-NN":
+        return DecomposedIK(residual=True)
+    if name == "1-NN decomposed":
+        return DecomposedIK()
+    if name == "1-NN standard":
+        return DirectIK()
+    raise ValueError(f"learner must be one of {LEARNERS}, got {name!r}")
+
+
+def specs(options: Namespace) -> list[dict[str, Any]]:
+    kinds = QUICK_KINDS if options.quick else tuple(KINDS)
+    noises = ("noise-free",) if options.quick else tuple(NOISE)
+    budgets = QUICK_BUDGETS if options.quick else BUDGETS
+    return [
+        {"kind": kind, "noise": noise, "learner": learner, "movements": m, "seed": s}
+        for kind in kinds
+        for noise in noises
+        for learner in LEARNERS
+        for m in budgets
+        if m >= minimum_movements(STRATEGY[learner]) and not (learner == "residual exact" and m > RESIDUAL_EXACT_UP_TO)
+        for s in range(options.seeds)
+    ]
+
+
+def run(spec: dict[str, Any]) -> dict[str, Any]:
+    position_noise, orientation_noise = NOISE[spec["noise"]]
+    env = PumaIKEnv(
+        "paper-psom",
+        position_noise=position_noise,
+        orientation_noise=orientation_noise,
+        perturbations=[(0, KINDS[spec["kind"]])],
+    )
+    env.reset(seed=spec["seed"])
+    ik = train(
+        make_learner(spec["learner"]),
+        env,
+        strategy=STRATEGY[spec["learner"]],
+        movements=spec["movements"],
+        random_state=spec["seed"],
+    )
+    # Fresh queries: a seed no run trains with.
+    result = evaluate(ik, env, n_queries=200, random_state=100_000 + spec["seed"])
+    env.close()
+    p, o = result.position_mm, result.orientation_rad
+    return {
+        "position_mean_mm": float(p.mean()),
+        "position_p95_mm": float(np.percentile(p, 95)),
+        "position_max_mm": float(p.max()),
+        "orientation_mean_rad": float(o.mean()),
+        "orientation_p95_rad": float(np.percentile(o, 95)),
+        "orientation_max_rad": float(o.max()),
+    }
+
+
+def _mean(rows: list[dict[str, Any]], key: str) -> float:
+    return float(np.mean([r[key] for r in rows]))
+
+
+def _reached(curve: dict[int, float], target: float) -> str:
+    movements = sorted(curve)
+    needed = movements_for(movements, [curve[m] for m in movements], target)
+    return "not within the budgets" if not np.isfinite(needed) else f"{needed:.0f}"
+
+
+def _summary(rows: list[dict[str, Any]], noise: str) -> list[list[Any]]:
+    table = []
+    for (kind, learner), cell in group([r for r in rows if r["noise"] == noise], "kind", "learner").items():
+        by = {m: c for (m,), c in group(cell, "movements").items()}
+        curve = {m: _mean(c, "position_mean_mm") for m, c in by.items()}
+        row = [kind, learner, *(_reached(curve, t) for t in TARGETS_MM)]
+        for budget in (16, 400):
+            if budget in by:
+                c = by[budget]
+                row.append(
+                    f"{_mean(c, 'position_mean_mm'):.3g} / {_mean(c, 'position_p95_mm'):.3g} / "
+                    f"{_mean(c, 'position_max_mm'):.3g} mm; {_mean(c, 'orientation_mean_rad'):.2g} rad"
+                )
+            else:
+                row.append("-")
+        table.append(row)
+    return table
+
+
+def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
+    seeds = len({r["seed"] for r in rows})
+    lines = [
+        "# Learned or calibrated? CalibratedIK against learned IKs on geometric and non-geometric errors",
+        "",
+        "The PUMA 560 on `paper-psom`, changed from its nominal description from the first movement. Learners:",
+        "`CalibratedIK(PUMA560)` (identifies the kinematic parameters, standard procedure: random movements),",
+        "`exact` (`learners.exact_decomposition`), `residual exact` (the same components learning from the nominal",
+        "model, `DecomposedIK(residual=True)`), `residual 1-NN` (`DecomposedIK(residual=True)`), `1-NN decomposed`",
+        "and `1-NN standard` (the paper's). Decomposed learners use the partially overlapped strategy.",
+        f"200 queries on a fresh seed; the mean over {seeds} seed(s) of each statistic. Noisy: sensor noise of sd",
+        "0.1 mm per coordinate and 0.001 rad per rotation-vector component. Movements to a precision are",
+        "interpolated in log-log on the mean position error; `-`: not run at that budget.",
+        "",
+    ]
+    header = ["perturbation", "learner", "movements to 0.1 mm", "to 0.01 mm", "16 movements", "400 movements"]
+    note = "cells: mean / 95% / max position error, mean orientation error"
+    for noise in [n for n in NOISE if any(r["noise"] == n for r in rows)]:
+        lines += [f"## {noise}", "", f"Summary ({note}):", "", markdown_table(header, _summary(rows, noise)), ""]
+    lines += ["## Mean errors at every budget", ""]
+    budgets = sorted({r["movements"] for r in rows})
+    for (kind, noise), cell in group(rows, "kind", "noise").items():
+        table = []
+        for (learner,), learner_rows in group(cell, "learner").items():
+            by = {m: c for (m,), c in group(learner_rows, "movements").items()}
+            table.append(
+                [learner]
+                + [
+                    f"{_mean(by[m], 'position_mean_mm'):.3g} mm / {_mean(by[m], 'orientation_mean_rad'):.2g} rad"
+                    if m in by
+                    else "-"
+                    for m in budgets
+                ]
+            )
+        lines += [f"### {kind}, {noise}", "", markdown_table(["learner", *map(str, budgets)], table), ""]
+
+    kinds = list(dict.fromkeys(r["kind"] for r in rows))
+    columns = min(4, len(kinds))
+    figure, axes = plt.subplots(
+        (len(kinds) + columns - 1) // columns,
+        columns,
+        figsize=(4.2 * columns, 3.6 * ((len(kinds) + 3) // 4)),
+        squeeze=False,
+    )
+    colours = dict(zip(LEARNERS, plt.rcParams["axes.prop_cycle"].by_key()["color"], strict=False))
+    for ax, kind in zip(axes.flat, kinds, strict=False):
+        for (noise, learner), cell in group([r for r in rows if r["kind"] == kind], "noise", "learner").items():
+            by = group(cell, "movements")
+            ax.plot(
+                [m for (m,) in by],
+                [_mean(c, "position_mean_mm") for c in by.values()],
+                "-" if noise == "noise-free" else "--",
+                marker="o",
+                ms=3,
+                color=colours[learner],
+                label=learner if noise == "noise-free" else None,
+            )
+        for target in TARGETS_MM:
+            ax.axhline(target, color="k", ls=":", lw=1)
+        ax.set_title(kind, fontsize=10)
+        log_axes(ax, "movements", "mean position error (mm)")
+    for ax in list(axes.flat)[len(kinds) :]:
+        ax.set_visible(False)
+    axes.flat[0].legend(fontsize=7)
+    figure.suptitle("Mean position error against movements (solid: noise-free, dashed: noisy; dotted: 0.1, 0.01 mm)")
+    figure.tight_layout()
+    lines += ["![errors against movements](calibration.png)", ""]
+    return Report("\n".join(lines), {"calibration": figure})

@@ -1,0 +1,224 @@
+"""Learning from the nominal model: each component as the nominal arm's plus a learned correction.
+
+Every owner of an arm has its nominal kinematics. With ``DecomposedIK(residual=True)`` each
+component learns only the difference between what the robot does and what its nominal
+description says (residual learning): for a small perturbation that difference is small and
+smooth, so a regressor reaches a given precision from fewer movements than the whole function
+needs. The nominal components come in closed form from the nominal description at theta_0:
+
+- Omega_0 and phi_0^-1, forward functions: ``R(theta_0) R(theta)^T`` of the nominal arm's
+  orientations (nu at zero), and the nominal orientation at (theta_0, nu). The regressor learns
+  the difference of the outputs.
+- tau and phi_0, inverse functions: the nominal position IK of the cross-point and the nominal
+  wrist IK at theta_0. The regressor learns the difference in their *inputs*: the cross-point
+  (or orientation features) the nominal arm would need to have the same joints, which the
+  closed form then inverts. A difference of joint angles would not do: the wrist IK is
+  singular where joint 5 is zero (where ``train`` holds the wrist), and jumps by pi between
+  the wrist flips there; the difference of inputs is smooth everywhere.
+
+An inverse learned through a forward model (a regressor with a ``forward_estimator``
+parameter, as ``learners.InverseByForward``) gets the correction on its forward model instead.
+The inverse components' closed forms need an arm with one (``ik_env.opw_structure``:
+ortho-parallel arms with a spherical wrist).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from sklearn.base import BaseEstimator, RegressorMixin
+
+from decomposition._base import orientation_features
+from decomposition._component import clone_regressor, fit_component
+from decomposition.cross_point import nominal_offset
+from ik_env import ArmGeometry, OPWStructure, cross_point, forward_kinematics, opw_structure, project_to_so3
+
+__all__ = ["NominalComponent", "Residual", "residual_prototype"]
+
+KINDS = ("tau", "omega0", "phi0", "phi0_inverse", "tau_forward", "phi0_forward")
+_FORWARD_OF = {"tau": "tau_forward", "phi0": "phi0_forward"}  # the inverse kinds' forward functions
+
+
+def _wrap(angles: NDArray) -> NDArray[np.float64]:
+    return np.angle(np.exp(1j * angles))
+
+
+def _zyz(features: NDArray) -> NDArray[np.float64]:
+    """Rotations (n, 3, 3) from the five elements [R02, R12, R22, R20, R21]: R = Rz(a) Ry(b) Rz(c)."""
+    a = np.arctan2(features[:, 1], features[:, 0])
+    b = np.arctan2(np.hypot(features[:, 0], features[:, 1]), features[:, 2])
+    c = np.arctan2(features[:, 4], -features[:, 3])
+    ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
+    rows = [
+        [ca * cb * cc - sa * sc, -ca * cb * sc - sa * cc, ca * sb],
+        [sa * cb * cc + ca * sc, -sa * cb * sc + ca * cc, sa * sb],
+        [-sb * cc, sb * sc, cb],
+    ]
+    return np.stack([np.stack(row, -1) for row in rows], -2)
+
+
+class NominalComponent:
+    """One component of the nominal arm, as candidates (n, k, d_out) for inputs (n, d_in).
+
+    Parameters
+    ----------
+    geometry : ArmGeometry
+        The nominal description.
+    kind : str
+        ``tau``, ``omega0``, ``phi0``, ``phi0_inverse`` (the components), or ``tau_forward``
+        (theta -> cross-point, m) and ``phi0_forward`` (nu -> orientation features) for the
+        forward models of inverses learned through them.
+    theta0 : ndarray, shape (3,), rad
+    orientation : {"five", "matrix"}
+        The orientation features of phi_0's input.
+
+    Notes
+    -----
+    Inverse kinds have several candidates (tau: the closed form's four arm branches; phi_0:
+    the two wrist flips of the arm branch nearest theta_0); :class:`Residual` takes the one in
+    the training data's configuration.
+    """
+
+    def __init__(self, geometry: ArmGeometry, kind: str, theta0: NDArray, orientation: str = "five") -> None:
+        if kind not in KINDS:
+            raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+        self.geometry, self.kind, self.orientation = geometry, kind, orientation
+        self.theta0 = np.asarray(theta0, dtype=np.float64)
+        self.inverse = kind in _FORWARD_OF
+        self.offset = nominal_offset(geometry)
+        self.structure: OPWStructure | None = None
+        if kind in ("tau", "phi0"):
+            self.structure = opw_structure(geometry)
+            if self.structure is None:
+                raise ValueError(
+                    "residual learning of tau and phi_0 needs a nominal arm with a closed-form IK (axes 2 and 3 "
+                    "parallel, axis 1 normal to them, a spherical wrist: ik_env.opw_structure); "
+                    f"{type(geometry).__name__} is not one"
+                )
+
+    def _rotation(self, theta: NDArray, nu: NDArray) -> NDArray[np.float64]:
+        return forward_kinematics(self.geometry, np.hstack([theta, nu])).rotation
+
+    def forward(self, Y: NDArray) -> NDArray[np.float64]:
+        """An inverse kind's nominal forward function: the input (n, d_in) that gives joints Y (n, 3)."""
+        if not self.inverse:
+            raise ValueError(f"{self.kind} is a forward component: it has no forward function of its own")
+        forward = NominalComponent(self.geometry, _FORWARD_OF[self.kind], self.theta0, self.orientation)
+        return forward(Y)[:, 0]
+
+    def __call__(self, X: NDArray) -> NDArray[np.float64]:
+        """Candidates, shape (n, k, d_out)."""
+        X = np.asarray(X, dtype=np.float64)
+        n, theta0 = len(X), np.broadcast_to(self.theta0, (len(X), 3))
+        zeros = np.zeros((n, 3))
+        if self.kind == "omega0":
+            at_zero = self._rotation(X, zeros)
+            return (self._rotation(theta0, zeros) @ np.swapaxes(at_zero, 1, 2)).reshape(n, 1, 9)
+        if self.kind == "phi0_inverse":
+            return self._rotation(theta0, X).reshape(n, 1, 9)
+        if self.kind == "phi0_forward":
+            return orientation_features(self._rotation(theta0, X), self.orientation)[:, None]
+        if self.kind == "tau_forward":
+            return cross_point(self.geometry, np.hstack([X, zeros]))[:, None]
+        assert self.structure is not None
+        if self.kind == "tau":
+            # The tool pose whose wrist centre is X (tool frame at the identity).
+            solutions, _ = self.structure.solve(X + self.offset, np.broadcast_to(np.eye(3), (n, 3, 3)))
+            return solutions[:, :4, :3]
+        if self.orientation == "five":
+            rotation = _zyz(X)
+        else:
+            rotation = project_to_so3(X.reshape(n, 3, 3))
+        centre = cross_point(self.geometry, np.hstack([self.theta0, np.zeros(3)])[None])[0]
+        solutions, _ = self.structure.solve(centre + rotation @ self.offset, rotation)
+        arm = np.argmin(np.linalg.norm(_wrap(solutions[:, :4, :3] - self.theta0), axis=2), axis=1)
+        rows = np.arange(n)[:, None]
+        return solutions[rows, np.stack([arm, arm + 4], 1), 3:]
+
+
+class Residual(RegressorMixin, BaseEstimator):
+    """A regressor that learns the difference between the targets and a nominal function.
+
+    For a forward nominal (Omega_0, phi_0^-1, forward models): ``predict(X) = nominal(X) +
+    estimator_.predict(X)``. For an inverse one (tau, phi_0): ``predict(X) = nominal(X +
+    estimator_.predict(X))``, the correction being the nominal forward function of the training
+    joints less their inputs.
+
+    Parameters
+    ----------
+    estimator : regressor
+        Learns the correction; cloned at ``fit``.
+    nominal : NominalComponent
+        The nominal function.
+    normalize : bool
+        Standardise the correction's inputs and outputs (as ``DecomposedIK``'s components).
+
+    Attributes
+    ----------
+    low_, high_ : ndarray, shape (d_out,)
+        The box of the training targets. Of an inverse's candidates, a query takes the one inside
+        it (the nearest to it, then the nearest to its centre): the arm's configuration where the
+        training data lie, wherever the closed form's branches change.
+    estimator_ : estimator
+        The fitted correction.
+    """
+
+    def __init__(self, estimator: Any = None, nominal: NominalComponent | None = None, normalize: bool = False) -> None:
+        self.estimator = estimator
+        self.nominal = nominal
+        self.normalize = normalize
+
+    def _checked(self) -> NominalComponent:
+        if not isinstance(self.nominal, NominalComponent):
+            raise TypeError(f"nominal must be a decomposition.NominalComponent, got {type(self.nominal).__name__}")
+        return self.nominal
+
+    def fit(self, X: NDArray, y: NDArray) -> Residual:
+        """Fit the correction for inputs X (n, d_in) and targets y (n, d_out)."""
+        nominal = self._checked()
+        X, Y = np.asarray(X, dtype=np.float64), np.asarray(y, dtype=np.float64)
+        Y = Y.reshape(len(Y), -1)
+        self.low_, self.high_ = Y.min(axis=0), Y.max(axis=0)
+        correction = nominal.forward(Y) - X if nominal.inverse else Y - nominal(X)[:, 0]
+        self.estimator_ = fit_component(self.estimator, self.normalize, X, correction, "residual")
+        self.n_features_in_ = X.shape[1]
+        return self
+
+    def predict(self, X: NDArray) -> NDArray[np.float64]:
+        """The nominal answer, corrected, shape (n, d_out)."""
+        nominal = self._checked()
+        X = np.asarray(X, dtype=np.float64)
+        correction = np.asarray(self.estimator_.predict(X), dtype=np.float64).reshape(len(X), -1)
+        if not nominal.inverse:
+            return nominal(X)[:, 0] + correction
+        centre = 0.5 * (self.low_ + self.high_)
+        # The closed form's angles are in (-pi, pi]; the arm's may go past pi.
+        candidates = centre + _wrap(nominal(X + correction) - centre)
+        beyond = np.linalg.norm(candidates - np.clip(candidates, self.low_, self.high_), axis=2)
+        off_centre = np.linalg.norm(candidates - centre, axis=2)
+        choice = np.argmin(np.round(beyond, 9) * 1e6 + off_centre, axis=1)  # inside first, then central
+        return candidates[np.arange(len(X)), choice]
+
+
+def residual_prototype(
+    prototype: Any, name: str, geometry: ArmGeometry, theta0: NDArray, orientation: str, normalize: bool
+) -> Any:
+    """The component ``name``'s regressor made to learn from the nominal arm.
+
+    A regressor with a ``forward_estimator`` parameter (an inverse learned through a forward
+    model) gets a ``Residual`` forward model, unstandardised (the nominal forward model takes
+    the inverse's own outputs); any other is wrapped in ``Residual`` itself, which standardises
+    the correction when ``normalize``. Either is fitted without standardisation around it.
+    """
+    params = prototype.get_params(deep=False) if hasattr(prototype, "get_params") else {}
+    if name in ("tau", "phi0") and "forward_estimator" in params:
+        forward = params["forward_estimator"]
+        if forward is None:
+            raise ValueError(
+                f"residual learning of {name} through a forward model needs its forward_estimator given explicitly"
+            )
+        nominal = NominalComponent(geometry, f"{name}_forward", theta0, orientation)
+        return clone_regressor(prototype).set_params(forward_estimator=Residual(forward, nominal))
+    return Residual(prototype, NominalComponent(geometry, name, theta0, orientation), normalize=normalize)

@@ -1,0 +1,39 @@
+"""The ``calibration`` experiment from the CLI: every learner at every quick budget, and what it reports."""
+
+import json
+
+import pytest
+
+from comparison.cli import main
+from comparison.experiments import calibration
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def test_calibration_quick_runs_every_learner_and_reports_them(tmp_path):
+    main(["calibration", "--quick", "--out", str(tmp_path), "--no-progress"])
+    out = tmp_path / "calibration"
+    rows = json.loads((out / "results.json").read_text())["rows"]
+    expected = {
+        (kind, learner, m)
+        for kind in calibration.QUICK_KINDS
+        for learner in calibration.LEARNERS
+        for m in calibration.QUICK_BUDGETS
+    }
+    assert {(r["kind"], r["learner"], r["movements"]) for r in rows} == expected
+    by = {(r["kind"], r["learner"], r["movements"]): r for r in rows}
+    # The calibration of a geometric change is exact from 12 movements; the learned IKs from scratch are not.
+    assert by["encoder shift", "calibrated", 12]["position_mean_mm"] < 1e-3
+    assert by["encoder shift", "1-NN standard", 12]["position_mean_mm"] > 10
+    # Compliance under 5 kg is outside the calibrated model: it stays above the noise-free geometric case.
+    assert by["compliance 5 kg", "calibrated", 64]["position_mean_mm"] > by["encoder shift", "calibrated", 64][
+        "position_mean_mm"
+    ]
+    text = (out / "results.md").read_text()
+    assert "movements to 0.1 mm" in text and "compliance 5 kg" in text
+    assert (out / "calibration.png").read_bytes().startswith(PNG_SIGNATURE)
+
+
+def test_an_unknown_learner_is_a_clear_error():
+    with pytest.raises(ValueError, match="learner must be one of"):
+        calibration.make_learner("kriging")

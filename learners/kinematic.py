@@ -203,7 +203,8 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         self._jacobian = forward_jacobian(self.forward_)
         self._X, self._Y = X, Y
         self._tree = cKDTree(X)
-        width = np.ptp(Y, axis=0)
+        # An output the samples never varied (a joint a strategy held) still gets a box to search in.
+        width = np.where(np.ptp(Y, axis=0) > 0, np.ptp(Y, axis=0), np.pi)
         self.low_, self.high_ = Y.min(axis=0) - self.margin * width, Y.max(axis=0) + self.margin * width
         if not self.bounded:
             self.low_, self.high_ = np.full(Y.shape[1], -np.inf), np.full(Y.shape[1], np.inf)

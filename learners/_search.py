@@ -41,6 +41,16 @@ class NumericInterval(Interval):
         return not isinstance(val, bool | np.bool_) and super().is_satisfied_by(val)
 
 
+def _damped_step(JtJ: NDArray, g: NDArray) -> NDArray[np.float64]:
+    """Steps (B, m) of the damped normal equations (B, m, m) (B, m, 1); the least-norm step where a
+    model's Jacobian is rank deficient past what the damping lifts (a joint the forward model was
+    never shown, whose column of J is zero)."""
+    try:
+        return np.linalg.solve(JtJ, g)[..., 0]
+    except np.linalg.LinAlgError:
+        return (np.linalg.pinv(JtJ) @ g)[..., 0]
+
+
 def levenberg_marquardt(
     model: Callable[[NDArray], tuple[NDArray, NDArray]],
     targets: NDArray,
@@ -83,7 +93,7 @@ def levenberg_marquardt(
         JtJ = np.einsum("bdi,bdj->bij", J, J)
         g = np.einsum("bdi,bd->bi", J, residual[active])
         diagonal = np.diagonal(JtJ, axis1=1, axis2=2)[:, None, :] * eye
-        step = np.linalg.solve(JtJ + lam[active, None, None] * (diagonal + 1e-12 * eye), g[..., None])[..., 0]
+        step = _damped_step(JtJ + lam[active, None, None] * (diagonal + 1e-12 * eye), g[..., None])
         trial = np.clip(s[active] + step, low, high)
         t_values, t_jacobian = model(trial)
         t_residual = targets[active] - t_values

@@ -26,9 +26,10 @@ def test_calibration_quick_runs_every_learner_and_reports_them(tmp_path):
     assert by["encoder shift", "calibrated", 12]["position_mean_mm"] < 1e-3
     assert by["encoder shift", "1-NN standard", 12]["position_mean_mm"] > 10
     # Compliance under 5 kg is outside the calibrated model: it stays above the noise-free geometric case.
-    assert by["compliance 5 kg", "calibrated", 64]["position_mean_mm"] > by["encoder shift", "calibrated", 64][
-        "position_mean_mm"
-    ]
+    assert (
+        by["compliance 5 kg", "calibrated", 64]["position_mean_mm"]
+        > by["encoder shift", "calibrated", 64]["position_mean_mm"]
+    )
     text = (out / "results.md").read_text()
     assert "movements to 0.1 mm" in text and "compliance 5 kg" in text
     assert (out / "calibration.png").read_bytes().startswith(PNG_SIGNATURE)

@@ -15,7 +15,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from ik_env import orientation_five, real_array
 
-__all__ = ["ORIENTATIONS", "PoseRegressor", "orientation_features", "split_poses"]
+__all__ = ["ORIENTATIONS", "PoseRegressor", "check_hint", "orientation_features", "split_poses", "validated_rows"]
 
 ORIENTATIONS = ("five", "matrix")
 
@@ -26,6 +26,7 @@ MEMORY_CONSTRAINTS = {
     "memory": [None, Interval(Integral, 1, None, closed="left")],
     "forget_radius": [Interval(Real, 0, None, closed="left")],
     "refit_every": [Interval(Real, 0, None, closed="neither")],
+    "contradiction": [None, Interval(Real, 1, None, closed="left")],
 }
 
 
@@ -44,6 +45,55 @@ def split_poses(X: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np
 def default_regressor(estimator: Any) -> Any:
     """The user's regressor, or the paper's 1-nearest neighbour."""
     return KNeighborsRegressor(n_neighbors=1) if estimator is None else estimator
+
+
+def validated_rows(estimator: Any, X: Any) -> NDArray[np.float64] | None:
+    """X as it is when it is what ``validate_data(estimator, X, reset=False)`` would return unchanged, else None.
+
+    A finite, float64, 2-D ndarray with the fitted number of columns, for an estimator fitted
+    without feature names: scikit-learn's checks cost about 0.2 ms a call, most of a single
+    query's answer, and would return the array itself. Anything else (lists, frames, other
+    dtypes, NaN) returns None, for ``validate_data`` to convert or to refuse with its own error.
+    """
+    if (
+        type(X) is np.ndarray
+        and X.dtype == np.float64
+        and X.ndim == 2
+        and X.shape[0] > 0
+        and X.shape[1] == getattr(estimator, "n_features_in_", -1)
+        and not hasattr(estimator, "feature_names_in_")
+        and np.isfinite(X).all()
+    ):
+        return X
+    return None
+
+
+def check_hint(q_hint: Any, n: int, width: int) -> NDArray[np.float64] | None:
+    """``q_hint`` as a finite float (n, width) array of joint angles (rad), or None when None.
+
+    Raises
+    ------
+    TypeError
+        For a value that is not an array of real numbers.
+    ValueError
+        For another shape, or non-finite values; both name the argument and the value.
+    """
+    if q_hint is None:
+        return None
+    if type(q_hint) is np.ndarray and q_hint.dtype == np.float64 and q_hint.shape == (n, width):
+        hint = q_hint
+    else:
+        hint = real_array(q_hint, "q_hint", f"joint angles of shape ({n}, {width}) in rad")
+        if hint.shape == (width,) and n == 1:
+            hint = hint[None]
+        if hint.shape != (n, width):
+            raise ValueError(
+                f"q_hint must be joint angles of shape ({n}, {width}) in rad (one row per query), "
+                f"got shape {hint.shape}: {q_hint!r}"
+            )
+    if not np.isfinite(hint).all():
+        raise ValueError(f"q_hint must be finite joint angles of shape ({n}, {width}) in rad, got {q_hint!r}")
+    return hint
 
 
 def _refuse_non_real(value: ArrayLike, name: str, expected: str) -> None:
@@ -79,7 +129,12 @@ class PoseRegressor(RegressorMixin, MetaEstimatorMixin, BaseEstimator):
         return X, y
 
     def _validate_query(self, X: ArrayLike) -> NDArray[np.float64]:
-        check_is_fitted(self)
+        fitted = getattr(self, "__sklearn_is_fitted__", None)
+        if fitted is None or not fitted():
+            check_is_fitted(self)  # raises NotFittedError; asked only then, as it costs 50 us a call
+        rows = validated_rows(self, X)
+        if rows is not None:
+            return rows
         _refuse_non_real(X, "X", "poses (n, 12)")
         return validate_data(self, X, reset=False, dtype=np.float64)
 

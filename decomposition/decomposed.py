@@ -13,7 +13,7 @@ Operation (Fig. 7): theta = tau(X - Omega t); nu = phi_0(Omega_0(theta) Omega).
 
 from __future__ import annotations
 
-from numbers import Integral
+from numbers import Integral, Real
 from typing import Any
 
 import numpy as np
@@ -24,14 +24,16 @@ from decomposition._base import (
     MEMORY_CONSTRAINTS,
     REGRESSOR,
     PoseRegressor,
+    check_hint,
     default_regressor,
     orientation_features,
     split_poses,
 )
-from decomposition._component import is_incremental, predict_component
+from decomposition._component import is_incremental
 from decomposition._fitting import COMPONENTS, Components
 from decomposition.cross_point import cross_point_inputs, offset_from_records
 from decomposition.direct import TrainingRange
+from decomposition.joint_solve import JointLearning
 from decomposition.online import OnlineLearning
 from decomposition.records import Memory, Records
 from decomposition.residual import residual_prototype
@@ -52,7 +54,7 @@ def _vector(name: str, value: Any, length: int) -> NDArray[np.float64]:
     return array
 
 
-class DecomposedIK(OnlineLearning, TrainingRange, PoseRegressor):
+class DecomposedIK(JointLearning, OnlineLearning, TrainingRange, PoseRegressor):
     """The paper's decomposition of the IK into four 3-input component learners.
 
     Parameters
@@ -84,9 +86,9 @@ class DecomposedIK(OnlineLearning, TrainingRange, PoseRegressor):
         theta_0) plus a correction the regressor learns, so that a small change of the arm needs
         few movements (``decomposition.residual``). Needs an arm with a closed-form IK. Answers
         to poses ``outside`` the training data are then the nominal arm's corrected, not clipped.
-    learn_omega0 : bool
-        On-line, keep learning Omega_0. Set ``False`` after damage to the last links when
-        Omega_0 is still accurate (paper Sec. III-C; see ``decomposition.check_omega0``).
+    learn_omega0 : bool or "auto"
+        On-line, keep learning Omega_0 (paper Sec. III-C; ``decomposition.check_omega0``); "auto":
+        suspend it once its residual stops falling, resume once it rises (``decomposition.online``).
     max_rounds : int
         Fully overlapped labelling: at most this many rounds (``decomposition.labels``).
     neighbours : int
@@ -98,6 +100,13 @@ class DecomposedIK(OnlineLearning, TrainingRange, PoseRegressor):
         within this distance of a newer one's stops training those components: the newest wins.
     refit_every : float
         On-line: components are refitted once the new records reach this fraction of the memory.
+    change_threshold : float > 0 or None
+        Joint solve: forget on a prediction residual above this many noise sd (``decomposition.change``).
+    contradiction : float >= 1 or None
+        On-line: a record whose cross-point a new one contradicts, beyond this many times the noise
+        estimated from their neighbours, stops training tau (``decomposition.online``, ``Memory.add``).
+    omega0_tolerance : float > 1
+        ``learn_omega0="auto"`` resumes when the residual exceeds this times its level at suspension.
 
     Attributes
     ----------
@@ -117,8 +126,15 @@ class DecomposedIK(OnlineLearning, TrainingRange, PoseRegressor):
         The records kept for on-line learning; None when every component learns incrementally.
     consistency_ : list of float
         Fully overlapped: mean disagreement (rad) of the labels after each labelling round.
+    solve_, changes_ : JointSolve or None, list of int
+        The joint solve (``decomposition.joint_solve``; None on the label solver's road), and the
+        movements (counted from 0) at which it detected a change of the robot.
     movements_ : int
         Movements (samples) the current fit has learned from.
+    omega0_residual_ : list of float, rad
+        On-line: each update's median angle between Omega_0(theta_i) Omega_i and phi_0^-1(nu_i).
+    omega0_events_ : list of dict
+        ``learn_omega0="auto"``: suspensions, resumptions (``update``, ``movement``, ``state``, ``residual_rad``).
     joint_low_, joint_high_ : ndarray, shape (6,), rad
         The box of the joints trained on; answers to poses ``outside`` are clipped to it (``DirectIK``'s Notes).
     """
@@ -130,10 +146,12 @@ class DecomposedIK(OnlineLearning, TrainingRange, PoseRegressor):
         "nu_ref": [None, "array-like"],
         "nominal_geometry": [None, ArmGeometry],
         "residual": ["boolean"],
-        "learn_omega0": ["boolean"],
+        "learn_omega0": ["boolean", StrOptions({"auto"})],
+        "omega0_tolerance": [Interval(Real, 1, None, closed="neither")],
         "max_rounds": [Interval(Integral, 1, None, closed="left")],
         "neighbours": [Interval(Integral, 1, None, closed="left")],
         **MEMORY_CONSTRAINTS,
+        "change_threshold": [None, Interval(Real, 0, None, closed="neither")],
     }
 
     def __init__(
@@ -151,12 +169,15 @@ class DecomposedIK(OnlineLearning, TrainingRange, PoseRegressor):
         normalize: bool = True,
         nominal_geometry: ArmGeometry | None = None,
         residual: bool = False,
-        learn_omega0: bool = True,
+        learn_omega0: bool | str = True,
         max_rounds: int = 50,
         neighbours: int = 6,
         memory: int | None = None,
         forget_radius: float = 0.02,
         refit_every: float = 0.1,
+        change_threshold: float | None = 8.0,
+        contradiction: float | None = 4.0,
+        omega0_tolerance: float = 2.0,
     ) -> None:
         self.estimator = estimator
         self.tau = tau
@@ -176,6 +197,9 @@ class DecomposedIK(OnlineLearning, TrainingRange, PoseRegressor):
         self.memory = memory
         self.forget_radius = forget_radius
         self.refit_every = refit_every
+        self.change_threshold = change_threshold
+        self.contradiction = contradiction
+        self.omega0_tolerance = omega0_tolerance
 
     # --- what strategies ask before they move the robot ------------------------------------------
     def references(self, default: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -219,7 +243,8 @@ class DecomposedIK(OnlineLearning, TrainingRange, PoseRegressor):
 
         Omega_0's labels are exact where a movement held the arm at theta_0 (I) or the wrist at
         nu' (from phi_0^-1's estimate of the reference orientation Omega(theta_0, nu')); the
-        others are solved for by the fully overlapped label solver. All or nothing: if a
+        others are solved for by the fully overlapped label solver, or, with Omega_0 and phi_0^-1
+        linear in their parameters, all at once (``decomposition.joint_solve``). All or nothing: if a
         component's fit fails, the learner is left as it was.
 
         Parameters
@@ -267,28 +292,20 @@ class DecomposedIK(OnlineLearning, TrainingRange, PoseRegressor):
             "nu": records.nu,
         }
         memory = Memory(columns, locate="joints", roles=_ROLES)
-        fitted = components.fit(memory, rounds=self.max_rounds, theta0=theta0)
-        self.__dict__.update(fitted)
-        self.tool_offset_: NDArray[np.float64] = offset
+        joint = self._fit_jointly(records, theta0, offset)
+        fitted = joint or components.fit(memory, rounds=self.max_rounds, theta0=theta0)
+        self.__dict__.update({"tool_offset_": offset, "solve_": None, "changes_": [], **fitted})
         self.theta0_: NDArray[np.float64] = theta0
         self.nu_ref_: NDArray[np.float64] = nu_ref
         self.nominal_geometry_: ArmGeometry = nominal
-        self.memory_: Memory | None = None if self._incremental() else memory
+        self.memory_: Memory | None = None if self._incremental() or self.solve_ is not None else memory
         self.movements_: int = len(records)
+        self.omega0_residual_: list[float] = []
+        self.omega0_events_: list[dict[str, Any]] = []
         self._bound(joints, columns["tau_input"][records.tau], reset=True)
         return self
 
     # --- internals --------------------------------------------------------------------------------
-    def _records(self, X: ArrayLike, y: ArrayLike, cross_points: ArrayLike | None, reset: bool) -> Records:
-        X, y = self._validate_training(X, y, reset=reset)
-        position, rotation = split_poses(X)
-        cross = None
-        if cross_points is not None:
-            cross = np.asarray(cross_points, dtype=np.float64)
-            if cross.shape != (len(X), 3) or not np.all(np.isfinite(cross)):
-                raise ValueError(f"cross_points must be finite with shape ({len(X)}, 3) in m, got shape {cross.shape}")
-        return Records.observed(y, Pose(position, rotation, cross))
-
     def _tau_inputs(self, pose: Pose, offset: NDArray[np.float64]) -> NDArray[np.float64]:
         return cross_point_inputs(pose, offset, sensed=self.cross_point == "sensed")
 
@@ -303,8 +320,8 @@ class DecomposedIK(OnlineLearning, TrainingRange, PoseRegressor):
             prototypes[name] = residual_prototype(prototype, name, nominal, theta0, self.orientation, self.normalize)
         return Components(prototypes, self.normalize, self.orientation, self.neighbours, frozenset(COMPONENTS))
 
-    def _ask(self, name: str, X: NDArray[np.float64], width: int) -> NDArray[np.float64]:
-        return predict_component(getattr(self, f"{name}_"), X, width, name)
+    def _ask(self, name: str, X: NDArray[np.float64], width: int, hint: NDArray | None = None) -> NDArray[np.float64]:
+        return self._ask_fast(name, getattr(self, f"{name}_"), X, width, hint)
 
     def _kept(self, joints: NDArray[np.float64], outside: NDArray[np.bool_], part: slice) -> NDArray[np.float64]:
         # Beyond the training data the nominal arm still answers: clipping would only make it worse.
@@ -314,14 +331,21 @@ class DecomposedIK(OnlineLearning, TrainingRange, PoseRegressor):
         return hasattr(self, "tau_")
 
     # --- operation --------------------------------------------------------------------------------
-    def predict(self, X: ArrayLike) -> NDArray[np.float64]:
-        """Joints (n, 6) rad for poses X (n, 12) by the operation module (Fig. 7), clipped to the box if ``outside``."""
-        position, rotation = split_poses(self._validate_query(X))
+    def predict(self, X: ArrayLike, q_hint: ArrayLike | None = None) -> NDArray[np.float64]:
+        """Joints (n, 6) rad for poses X (n, 12) by the operation module (Fig. 7), clipped to the box if ``outside``.
+
+        ``q_hint`` (n, 6) rad, optional: a guess of each answer (the previous one in a control loop);
+        tau and phi_0 start their search there if they search (``learners.InverseByForward``, ``PSOM``).
+        """
+        X = self._validate_query(X)
+        hint = check_hint(q_hint, len(X), 6)
+        position, rotation = split_poses(X)
         cross = position - rotation @ self.tool_offset_
         outside = self._beyond(cross)
-        theta = self._kept(self._ask("tau", cross, 3), outside, _ROLES["tau"])  # before Omega_0 is asked
+        theta_hint, nu_hint = (None, None) if hint is None else (hint[:, :3], hint[:, 3:])
+        theta = self._kept(self._ask("tau", cross, 3, theta_hint), outside, _ROLES["tau"])  # before Omega_0 is asked
         omega0 = project_to_so3(self._ask("omega0", theta, 9))
-        nu = self._ask("phi0", orientation_features(omega0 @ rotation, self.orientation), 3)
+        nu = self._ask("phi0", orientation_features(omega0 @ rotation, self.orientation), 3, nu_hint)
         return np.hstack([theta, self._kept(nu, outside, _ROLES["nu"])])
 
     def outside(self, X: ArrayLike) -> NDArray[np.bool_]:

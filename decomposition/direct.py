@@ -13,11 +13,13 @@ from decomposition._base import (
     MEMORY_CONSTRAINTS,
     REGRESSOR,
     PoseRegressor,
+    check_hint,
     default_regressor,
     orientation_features,
     split_poses,
 )
-from decomposition._component import fit_component, is_incremental, partial_fit_component, predict_component
+from decomposition._component import fit_component, is_incremental, partial_fit_component
+from decomposition._fast import Kernels
 from decomposition.records import Memory, Records
 
 __all__ = ["DirectIK"]
@@ -30,6 +32,10 @@ _OUTSIDE_DISTANCE = 0.5
 # On-line, a position this close to a kept one (as a fraction of the diagonal) hardly changes the
 # distance to the nearest: it is not kept, so what is kept stays bounded however long the robot learns.
 _KEEP_APART = 0.02
+# Stored positions a query is first compared with, before the tree is asked: the nearest of them
+# is never nearer than the nearest of all, so one within the limit settles the question exactly,
+# in 2 us against 12 us for the tree (nearly every query in a workspace has one).
+_LANDMARKS = 32
 
 
 class TrainingRange:
@@ -52,17 +58,42 @@ class TrainingRange:
             far = positions[distance > _KEEP_APART * self._diagonal()]
             self._positions = cKDTree(np.vstack([self._positions.data, far]))
         self.joint_low_, self.joint_high_ = joints.min(axis=0), joints.max(axis=0)
+        data = self._positions.data
+        self._limit = _OUTSIDE_DISTANCE * float(np.linalg.norm(np.ptp(data, axis=0)))
+        self._landmarks = data[:: max(1, len(data) // _LANDMARKS)]
 
     def _diagonal(self) -> float:
         return float(np.linalg.norm(np.ptp(self._positions.data, axis=0)))
 
     def _beyond(self, positions: NDArray[np.float64]) -> NDArray[np.bool_]:
+        if len(positions) == 1:
+            # Squared distances, and a margin of 1e-9 for their rounding: only a clear case is settled here.
+            nearest = float(np.min(np.sum((self._landmarks - positions) ** 2, axis=1)))
+            if nearest < (1.0 - 1e-9) * self._limit**2:
+                return np.zeros(1, dtype=bool)
         distance, _ = self._positions.query(positions)
-        return distance > _OUTSIDE_DISTANCE * self._diagonal()
+        return distance > self._limit
 
     def _kept(self, joints: NDArray[np.float64], outside: NDArray[np.bool_], part: slice) -> NDArray[np.float64]:
         """``joints`` (n, k) rad, clipped to the training box (its columns ``part``) in the rows ``outside``."""
+        if not outside.any():
+            return joints
         return np.where(outside[:, None], np.clip(joints, self.joint_low_[part], self.joint_high_[part]), joints)
+
+    def _ask_fast(
+        self, name: str, component: Any, X: NDArray[np.float64], width: int, hint: NDArray[np.float64] | None = None
+    ) -> NDArray[np.float64]:
+        """A fitted component's answer for X (n, d_in) as a finite (n, width) array (``decomposition._fast``)."""
+        kernels = self.__dict__.get("_kernels")
+        if kernels is None:
+            kernels = self.__dict__["_kernels"] = Kernels()
+        return kernels.ask(name, component, X, width, hint)
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The kernels are rebuilt on the first query: a pickle stays the size of the fitted learner.
+        state = dict(super().__getstate__())
+        state.pop("_kernels", None)
+        return state
 
 
 class DirectIK(TrainingRange, PoseRegressor):
@@ -84,6 +115,12 @@ class DirectIK(TrainingRange, PoseRegressor):
     refit_every : float
         On-line, a memory-based regressor is refitted once the samples added since the last fit
         reach this fraction of the memory, so the cost per sample stays bounded.
+    contradiction : float >= 1 or None
+        On-line, a stored sample near a new one in joint space stops being learned from when its
+        pose disagrees with the new one's, after the local linear trend, by more than this many
+        times the noise estimated from the stored neighbours' own disagreement (``Memory.add``):
+        the same joints give the same pose on an unchanged arm, so the robot has changed there.
+        None keeps only ``forget_radius``.
 
     Attributes
     ----------
@@ -120,6 +157,7 @@ class DirectIK(TrainingRange, PoseRegressor):
         memory: int | None = None,
         forget_radius: float = 0.02,
         refit_every: float = 0.1,
+        contradiction: float | None = 4.0,
     ) -> None:
         self.estimator = estimator
         self.orientation = orientation
@@ -127,6 +165,7 @@ class DirectIK(TrainingRange, PoseRegressor):
         self.memory = memory
         self.forget_radius = forget_radius
         self.refit_every = refit_every
+        self.contradiction = contradiction
 
     def _inputs(self, X: NDArray[np.float64]) -> NDArray[np.float64]:
         position, rotation = split_poses(X)
@@ -170,6 +209,9 @@ class DirectIK(TrainingRange, PoseRegressor):
                 {"X": X, "y": y, "learn": np.ones(len(X), dtype=bool)},
                 memory=self.memory,
                 forget_radius=self.forget_radius,
+                # Forward direction, poses (m and rotation elements) at the joints: one pose per joints.
+                answers={"learn": (memory["X"], X)},
+                contradiction=self.contradiction,
             )
             if memory.refit_due(self.refit_every):
                 stored_X, stored_y = memory["X"], memory["y"]
@@ -184,10 +226,24 @@ class DirectIK(TrainingRange, PoseRegressor):
         """``partial_fit`` on the poses and joints of a strategy's records."""
         return self.partial_fit(records.pose.to_array(), records.joints)
 
-    def predict(self, X: ArrayLike) -> NDArray[np.float64]:
-        """Joints (n, 6) rad for poses X (n, 12), clipped to the joint box for those ``outside`` (Notes)."""
+    def predict(self, X: ArrayLike, q_hint: ArrayLike | None = None) -> NDArray[np.float64]:
+        """Joints (n, 6) rad for poses X (n, 12), clipped to the joint box for those ``outside`` (Notes).
+
+        Parameters
+        ----------
+        X : array-like, shape (n, 12)
+            Poses: position (m), then rotation row-major.
+        q_hint : array-like, shape (n, 6), rad, optional
+            A guess of each answer, such as the previous answer in a control loop: a regressor
+            that searches (``learners.InverseByForward``) starts there; others ignore it.
+
+        Returns
+        -------
+        ndarray, shape (n, 6), rad
+        """
         X = self._validate_query(X)
-        joints = predict_component(self.model_, self._inputs(X), 6, "estimator")
+        hint = check_hint(q_hint, len(X), 6)
+        joints = self._ask_fast("estimator", self.model_, self._inputs(X), 6, hint)
         return self._kept(joints, self._beyond(X[:, :3]), slice(0, 6))
 
     def outside(self, X: ArrayLike) -> NDArray[np.bool_]:

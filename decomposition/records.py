@@ -3,8 +3,9 @@
 ``Records`` are the movements a strategy made: the commanded joints, the observed pose and
 what each movement teaches. ``Memory`` keeps records for on-line learning under one policy,
 shared by ``DirectIK`` and ``DecomposedIK``: the newest record wins where it lands within
-``forget_radius`` of an older one, at most ``memory`` records are kept, and a refit is due
-once the records added since the last fit reach ``refit_every`` of the memory.
+``forget_radius`` of an older one or where it contradicts one (``Memory.add``), at most
+``memory`` records are kept, and a refit is due once the records added since the last fit
+reach ``refit_every`` of the memory.
 """
 
 from __future__ import annotations
@@ -146,13 +147,24 @@ class Memory:
         The column (n, k) whose entries place a record, e.g. the joints.
     roles : mapping of str to slice
         Role column name -> the part of ``locate`` that places a record for that role.
+
+    Attributes
+    ----------
+    noise : dict of str to float
+        Per role, the estimated noise of the records' answers (``add``'s ``answers``, in their
+        units): the RMS misfit of a local linear fit among a new record's stored neighbours,
+        followed as a running median over the records added (about the last ``NOISE_WINDOW``).
     """
+
+    NOISE_WINDOW = 200
+    """Records over which the noise estimate follows the data."""
 
     def __init__(self, columns: Mapping[str, NDArray[Any]], *, locate: str, roles: Mapping[str, slice]) -> None:
         self.locate: str = locate
         self.roles: dict[str, slice] = dict(roles)
         self.columns: dict[str, NDArray[Any]] = {name: np.asarray(value) for name, value in columns.items()}
         self.since_fit: int = 0
+        self.noise: dict[str, float] = {}
 
     def __len__(self) -> int:
         return len(self.columns[self.locate])
@@ -160,8 +172,16 @@ class Memory:
     def __getitem__(self, name: str) -> NDArray[Any]:
         return self.columns[name]
 
-    def add(self, new: Mapping[str, NDArray[Any]], *, memory: int | None, forget_radius: float) -> None:
-        """Append records, retire the older ones they supersede, and cap the memory.
+    def add(
+        self,
+        new: Mapping[str, NDArray[Any]],
+        *,
+        memory: int | None,
+        forget_radius: float,
+        answers: Mapping[str, tuple[NDArray[np.float64], NDArray[np.float64]]] | None = None,
+        contradiction: float | None = None,
+    ) -> None:
+        """Append records, retire the older ones they supersede or contradict, and cap the memory.
 
         Parameters
         ----------
@@ -173,11 +193,25 @@ class Memory:
             An older record within this distance (Euclidean, in the units of ``locate``) of a
             new one, for a role the new one teaches, stops teaching that role; a record left
             teaching nothing is dropped.
+        answers : mapping of str to (ndarray (n_old, m), ndarray (n_new, m)), optional
+            Per role, what each stored record and each new one says at its place: a function of
+            the place on an unchanged robot (e.g. the observed pose of the joints). Components
+            are compared in the Euclidean norm, so give them in comparable units (m, rad).
+        contradiction : float or None
+            With ``answers``: an older record among the ``3 (k + 1)`` nearest stored ones (k the
+            dimension of the role's place) of a new record stops teaching that role when its
+            answer differs from the new one's, once the local linear trend between their places
+            is taken out, by more than this many times the noise of such a difference (sqrt(2)
+            times the smaller of the neighbourhood's own misfit and ``noise``). The trend is the
+            neighbours' least-squares affine fit. None: no such test.
         """
         old = len(self)
         columns = {name: np.concatenate([self.columns[name], np.asarray(new[name])]) for name in self.columns}
         if forget_radius and old:
             self._forget(columns, old, float(forget_radius))
+        if contradiction is not None and answers and old:
+            for role, (stored, fresh) in answers.items():
+                self._contradicted(columns, old, role, stored, fresh, float(contradiction))
         alive = np.logical_or.reduce([columns[role] for role in self.roles])
         alive[old:] = True
         columns = {name: value[alive] for name, value in columns.items()}
@@ -195,6 +229,47 @@ class Memory:
             hits = cKDTree(where[:old, part]).query_ball_point(where[new_rows, part], radius)
             stale = np.unique(np.concatenate([np.asarray(h, dtype=int) for h in hits]))
             columns[role][stale] = False
+
+    def _contradicted(
+        self,
+        columns: dict[str, NDArray[Any]],
+        old: int,
+        role: str,
+        stored: NDArray[np.float64],
+        fresh: NDArray[np.float64],
+        factor: float,
+    ) -> None:
+        """Stop the older records that a new one contradicts from teaching ``role`` (``add``)."""
+        where = columns[self.locate][:, self.roles[role]]
+        teaching = columns[role]
+        pool = np.flatnonzero(teaching[:old])
+        new_rows = np.flatnonzero(teaching[old:])
+        dim = where.shape[1]
+        k = 3 * (dim + 1)
+        if len(pool) < k or not len(new_rows):
+            return
+        stored = np.asarray(stored, dtype=np.float64).reshape(old, -1)
+        fresh = np.asarray(fresh, dtype=np.float64).reshape(len(teaching) - old, -1)[new_rows]
+        place = where[old + new_rows]
+        _, nearest = cKDTree(where[pool]).query(place, k=k)
+        neighbours = pool[nearest]  # (n, k)
+        offsets = where[neighbours] - place[:, None]  # (n, k, dim)
+        design = np.concatenate([np.ones((*neighbours.shape, 1)), offsets], axis=2)
+        coefficients = np.linalg.pinv(design) @ stored[neighbours]  # (n, dim + 1, m)
+        misfit = stored[neighbours] - design @ coefficients
+        own = np.sqrt((misfit**2).sum(axis=(1, 2)) / (k - dim - 1))
+        # The running estimate caps a neighbourhood whose own misfit is inflated by a mixture of
+        # records from before and after a change, so that mixture cannot shield the old ones.
+        weight = min(1.0, len(new_rows) / self.NOISE_WINDOW)
+        level = float(np.median(own))
+        previous = self.noise.get(role, level)
+        noise = float(np.exp((1 - weight) * np.log(max(previous, 1e-300)) + weight * np.log(max(level, 1e-300))))
+        self.noise = {**self.noise, role: noise}
+        # 1e-9: noise-free answers that agree to rounding are consistent, not contradicted.
+        scale = np.sqrt(2.0) * np.maximum(np.minimum(own, noise), 1e-9)
+        trend = offsets @ coefficients[:, 1:]  # (n, k, m): the neighbours' answers relative to the new one's place
+        disagreement = np.linalg.norm(stored[neighbours] - fresh[:, None] - trend, axis=2)
+        columns[role][np.unique(neighbours[disagreement > factor * scale[:, None]])] = False
 
     def refit_due(self, refit_every: float) -> bool:
         """Whether the records added since the last fit reach ``refit_every`` of those kept."""

@@ -18,12 +18,25 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 from sklearn.utils._param_validation import Interval
+from sklearn.utils.validation import validate_data
 
-__all__ = ["NumericInterval", "levenberg_marquardt", "multi_start_search"]
+__all__ = [
+    "NumericInterval",
+    "hint_rows",
+    "levenberg_marquardt",
+    "multi_start_search",
+    "nearest_stored",
+    "validated_rows",
+]
 
 # Candidates per start drawn from the nearest stored points: enough that ``n_starts`` of them
 # usually lie apart from each other.
 _POOL_PER_START = 8
+# Up to this many stored points, the nearest is found by brute force, in blocks of queries.
+_BRUTE_FORCE = 256
+_BLOCK = 512
+# Levenberg-Marquardt: the first damping, and the damping at which a problem stops.
+_LAMBDA, _LAMBDA_MAX = 1e-3, 1e10
 
 
 class NumericInterval(Interval):
@@ -39,6 +52,58 @@ class NumericInterval(Interval):
 
     def is_satisfied_by(self, val: object) -> bool:
         return not isinstance(val, bool | np.bool_) and super().is_satisfied_by(val)
+
+
+def validated_rows(estimator: object, X: object) -> NDArray[np.float64]:
+    """X checked as ``validate_data(estimator, X, reset=False, dtype=np.float64)`` checks it.
+
+    A finite float64 2-D ndarray with the fitted number of columns, for an estimator fitted
+    without feature names, is returned as it is, as scikit-learn would, without its checks'
+    0.2 ms a call (most of a single query's answer); anything else goes through them.
+    """
+    if (
+        type(X) is np.ndarray
+        and X.dtype == np.float64
+        and X.ndim == 2
+        and X.shape[0] > 0
+        and X.shape[1] == getattr(estimator, "n_features_in_", -1)
+        and not hasattr(estimator, "feature_names_in_")
+        and np.isfinite(X).all()
+    ):
+        return X
+    return validate_data(estimator, X, reset=False, dtype=np.float64)
+
+
+def hint_rows(q_hint: object, n: int, width: int) -> NDArray[np.float64] | None:
+    """``q_hint`` as a finite float (n, width) array (one guess per query), or None when None.
+
+    Raises
+    ------
+    TypeError
+        For a value that is not an array of real numbers.
+    ValueError
+        For another shape or non-finite values; both name ``q_hint``, quote it and say what was expected.
+    """
+    if q_hint is None:
+        return None
+    expected = f"a finite float array of shape ({n}, {width}) (one guess of the answer per query)"
+    if type(q_hint) is np.ndarray and q_hint.dtype == np.float64:
+        hint = q_hint
+    else:
+        try:
+            hint = np.asarray(q_hint)
+        except (TypeError, ValueError) as error:
+            raise TypeError(f"q_hint must be {expected}, got {q_hint!r}") from error
+        if hint.dtype.kind not in "iuf" or isinstance(q_hint, bool | np.bool_):
+            raise TypeError(f"q_hint must be {expected}, got {hint.dtype} values: {q_hint!r}")
+        hint = hint.astype(np.float64)
+    if hint.shape == (width,) and n == 1:
+        hint = hint[None]
+    if hint.shape != (n, width):
+        raise ValueError(f"q_hint must be {expected}, got shape {hint.shape}: {q_hint!r}")
+    if not np.isfinite(hint).all():
+        raise ValueError(f"q_hint must be {expected}, got non-finite values: {q_hint!r}")
+    return hint
 
 
 def _damped_step(JtJ: NDArray, g: NDArray) -> NDArray[np.float64]:
@@ -60,6 +125,7 @@ def levenberg_marquardt(
     *,
     max_iter: int = 30,
     tol: float = 1e-10,
+    cost_min: float = 1e-26,
 ) -> tuple[NDArray, NDArray]:
     """Minimise |targets - f(s)|^2 for each row, from ``start``, inside [low, high].
 
@@ -74,6 +140,8 @@ def levenberg_marquardt(
     max_iter : int
     tol : float
         A problem stops when its step is below this, in the units of s.
+    cost_min : float
+        Or when its squared residual is below this.
 
     Returns
     -------
@@ -82,23 +150,31 @@ def levenberg_marquardt(
         The final squared residual norms.
     """
     s = np.array(start, dtype=np.float64)
+    if len(s) == 1:
+        return _one_problem(model, targets, s, low, high, max_iter=max_iter, tol=tol, cost_min=cost_min)
     values, jacobian = model(s)
     residual = targets - values
-    cost = np.sum(residual**2, axis=1)
-    lam = np.full(len(s), 1e-3)
-    active = np.arange(len(s))
-    eye = np.eye(s.shape[1])
+    cost = np.einsum("bd,bd->b", residual, residual)
+    lam = np.full(len(s), _LAMBDA)
+    n = len(s)
+    active = np.arange(n)
+    # Each row's damping adds lam (diag(J^T J) + 1e-12) to the diagonal of J^T J (Marquardt's scaling).
+    diagonal = (slice(None), *np.diag_indices(s.shape[1]))
     for _ in range(max_iter):
-        J = jacobian[active]
-        JtJ = np.einsum("bdi,bdj->bij", J, J)
-        g = np.einsum("bdi,bd->bi", J, residual[active])
-        diagonal = np.diagonal(JtJ, axis1=1, axis2=2)[:, None, :] * eye
-        step = _damped_step(JtJ + lam[active, None, None] * (diagonal + 1e-12 * eye), g[..., None])
-        trial = np.clip(s[active] + step, low, high)
+        # While every problem runs the arrays are used whole, not gathered.
+        every = len(active) == n
+        J = jacobian if every else jacobian[active]
+        Jt = np.swapaxes(J, 1, 2)
+        JtJ = Jt @ J
+        g = Jt @ (residual if every else residual[active])[..., None]
+        damping = lam if every else lam[active]
+        JtJ[diagonal] += damping[:, None] * (JtJ[diagonal] + 1e-12)
+        step = _damped_step(JtJ, g)
+        trial = np.minimum(np.maximum((s if every else s[active]) + step, low), high)
         t_values, t_jacobian = model(trial)
-        t_residual = targets[active] - t_values
-        t_cost = np.sum(t_residual**2, axis=1)
-        accept = t_cost < cost[active]
+        t_residual = (targets if every else targets[active]) - t_values
+        t_cost = np.einsum("bd,bd->b", t_residual, t_residual)
+        accept = t_cost < (cost if every else cost[active])
         rows = active[accept]
         s[rows], cost[rows], residual[rows], jacobian[rows] = (
             trial[accept],
@@ -106,10 +182,51 @@ def levenberg_marquardt(
             t_residual[accept],
             t_jacobian[accept],
         )
-        lam[active] = np.where(accept, lam[active] / 3.0, lam[active] * 4.0)
-        done = (np.max(np.abs(step), axis=1) < tol) | (lam[active] > 1e10) | (cost[active] < 1e-26)
-        active = active[~done]
-        if not len(active):
+        damping = np.where(accept, damping / 3.0, damping * 4.0)
+        lam[active] = damping
+        done = (np.max(np.abs(step), axis=1) < tol) | (damping > _LAMBDA_MAX) | (cost[active] < cost_min)
+        if done.all():
+            break
+        if done.any():
+            active = active[~done]
+    return s, cost
+
+
+def _one_problem(
+    model: Callable[[NDArray], tuple[NDArray, NDArray]],
+    targets: NDArray,
+    s: NDArray,
+    low: NDArray,
+    high: NDArray,
+    *,
+    max_iter: int,
+    tol: float,
+    cost_min: float,
+) -> tuple[NDArray, NDArray]:
+    """``levenberg_marquardt`` for one problem (B = 1): the same operations on the same (1, ...)
+    arrays, so the same answer, with the bookkeeping of accepted steps and stopped rows in
+    Python scalars (a single query's search is a few dozen small numpy calls an iteration)."""
+    values, jacobian = model(s)
+    residual = targets - values
+    cost = np.einsum("bd,bd->b", residual, residual)
+    lam = np.full(1, _LAMBDA)
+    diagonal = (slice(None), *np.diag_indices(s.shape[1]))
+    for _ in range(max_iter):
+        Jt = np.swapaxes(jacobian, 1, 2)
+        JtJ = Jt @ jacobian
+        g = Jt @ residual[..., None]
+        JtJ[diagonal] += lam[:, None] * (JtJ[diagonal] + 1e-12)
+        step = _damped_step(JtJ, g)
+        trial = np.minimum(np.maximum(s + step, low), high)
+        t_values, t_jacobian = model(trial)
+        t_residual = targets - t_values
+        t_cost = np.einsum("bd,bd->b", t_residual, t_residual)
+        if t_cost[0] < cost[0]:
+            s, cost, residual, jacobian = trial, t_cost, t_residual, t_jacobian
+            lam = lam / 3.0
+        else:
+            lam = lam * 4.0
+        if float(np.abs(step).max()) < tol or lam[0] > _LAMBDA_MAX or cost[0] < cost_min:
             break
     return s, cost
 
@@ -134,6 +251,25 @@ def _choose_starts(
     return chosen, count
 
 
+def nearest_stored(tree: cKDTree, X: NDArray) -> NDArray[np.intp]:
+    """The id of the stored point nearest each row of X (B, d), shape (B,).
+
+    A few hundred points are compared by brute force (2 us for one query, against 12 us for a
+    ``cKDTree`` query, whose fixed cost dominates); the choice depends only on the number of
+    points, so a query gets the same start alone as in a batch.
+    """
+    data = tree.data
+    if tree.n <= _BRUTE_FORCE:
+        if len(X) == 1:
+            return np.argmin(np.sum((data - X) ** 2, axis=1))[None]
+        index = np.empty(len(X), dtype=np.intp)
+        for block in range(0, len(X), _BLOCK):  # bounded memory for a large batch
+            chunk = X[block : block + _BLOCK]
+            index[block : block + _BLOCK] = np.argmin(np.sum((chunk[:, None, :] - data) ** 2, axis=2), axis=1)
+        return index
+    return np.asarray(tree.query(X)[1], dtype=np.intp).reshape(len(X))
+
+
 def multi_start_search(
     model: Callable[[NDArray], tuple[NDArray, NDArray]],
     targets: NDArray,
@@ -148,6 +284,7 @@ def multi_start_search(
     max_iter: int,
     tol: float,
     acceptable: Callable[[NDArray], NDArray] | None = None,
+    hint: NDArray | None = None,
 ) -> tuple[NDArray, NDArray]:
     """Minimise |targets - f(s)|^2 per row by Levenberg-Marquardt from up to ``n_starts`` starts.
 
@@ -155,7 +292,8 @@ def multi_start_search(
     ones (among the ``8 n_starts`` nearest) that are ``apart`` from every start before, since a
     poor minimum's neighbours tend to lie in its basin. Attempt k runs, batched, on the queries
     whose best residual so far is above the good-enough level and which have a k-th start; each
-    query keeps its best answer.
+    query keeps its best answer. The further starts are only chosen for the queries the first
+    attempt left above that level: most queries cost one nearest-point look-up and one search.
 
     Parameters
     ----------
@@ -183,6 +321,10 @@ def multi_start_search(
         ``acceptable(s)`` with s (B, m) says (B,) bool whether an answer may be kept (e.g. inside
         a robot's joint limits): an acceptable answer beats any other, and a query whose best
         answer is not acceptable goes on to its next start.
+    hint : ndarray, shape (B, m), optional
+        A first start per query (the previous answer in a control loop), tried before the stored
+        points; a query it leaves above the good-enough level goes on with the stored points.
+        Rows are clipped to [low, high].
 
     Returns
     -------
@@ -191,27 +333,47 @@ def multi_start_search(
     cost : ndarray, shape (B,)
         Its squared residual norm.
     """
+    n = len(targets)
+    best = np.empty((n, starts.shape[1]))
+    best_cost = np.full(n, np.inf)
+    best_ok = np.zeros(n, dtype=bool)
+    limit = None
+
+    def attempt(rows: NDArray, first: NDArray) -> NDArray:
+        """Search the queries ``rows`` from ``first``; returns those still above the good-enough level."""
+        nonlocal limit
+        s, cost = levenberg_marquardt(model, targets[rows], first, low, high, max_iter=max_iter, tol=tol)
+        ok = np.ones(len(s), dtype=bool) if acceptable is None else acceptable(s)
+        was_ok = best_ok[rows]
+        better = (ok & ~was_ok) | ((ok == was_ok) & (cost < best_cost[rows]))
+        chosen = rows[better]
+        best[chosen], best_cost[chosen], best_ok[chosen] = s[better], cost[better], ok[better]
+        if limit is None:
+            limit = good_enough(np.sqrt(cost)) if callable(good_enough) else good_enough
+        return rows[(np.sqrt(best_cost[rows]) > limit) | ~best_ok[rows]]
+
+    pending = np.arange(n)
+    if hint is not None:
+        best[:] = np.minimum(np.maximum(hint, low), high)
+        pending = attempt(pending, best.copy())
+        if not len(pending):
+            return best, best_cost
+    nearest = nearest_stored(tree, targets[pending])
+    if hint is None:
+        best[:] = starts[nearest]
+    pending = attempt(pending, starts[nearest])
+    if not len(pending) or n_starts == 1:
+        return best, best_cost
+    # The further starts, for the queries left (the first of them is the nearest point, tried already).
     pool = min(_POOL_PER_START * n_starts, tree.n)
-    _, candidates = tree.query(targets, k=pool)
-    chosen, count = _choose_starts(candidates.reshape(len(targets), pool), n_starts, apart)
-    best = starts[chosen[:, 0]].astype(np.float64)
-    best_cost = np.full(len(targets), np.inf)
-    best_ok = np.zeros(len(targets), dtype=bool)
-    pending = np.arange(len(targets))
-    for attempt in range(n_starts):
+    _, candidates = tree.query(targets[pending], k=pool)
+    chosen, count = _choose_starts(candidates.reshape(len(pending), pool), n_starts, apart)
+    position = np.empty(n, dtype=np.intp)
+    position[pending] = np.arange(len(pending))
+    for k in range(1, n_starts):
         # A query out of distinct starts is done: a repeated start repeats its answer.
-        pending = pending[count[pending] > attempt]
+        pending = pending[count[position[pending]] > k]
         if not len(pending):
             break
-        s, cost = levenberg_marquardt(
-            model, targets[pending], starts[chosen[pending, attempt]], low, high, max_iter=max_iter, tol=tol
-        )
-        ok = np.ones(len(s), dtype=bool) if acceptable is None else acceptable(s)
-        was_ok = best_ok[pending]
-        better = (ok & ~was_ok) | ((ok == was_ok) & (cost < best_cost[pending]))
-        rows = pending[better]
-        best[rows], best_cost[rows], best_ok[rows] = s[better], cost[better], ok[better]
-        if attempt == 0:
-            limit = good_enough(np.sqrt(cost)) if callable(good_enough) else good_enough
-        pending = pending[(np.sqrt(best_cost[pending]) > limit) | ~best_ok[pending]]
+        pending = attempt(pending, starts[chosen[position[pending], k]])
     return best, best_cost

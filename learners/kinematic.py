@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import least_squares
 from scipy.spatial import cKDTree
 from sklearn.base import BaseEstimator, RegressorMixin, TransformerMixin
-from sklearn.linear_model import LinearRegression
+from sklearn.linear_model import LinearRegression, Ridge
 from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.utils import Tags
 from sklearn.utils._param_validation import HasMethods
@@ -26,9 +26,16 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from decomposition import clone_regressor
 from ik_env import trig_basis, trig_basis_jacobian
-from learners._search import NumericInterval, multi_start_search
+from learners._search import NumericInterval, hint_rows, multi_start_search, validated_rows
 
 __all__ = ["InverseByForward", "KinematicBasis", "forward_jacobian"]
+
+# A search has found the answer when its residual is within this many times the forward model's
+# RMS training residual: a query's own error (the upstream components', the sensor's) adds to the
+# model's. Measured on paper-psom from 64 movements (PyBullet's float32 poses): phi_0's searches
+# that found the answer ended 0.3 to 25 times that level (1e-8 to 1e-6), those in another
+# minimum at 1e-4 and above; at 3 times, half of the found answers were searched again.
+_FOUND = 30.0
 
 
 class KinematicBasis(TransformerMixin, BaseEstimator):
@@ -56,9 +63,9 @@ class KinematicBasis(TransformerMixin, BaseEstimator):
 
     def transform(self, X: ArrayLike) -> NDArray[np.float64]:
         """The basis, shape (n, (2 degree + 1)**m)."""
-        check_is_fitted(self)
-        X = validate_data(self, X, reset=False, dtype=np.float64)
-        return trig_basis(X, self.degree)
+        if not hasattr(self, "n_features_in_"):
+            check_is_fitted(self)  # raises; asked only then, as it costs 50 us a call
+        return trig_basis(validated_rows(self, X), self.degree)
 
     def jacobian(self, X: ArrayLike) -> NDArray[np.float64]:
         """d basis / d joints, shape (n, (2 degree + 1)**m, m)."""
@@ -78,6 +85,49 @@ class _LinearBasisJacobian:
 
     def __call__(self, X: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.einsum("dk,nkm->ndm", self.coef, self.basis.jacobian(X))
+
+
+class _BasisModel:
+    """f(y) and df/dy together of a fitted ``KinematicBasis`` + linear pipeline, for the searches.
+
+    The tensor product of the per-joint factors {1, cos, sin, ...} is formed once per call for
+    f and once for each joint with that joint's factors differentiated: m + 1 products of m
+    factors, one matrix product with the coefficients; the same numbers as ``trig_basis`` and
+    ``trig_basis_jacobian`` (to the rounding of the matrix product), in a fraction of the calls.
+    """
+
+    def __init__(self, pipeline: Pipeline, degree: int, joints: int, linear: Any) -> None:
+        self.pipeline = pipeline
+        self.harmonics = np.arange(1, degree + 1, dtype=np.float64)
+        self.width = 2 * degree + 1
+        self.linear = linear  # its coefficients are read at each call: an update in place is seen
+        # Row 0 takes every joint's values, row 1 + mu joint mu's derivatives: index (m + 1, m).
+        self.joint = np.broadcast_to(np.arange(joints), (joints + 1, joints))
+        self.derived = np.vstack([np.zeros(joints, dtype=int), np.eye(joints, dtype=int)])
+
+    def __call__(self, Y: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        n, m = Y.shape
+        angle = Y[:, :, None] * self.harmonics
+        cos, sin = np.cos(angle), np.sin(angle)
+        factors = np.empty((n, m, 2, self.width))
+        factors[:, :, 0, 0], factors[:, :, 1, 0] = 1.0, 0.0
+        factors[:, :, 0, 1::2], factors[:, :, 0, 2::2] = cos, sin
+        factors[:, :, 1, 1::2], factors[:, :, 1, 2::2] = -self.harmonics * sin, self.harmonics * cos
+        rows = factors[:, self.joint, self.derived]  # (n, m + 1, m, width)
+        product = rows[:, :, 0]
+        for j in range(1, m):
+            product = (product[..., :, None] * rows[:, :, j, None, :]).reshape(n, m + 1, -1)
+        out = product @ np.atleast_2d(self.linear.coef_).T  # (n, m + 1, d)
+        return out[:, 0] + self.linear.intercept_, np.swapaxes(out[:, 1:], 1, 2)
+
+
+def _basis_model(estimator: Any) -> _BasisModel | None:
+    """The joint f and df/dy of a ``KinematicBasis`` + ``LinearRegression``/``Ridge`` pipeline, else None."""
+    if isinstance(estimator, Pipeline) and len(estimator.steps) == 2:
+        basis, linear = estimator.steps[0][1], estimator.steps[1][1]
+        if isinstance(basis, KinematicBasis) and type(linear) in (LinearRegression, Ridge):
+            return _BasisModel(estimator, int(basis.degree), int(basis.n_features_in_), linear)
+    return None
 
 
 def forward_jacobian(estimator: Any) -> Callable[[NDArray[np.float64]], NDArray[np.float64]] | None:
@@ -151,7 +201,7 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         The hard limits of the answers.
     noise_level_ : float
         RMS norm of the forward model's residuals on its training data: a search whose
-        residual is within 3x this (or 1e-9 of the scale of X) has found the answer.
+        residual is within 30x this (or 1e-9 of the scale of X) has found the answer.
     """
 
     _parameter_constraints: ClassVar[dict[str, list]] = {
@@ -201,6 +251,7 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         self.forward_ = clone_regressor(forward)
         self.forward_.fit(Y, X)
         self._jacobian = forward_jacobian(self.forward_)
+        self._basis = _basis_model(self.forward_)
         self._X, self._Y = X, Y
         self._tree = cKDTree(X)
         # An output the samples never varied (a joint a strategy held) still gets a box to search in.
@@ -218,7 +269,7 @@ class InverseByForward(RegressorMixin, BaseEstimator):
             self.limits_ = limits
         residual = X - self._forward(Y)
         self.noise_level_ = float(np.sqrt(np.mean(np.sum(residual**2, axis=1))))
-        self._enough = max(3.0 * self.noise_level_, 1e-9 * float(np.max(np.ptp(X, axis=0)) or 1.0))
+        self._enough = max(_FOUND * self.noise_level_, 1e-9 * float(np.max(np.ptp(X, axis=0)) or 1.0))
         self._step = 1e-6 * np.maximum(np.ptp(Y, axis=0), 1e-3)
         return self
 
@@ -229,6 +280,11 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         return np.asarray(self.forward_.predict(Y), dtype=np.float64).reshape(len(Y), -1)
 
     def _model(self, Y: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        if self._basis is not None:
+            if self._basis.pipeline is not self.forward_:  # replaced after fit: its own f and df/dy
+                self._basis, self._jacobian = _basis_model(self.forward_), forward_jacobian(self.forward_)
+                return self._model(Y)
+            return self._basis(Y)
         values = self._forward(Y)
         if self._jacobian is not None:
             return values, self._jacobian(Y)
@@ -239,10 +295,24 @@ class InverseByForward(RegressorMixin, BaseEstimator):
             columns.append((self._forward(Y + shift) - self._forward(Y - shift)) / (2 * h))
         return values, np.stack(columns, axis=2)
 
-    def predict(self, X: ArrayLike) -> NDArray[np.float64]:
-        """y for each query x (n, d_in): the solution of f(y) = x nearest the training data."""
-        check_is_fitted(self)
-        X = validate_data(self, X, reset=False, dtype=np.float64)
+    def predict(self, X: ArrayLike, q_hint: ArrayLike | None = None) -> NDArray[np.float64]:
+        """y for each query x (n, d_in): the solution of f(y) = x nearest the training data.
+
+        Parameters
+        ----------
+        X : array-like, shape (n, d_in)
+        q_hint : array-like, shape (n, d_out), optional
+            A first start per query, such as the previous answer in a control loop; a query it
+            leaves above the noise level (or beyond ``limits``) goes on from the training samples.
+
+        Returns
+        -------
+        ndarray, shape (n, d_out) (or (n,) for a y of one column)
+        """
+        if not hasattr(self, "forward_"):
+            check_is_fitted(self)
+        X = validated_rows(self, X)
+        hint = hint_rows(q_hint, len(X), self._Y.shape[1])
         apart = 0.1 * np.linalg.norm(np.ptp(self._Y, axis=0))
         best, best_cost = multi_start_search(
             self._model,
@@ -259,17 +329,21 @@ class InverseByForward(RegressorMixin, BaseEstimator):
             max_iter=self.max_iter,
             tol=self.tol,
             acceptable=None if self.limits_ is None else self._within_limits,
+            hint=hint,
         )
         inside = np.ones(len(X), dtype=bool) if self.limits_ is None else self._within_limits(best)
         low, high = self.low_, self.high_
         if self.limits_ is not None:
             low, high = np.maximum(low, self.limits_[:, 0]), np.minimum(high, self.limits_[:, 1])
         pending = np.flatnonzero((np.sqrt(best_cost) > self._enough) | ~inside)
+        forward, jacobian = self._forward, self._jacobian
+        if self._basis is not None:  # the basis's own f and df/dy: no pipeline dispatch per evaluation
+            forward, jacobian = (lambda Y: self._basis(Y)[0]), (lambda Y: self._basis(Y)[1])
         for row in pending:  # the few left: one problem at a time, scipy's trust region
             solution = least_squares(
-                lambda v, x=X[row]: self._forward(v[None])[0] - x,
+                lambda v, x=X[row]: forward(v[None])[0] - x,
                 np.clip(best[row], low, high),
-                jac=(lambda v: self._jacobian(v[None])[0]) if self._jacobian is not None else "2-point",
+                jac=(lambda v: jacobian(v[None])[0]) if jacobian is not None else "2-point",
                 bounds=(low, high),
                 xtol=1e-15,
                 ftol=1e-15,

@@ -26,6 +26,7 @@ at ten times its joint angles, answered 2e9).
 
 from __future__ import annotations
 
+import functools
 from numbers import Integral, Real
 from typing import ClassVar
 
@@ -37,7 +38,7 @@ from sklearn.utils import Tags
 from sklearn.utils._param_validation import StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from learners._search import NumericInterval, multi_start_search
+from learners._search import NumericInterval, hint_rows, multi_start_search, validated_rows
 
 __all__ = ["PSOM", "LocalPSOM", "grid_layout", "lagrange_basis"]
 
@@ -48,6 +49,13 @@ _SPACING_SPREAD = 1e-6
 # Forward queries are clipped to the grid's box widened by this fraction of it: w gives an inverse
 # search's answer back only to rounding (a few 1e-16 outside an edge), and asked there it must not move.
 _SLACK = 1e-9
+# A search is restarted when its residual is above this fraction of the median node spacing (in
+# the query's metric). An inverse query fixing more components than the grid has axes (five or
+# nine orientation elements) rarely matches exactly, as the interpolated manifold misses the true
+# one: measured on paper-psom's phi_0 (1024 movements, grid sampling), 90% of the first searches
+# miss by at most 0.034 spacings and the poor minima by 0.35 and more. A fixed level, not one
+# relative to the batch's typical miss, answers a query alike alone and in a batch.
+_POOR = 0.1
 
 
 def grid_layout(A: NDArray[np.float64]) -> tuple[list[NDArray[np.float64]], NDArray[np.intp]] | str:
@@ -100,17 +108,23 @@ def lagrange_basis(
         the derivative stays finite at the grid points.
     """
     k = points.shape[1]
-    # others[:, i] = the indices j != i, ascending; the products run over the leading axis, so
-    # each is k - 1 whole-batch multiplications.
-    others = np.nonzero(~np.eye(k, dtype=bool))[1].reshape(k, k - 1).T
+    others, kept = _lagrange_indices(k)
     factors = (s - points.T)[others]  # (k - 1, k, B): s - c_j for the j != i of each l_i
     denominator = np.prod(points.T - points.T[others], axis=0)  # (k, B): prod of c_i - c_j
     values = np.prod(factors, axis=0) / denominator
     # l_i' = sum over j != i of the product of l_i's other factors: one term per dropped factor.
     derivatives = np.zeros_like(values)
-    for drop in range(k - 1):
-        derivatives += np.prod(np.delete(factors, drop, axis=0), axis=0) / denominator
+    for rows in kept:
+        derivatives += np.prod(factors[rows], axis=0) / denominator
     return values.T, derivatives.T
+
+
+@functools.cache
+def _lagrange_indices(k: int) -> tuple[NDArray[np.intp], list[NDArray[np.intp]]]:
+    """For k points: others[:, i], the indices j != i ascending (so that each product over the
+    leading axis is k - 1 whole-batch multiplications), and for each factor dropped, the rows kept."""
+    others = np.nonzero(~np.eye(k, dtype=bool))[1].reshape(k, k - 1).T
+    return others, [np.delete(np.arange(k - 1), drop) for drop in range(k - 1)]
 
 
 def _contract(nodes: NDArray[np.float64], factors: list[NDArray[np.float64]]) -> NDArray[np.float64]:
@@ -234,7 +248,17 @@ class PSOM(RegressorMixin, BaseEstimator):
         flat = self.nodes_.reshape(-1, self.nodes_.shape[-1])
         self._tree = cKDTree(flat[:, slice(0, X.shape[1])])  # nodes in the query's (input) metric
         spacing, _ = cKDTree(flat[:, : X.shape[1]]).query(flat[:, : X.shape[1]], k=2)
-        self._poor = 1e-3 * float(np.median(spacing[:, 1]))
+        self._poor = _POOR * float(np.median(spacing[:, 1]))
+        self._layout()
+
+    def _layout(self) -> None:
+        """What every query reads of the grid's layout: the sub-grid's offsets and index grids,
+        each node's grid index and grid coordinates (computed once, not per query)."""
+        self._offsets = [np.arange(k) for k in self.window_]
+        self._grids = np.meshgrid(*self._offsets, indexing="ij")
+        shape = self.nodes_.shape[:-1]
+        self._cells = np.indices(shape).reshape(len(shape), -1).T  # (N, m)
+        self._coordinates = np.stack(np.meshgrid(*self.axes_, indexing="ij"), axis=-1).reshape(-1, len(shape))
 
     # --- the manifold --------------------------------------------------------------------------
     def _windows_at(self, s: NDArray) -> NDArray:
@@ -259,11 +283,10 @@ class PSOM(RegressorMixin, BaseEstimator):
     def _evaluate(self, start: NDArray, s: NDArray, derivative: bool) -> tuple[NDArray, NDArray | None]:
         """w(s) (B, d) and dw/ds (B, d, m) on the sub-grids starting at ``start`` (B, m)."""
         B, m = s.shape
-        offsets = [np.arange(k) for k in self.window_]
+        offsets, grids = self._offsets, self._grids
         index = [start[:, mu, None] + offsets[mu] for mu in range(m)]  # (B, k_mu)
         points = [self.axes_[mu][index[mu]] for mu in range(m)]
         basis = [lagrange_basis(points[mu], s[:, mu]) for mu in range(m)]
-        grids = np.meshgrid(*[np.arange(k) for k in self.window_], indexing="ij")
         expanded = tuple(index[mu][:, grids[mu]] for mu in range(m))  # (B, k_1..k_m) node indices per axis
         nodes = self.nodes_[expanded]  # (B, k_1..k_m, d)
         values = _contract(nodes, [b[0] for b in basis])
@@ -297,16 +320,30 @@ class PSOM(RegressorMixin, BaseEstimator):
         return self._evaluate(self._windows_at(inside), inside, derivative=True)[1][:, self.n_inputs_ :, :]
 
     # --- queries ----------------------------------------------------------------------------------
-    def predict(self, X: ArrayLike) -> NDArray[np.float64]:
-        """Outputs for inputs X (n, d_in): a forward evaluation or a best-match search."""
-        check_is_fitted(self)
-        X = validate_data(self, X, reset=False, dtype=np.float64)
+    def predict(self, X: ArrayLike, q_hint: ArrayLike | None = None) -> NDArray[np.float64]:
+        """Outputs for inputs X (n, d_in): a forward evaluation or a best-match search.
+
+        Parameters
+        ----------
+        X : array-like, shape (n, d_in)
+        q_hint : array-like, shape (n, d_out), optional
+            For a search (grid on the output): a first start per query, such as the previous
+            answer in a control loop, tried before the nearest node. A forward evaluation ignores it.
+
+        Returns
+        -------
+        ndarray, shape (n, d_out) (or (n,) for a y of one column)
+        """
+        if not hasattr(self, "nodes_"):
+            check_is_fitted(self)  # raises; asked only then, as it costs 50 us a call
+        X = validated_rows(self, X)
+        hint = hint_rows(q_hint, len(X), self.nodes_.shape[-1] - self.n_inputs_)
         if self.grid_on_ == "input":
             inside = np.clip(X, *self._forward_box)
             values, _ = self._evaluate(self._windows_at(inside), inside, derivative=False)
             out = values[:, self.n_inputs_ :]
         else:
-            out = self._search(X, slice(0, self.n_inputs_))
+            out = self._search(X, slice(0, self.n_inputs_), hint)
         return out[:, 0] if self._single_output else out
 
     def predict_inverse(self, Y: ArrayLike) -> NDArray[np.float64]:
@@ -319,36 +356,33 @@ class PSOM(RegressorMixin, BaseEstimator):
             return values[:, : self.n_inputs_]
         return self._search(Y, slice(self.n_inputs_, None))
 
-    def _search(self, x: NDArray[np.float64], mask: slice) -> NDArray[np.float64]:
-        """Best match of the ``mask`` components to ``x``; returns the other components."""
+    def _search(self, x: NDArray[np.float64], mask: slice, hint: NDArray | None = None) -> NDArray[np.float64]:
+        """Best match of the ``mask`` components to ``x``, from ``hint`` (grid coordinates) first if given.
+
+        Returns the other components.
+        """
         flat = self.nodes_.reshape(-1, self.nodes_.shape[-1])
         tree = self._tree if mask == slice(0, self.n_inputs_) else cKDTree(flat[:, mask])
-        shape = self.nodes_.shape[:-1]
-        cells = np.indices(shape).reshape(len(shape), -1).T  # each node's grid index, (N, m)
+        cells = self._cells  # each node's grid index, (N, m)
 
         def model(s: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
             # A local PSOM moves its window with the search, so that s* stays central.
             values, jacobian = self._evaluate(self._windows_at(s), s, derivative=True)
             return values[:, mask], jacobian[:, mask, :]
 
-        def poor(first: NDArray[np.float64]) -> float:
-            # An inverse query fixing more components than the grid has axes (five or nine
-            # orientation elements) rarely matches exactly: the interpolated manifold misses
-            # the true one. Poor is then well above the batch's typical miss.
-            return max(self._poor, 1.5 * float(np.median(first)))
-
         best_s, _ = multi_start_search(
             model,
             x,
             tree,
-            np.stack(np.meshgrid(*self.axes_, indexing="ij"), axis=-1).reshape(-1, len(shape)),
+            self._coordinates,
             *self._box,
             n_starts=1 + self.n_restarts,
             # Two grid steps: a poor minimum's neighbouring nodes tend to lie in its basin.
             apart=lambda a, b: np.max(np.abs(cells[a] - cells[b]), axis=1) >= 2,
-            good_enough=poor,
+            good_enough=self._poor,
             max_iter=self.max_iter,
             tol=self.tol,
+            hint=hint,
         )
         values, _ = self._evaluate(self._windows_at(best_s), best_s, derivative=False)
         keep = np.ones(values.shape[1], dtype=bool)

@@ -151,6 +151,26 @@ def test_the_cli_writes_every_file_of_an_experiment(tmp_path, capsys, monkeypatc
         assert list(csv.DictReader(file)) == [{"seed": "0", "x": "0", "y": "1"}, {"seed": "1", "x": "10", "y": "11"}]
 
 
+def test_relearn_quick_reports_recovery_for_every_learner_and_the_false_alarms(tmp_path, capsys):
+    main(["relearn", "--quick", "--out", str(tmp_path), "--no-progress"])
+    out = tmp_path / "relearn"
+    rows = json.loads((out / "results.json").read_text())["rows"]
+    changed = [r for r in rows if r["kind"] != "none"]
+    assert {r["learner"] for r in changed} == set(relearn.LEARNERS)
+    assert {(r["learner"], r["noise"]) for r in rows if r["kind"] == "none"} == {
+        (learner, noise) for learner in ("decomposed", "exact") for noise in relearn.NOISES
+    }
+    report = (out / "results.md").read_text()
+    assert "movements to 0.01 mm" in report and "False alarms" in report
+    # The detector's count where the learner has one, and no number where it has none.
+    for row in rows:
+        if row["kind"] == "none" and row["false_alarms"] is None:
+            assert "no detector" in report
+    for name in ("relearn.png", "relearn_exact.png"):
+        assert (out / name).read_bytes().startswith(PNG_SIGNATURE)
+    capsys.readouterr()
+
+
 def test_relearn_and_exact_share_the_perturbations():
     assert relearn.PERTURBATIONS is PERTURBATIONS and exact.PERTURBATIONS is PERTURBATIONS
 

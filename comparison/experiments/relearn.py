@@ -1,4 +1,9 @@
-"""``relearn``: on-line (fully overlapped) learning, then a perturbation mid-run, then relearning."""
+"""``relearn``: on-line (fully overlapped) learning, then a perturbation mid-run, then relearning.
+
+Beside it, the change detector's false alarms: long on-line runs on a robot that never changes,
+with and without sensor noise. The detector is the learner's (``ik.changes_``, the movements at
+which it fired); a learner without one is reported as such.
+"""
 
 from __future__ import annotations
 
@@ -10,43 +15,85 @@ from numpy.typing import ArrayLike
 
 from comparison.perturbations import PERTURBATIONS
 from comparison.reporting import Report, group, markdown_table, plt
-from decomposition import DecomposedIK, DirectIK, check_omega0, evaluate, train
+from decomposition import DecomposedIK, DirectIK, evaluate, train
 from ik_env import PumaIKEnv
+from learners import exact_decomposition
 
 NAME = "relearn"
 HELP = (
-    "on-line learning with a perturbation mid-run (encoder, link length, bent gripper, last links), "
-    "decomposed vs standard"
+    "on-line learning with a perturbation mid-run (encoder, link length, bent gripper, last links): 1-NN "
+    "decomposed (Omega_0 learned, or suspended automatically), standard, and the exact decomposition; "
+    "and the change detector's false alarms on a static robot"
 )
 DEFAULT_SEEDS = 3
-LEARNERS = ("decomposed", "decomposed, Omega_0 suspended", "standard")
-OMEGA0_SLACK = 1.5  # Omega_0 counts as still accurate if the change left its error within this factor
+LEARNERS = ("decomposed", "decomposed, Omega_0 auto", "standard", "exact")
+NOISES = {"none": (0.0, 0.0), "0.1 mm / 0.001 rad": (1e-4, 1e-3)}
+"""Sensor noise of the false-alarm runs: position (m) and orientation (rad) standard deviations."""
+TARGETS_MM = (0.1, 0.01)
+"""Position errors (mm) whose movements after the change are reported."""
+
+
+def _schedule(learner: str, quick: bool) -> tuple[int, int, int]:
+    """Movements before the change, after it, and between evaluations."""
+    if learner == "exact":  # it needs tens of movements where 1-NN needs thousands
+        return (150, 150, 50) if quick else (300, 600, 50)
+    return (600, 900, 150) if quick else (3000, 6000, 500)
 
 
 def specs(options: Namespace) -> list[dict[str, Any]]:
-    before, after, every = (600, 900, 150) if options.quick else (3000, 6000, 500)
     kinds = ("encoder shift", "bent gripper") if options.quick else tuple(PERTURBATIONS)
-    return [
-        {"kind": kind, "learner": learner, "seed": seed, "before": before, "after": after, "every": every}
-        for kind in kinds
-        for learner in LEARNERS
+    runs = []
+    for kind in kinds:
+        for learner in LEARNERS:
+            before, after, every = _schedule(learner, options.quick)
+            runs += [
+                {"kind": kind, "learner": learner, "seed": seed, "before": before, "after": after, "every": every}
+                for seed in range(options.seeds)
+            ]
+    static = 1000 if options.quick else 20_000
+    runs += [
+        {"kind": "none", "learner": learner, "noise": noise, "seed": seed, "before": static, "after": 0}
+        for learner in ("decomposed", "exact")
+        for noise in NOISES
         for seed in range(options.seeds)
     ]
+    return runs
+
+
+def _learner(name: str, env: PumaIKEnv) -> DecomposedIK | DirectIK:
+    if name == "standard":
+        return DirectIK()
+    if name == "exact":
+        return exact_decomposition(env.unwrapped.robot.geometry.joint_limits)
+    return DecomposedIK(learn_omega0="auto" if name.endswith("auto") else True)
+
+
+def _changes(ik: Any) -> list[int] | None:
+    """The movements at which the learner's change detector fired; None without a detector."""
+    changes = getattr(ik, "changes_", None)
+    return None if changes is None else [int(c) for c in changes]
 
 
 def run(spec: dict[str, Any]) -> dict[str, Any]:
     """Learn on-line, evaluating every ``every`` movements; the robot changes at ``before``.
 
     At the change the learner is evaluated twice, on the robot as it was and as it is now, so the
-    jump the change causes is measured apart from what learning does afterwards.
+    jump the change causes is measured apart from what learning does afterwards. A run of kind
+    ``"none"`` learns for ``before`` movements on a robot that never changes, with ``noise``.
     """
-    env = PumaIKEnv("paper-nn")
+    position_noise, orientation_noise = NOISES[spec.get("noise", "none")]
+    env = PumaIKEnv("paper-nn", position_noise=position_noise, orientation_noise=orientation_noise)
     env.reset(seed=spec["seed"])
     strategy = "standard" if spec["learner"] == "standard" else "fully-overlapped"
-    ik = DirectIK() if strategy == "standard" else DecomposedIK()
+    ik = _learner(spec["learner"], env)
     rng = np.random.default_rng(spec["seed"])
+    if spec["kind"] == "none":
+        train(ik, env, strategy=strategy, movements=spec["before"], random_state=rng)
+        result = evaluate(ik, env, n_queries=200, random_state=10_000 + spec["seed"])
+        env.close()
+        return {"false_alarms": _changes(ik), **result.as_dict()}
     end = spec["before"] + spec["after"]
-    movements, position, orientation, check = [], [], [], None
+    movements, position, orientation, change_row, learned_at_change = [], [], [], 0, 0
 
     def measure() -> None:
         result = evaluate(ik, env, n_queries=200, random_state=10_000 + spec["seed"])
@@ -61,24 +108,20 @@ def run(spec: dict[str, Any]) -> dict[str, Any]:
         train(ik, env, strategy=strategy, movements=int(budget), random_state=rng)
         measure()
         if env.movements == spec["before"]:
-            suspend = spec["learner"].endswith("suspended")
-            if suspend:  # Omega_0 measured on the robot as it was (6 movements, counted)
-                baseline = check_omega0(ik, env, random_state=np.random.default_rng(spec["seed"]))
             env.perturb(PERTURBATIONS[spec["kind"]])
             measure()
-            change_row = len(movements) - 1
-            if suspend:  # ... and as it is now, at the same arm configurations
-                check = check_omega0(ik, env, random_state=np.random.default_rng(spec["seed"]))
-                if check <= OMEGA0_SLACK * baseline:
-                    ik.set_params(learn_omega0=False)
-                check = (baseline, check)
+            change_row, learned_at_change = len(movements) - 1, ik.movements_
     env.close()
+    changes = _changes(ik)
     return {
         "checkpoints": movements,
         "position_mm": position,
         "orientation_rad": orientation,
         "change_row": change_row,
-        "omega0_check_rad": check,
+        "detections": None if changes is None else [c - learned_at_change for c in changes],
+        "omega0_events": [
+            {"movement": int(e["movement"]), "state": e["state"]} for e in getattr(ik, "omega0_events_", [])
+        ],
     }
 
 
@@ -86,62 +129,109 @@ def _recovery(movements: ArrayLike, errors: ArrayLike, change_row: int) -> tuple
     """Error just before the change, just after it, and movements after it until back there."""
     movements, errors = np.asarray(movements), np.asarray(errors)
     pre, post = errors[change_row - 1], errors[change_row]
-    back = np.flatnonzero((np.arange(len(errors)) > change_row) & (errors <= pre))
-    needed = float(movements[back[0]] - movements[change_row - 1]) if len(back) else float("inf")
-    return float(pre), float(post), needed
+    return float(pre), float(post), _reached(movements, errors, change_row, pre)
+
+
+def _reached(movements: ArrayLike, errors: ArrayLike, change_row: int, target: float) -> float:
+    """Movements after the change until the error is at most ``target`` (inf: not within the run)."""
+    movements, errors = np.asarray(movements), np.asarray(errors)
+    back = np.flatnonzero((np.arange(len(errors)) > change_row) & (errors <= target))
+    return float(movements[back[0]] - movements[change_row - 1]) if len(back) else float("inf")
+
+
+def _omega0_cell(cell: list[dict[str, Any]]) -> str:
+    """How often Omega_0's learning stood suspended at the change, and was resumed after it."""
+    if not any(r["omega0_events"] for r in cell):
+        return ""
+    at_change = suspended = resumed = 0
+    for r in cell:
+        before = [e["state"] for e in r["omega0_events"] if e["movement"] < r["before"]]
+        after = [e["state"] for e in r["omega0_events"] if e["movement"] >= r["before"]]
+        at_change += bool(before) and before[-1] == "suspended"
+        suspended += "suspended" in after
+        resumed += "resumed" in after
+    n = len(cell)
+    return (
+        f"suspended at the change in {at_change}/{n}; after it, resumed in {resumed}/{n}, suspended in {suspended}/{n}"
+    )
+
+
+def _detection_cell(cell: list[dict[str, Any]]) -> str:
+    if any(r["detections"] is None for r in cell):
+        return "no detector"
+    first = [min((d for d in r["detections"] if d >= 0), default=None) for r in cell]
+    fired = [d for d in first if d is not None]
+    early = sum(1 for r in cell for d in r["detections"] if d < 0)
+    text = f"fired in {len(fired)}/{len(cell)}" + (f", after {np.mean(fired):.0f}" if fired else "")
+    return text + (f"; {early} alarm(s) before the change" if early else "")
+
+
+def _plot(rows: list[dict[str, Any]], kinds: list[str], learners: tuple[str, ...], title: str) -> Any:
+    figure, axes = plt.subplots(2, len(kinds), figsize=(4.2 * len(kinds), 7), squeeze=False)
+    for column, kind in enumerate(kinds):
+        for (learner,), cell in group(
+            [r for r in rows if r["kind"] == kind and r["learner"] in learners], "learner"
+        ).items():
+            checkpoints = cell[0]["checkpoints"]
+            axes[0, column].plot(
+                checkpoints, np.mean([r["position_mm"] for r in cell], axis=0), marker=".", label=learner
+            )
+            axes[1, column].plot(
+                checkpoints, np.mean([r["orientation_rad"] for r in cell], axis=0), marker=".", label=learner
+            )
+        before = next(r["before"] for r in rows if r["learner"] in learners)
+        for row, unit in ((0, "position error (mm)"), (1, "orientation error (rad)")):
+            ax = axes[row, column]
+            ax.axvline(before, color="k", ls=":", lw=1)
+            ax.set(
+                yscale="log", xlabel="movements", ylabel=f"mean {unit}", title=f"{kind} ({title})" if row == 0 else None
+            )
+            ax.grid(True, which="both", alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    return figure
+
+
+def _movements(value: float) -> str:
+    return "inf" if not np.isfinite(value) else f"{value:.0f}"
 
 
 def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
-    before = rows[0]["before"]
-    lines = ["# Relearning after a perturbation (fully overlapped on-line learning, 1-NN, paper-nn)", ""]
+    changed = [r for r in rows if r["kind"] != "none"]
+    static = [r for r in rows if r["kind"] == "none"]
+    seeds = len({r["seed"] for r in rows})
+    nn_before, nn_after, _ = _schedule("decomposed", options.quick)
+    exact_before, exact_after, _ = _schedule("exact", options.quick)
+    lines = ["# Relearning after a perturbation (fully overlapped on-line learning, paper-nn)", ""]
     lines += [
-        f"Each robot learns on-line from random movements; at movement {before} its geometry changes and it",
-        f"keeps learning for {rows[0]['after']} more. 'Omega_0 suspended' measures Omega_0 (6 movements each)",
-        f"just before and just after the change and stops learning it when the change left its error within "
-        f"{OMEGA0_SLACK}x. Mean over "
-        f"{len({r['seed'] for r in rows})} seed(s).",
+        "Each robot learns on-line from random movements, is changed without the learner being told, and keeps",
+        f"learning: the 1-NN learners change at movement {nn_before} and learn {nn_after} more, the exact",
+        f"decomposition (`learners.exact_decomposition`) at {exact_before} and {exact_after} more. 'Omega_0 auto'",
+        'suspends and resumes Omega_0\'s learning from its residual (`learn_omega0="auto"`). No sensor noise.',
+        f"Mean over {seeds} seed(s).",
         "",
     ]
-    kinds = list(dict.fromkeys(r["kind"] for r in rows))
-    figure, axes = plt.subplots(2, len(kinds), figsize=(4.2 * len(kinds), 7), squeeze=False)
+    kinds = list(dict.fromkeys(r["kind"] for r in changed))
     table = []
-    for column, kind in enumerate(kinds):
-        for (learner,), cell in group([r for r in rows if r["kind"] == kind], "learner").items():
+    for kind in kinds:
+        for (learner,), cell in group([r for r in changed if r["kind"] == kind], "learner").items():
             checkpoints = cell[0]["checkpoints"]
             pos = np.mean([r["position_mm"] for r in cell], axis=0)
             ori = np.mean([r["orientation_rad"] for r in cell], axis=0)
-            axes[0, column].plot(checkpoints, pos, marker=".", label=learner)
-            axes[1, column].plot(checkpoints, ori, marker=".", label=learner)
-            p = _recovery(checkpoints, pos, cell[0]["change_row"])
-            o = _recovery(checkpoints, ori, cell[0]["change_row"])
-            checks = [r["omega0_check_rad"] for r in cell if r["omega0_check_rad"] is not None]
-            suspended = sum(
-                1
-                for r in cell
-                if r["omega0_check_rad"] and r["omega0_check_rad"][1] <= OMEGA0_SLACK * r["omega0_check_rad"][0]
-            )
+            row = cell[0]["change_row"]
+            p, o = _recovery(checkpoints, pos, row), _recovery(checkpoints, ori, row)
             table.append(
                 [
                     kind,
                     learner,
-                    f"{p[0]:.1f} -> {p[1]:.1f} -> {pos[-1]:.1f}",
-                    f"{p[2]:.0f}",
-                    f"{o[0]:.4f} -> {o[1]:.4f} -> {ori[-1]:.4f}",
-                    f"{o[2]:.0f}",
-                    (
-                        f"{np.mean([c[0] for c in checks]):.4f} -> {np.mean([c[1] for c in checks]):.4f}, "
-                        f"suspended in {suspended}/{len(cell)}"
-                    )
-                    if checks
-                    else "",
+                    f"{p[0]:.3g} -> {p[1]:.3g} -> {pos[-1]:.3g}",
+                    _movements(p[2]),
+                    f"{o[0]:.3g} -> {o[1]:.3g} -> {ori[-1]:.3g}",
+                    _movements(o[2]),
+                    *(_movements(_reached(checkpoints, pos, row, target)) for target in TARGETS_MM),
+                    _detection_cell(cell),
+                    _omega0_cell(cell),
                 ]
             )
-        for row, unit in ((0, "position error (mm)"), (1, "orientation error (rad)")):
-            ax = axes[row, column]
-            ax.axvline(before, color="k", ls=":", lw=1)
-            ax.set(yscale="log", xlabel="movements", ylabel=f"mean {unit}", title=kind if row == 0 else None)
-            ax.grid(True, which="both", alpha=0.3)
-    axes[0, 0].legend(fontsize=8)
     header = [
         "perturbation",
         "learner",
@@ -149,7 +239,9 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
         "movements to recover position",
         "orientation rad: before -> after -> end",
         "movements to recover orientation",
-        "Omega_0 check (rad)",
+        *(f"movements to {target} mm" for target in TARGETS_MM),
+        "change detector (movements after the change)",
+        "Omega_0 auto",
     ]
     lines += [
         markdown_table(header, table),
@@ -157,9 +249,43 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
         "![error against movements, perturbation at the dotted line](relearn.png)",
         "",
     ]
+    lines += ["![the exact decomposition, perturbation at the dotted line](relearn_exact.png)", ""]
     lines += [
-        "'movements to recover': after the change, until the error is back at its value just before "
-        "(inf: not within the run).",
+        "'movements to recover': after the change, until the mean error is back at its value just before; "
+        "'movements to 0.1 mm' and '0.01 mm': until the mean position error is there (inf: not within the run).",
         "",
     ]
-    return Report("\n".join(lines), {"relearn": figure})
+    alarms = []
+    for (learner, noise), cell in group(static, "learner", "noise").items():
+        counts = [r["false_alarms"] for r in cell]
+        alarms.append(
+            [
+                learner,
+                noise,
+                cell[0]["before"],
+                "no detector" if any(c is None for c in counts) else f"{np.mean([len(c) for c in counts]):.2f}",
+                f"{np.mean([r['position_mean_mm'] for r in cell]):.3g}",
+                f"{np.mean([r['orientation_mean_rad'] for r in cell]):.3g}",
+            ]
+        )
+    lines += [
+        "## False alarms on a robot that never changes",
+        "",
+        markdown_table(
+            [
+                "learner",
+                "sensor noise",
+                "movements",
+                "false alarms (mean per run)",
+                "position mm at the end",
+                "orientation rad",
+            ],
+            alarms,
+        ),
+        "",
+    ]
+    figures = {
+        "relearn": _plot(changed, kinds, ("decomposed", "decomposed, Omega_0 auto", "standard"), "1-NN"),
+        "relearn_exact": _plot(changed, kinds, ("exact",), "exact"),
+    }
+    return Report("\n".join(lines), figures)

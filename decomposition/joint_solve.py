@@ -1,0 +1,294 @@
+"""The exact fully overlapped solve, for components that are linear in their parameters.
+
+With Omega_0(theta) = A b(theta) and phi_0^-1(nu) = C c(nu) for fixed bases b and c, the fully
+overlapped conditions Omega_0(theta_i) Omega_i = phi_0^-1(nu_i) (Omega_i the observed rotation)
+are linear and homogeneous in (A, C). Row r of them involves only rows 3r..3r+2 of A and of C,
+with the same coefficients for every r:
+
+    sum_k Omega_i[k, c] A[3r + k] . b(theta_i) - C[3r + c] . c(nu_i) = 0,    c = 0, 1, 2,
+
+so the three row problems share one normal matrix of 3 (|b| + |c|) unknowns (162 for two
+27-term bases), and each is min |D x_r|^2 subject to E x_r = e_r, E the three rows of
+A[3r + k] . b(theta_0) = I[r, k]. The data leave free exactly a common rotation G (G Omega_0,
+G phi_0^-1 satisfy them as well): a 3-dimensional null space that the constraint fixes. So
+(162 - 3) / 3 = 53 movements of arbitrary joints are the fewest that determine both.
+
+tau's forward model X* = F b(theta) comes from the observed position X_i = F b(theta_i) +
+Omega_i t, t the gripper-frame offset of DeltaX, estimated with it (``cross_point="estimated"``)
+or fixed. tau and phi_0 are then fitted by their own regressors (``InverseByForward`` for the
+recommended set-up) on pairs generated from the solved forward models at the newest commanded
+joints, so they invert exactly what was solved.
+
+Both systems are solved movement by movement (``decomposition.linear.LeastSquares``: Woodbury
+updates, O(unknowns^2) per movement). A ``ChangeDetector`` judges each movement's prediction
+residual before it is learned; when it fires, everything learned is forgotten (the current
+model stays only as the prior) and the model relearns from the movements that follow.
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+from threadpoolctl import threadpool_limits
+
+from decomposition._base import orientation_features
+from decomposition._component import fit_component
+from decomposition._fitting import COMPONENTS
+from decomposition.change import ChangeDetector
+from decomposition.linear import REFINE, RIDGE, LeastSquares, LinearDesign, is_linear
+from decomposition.records import Records
+from ik_env import Pose
+
+if TYPE_CHECKING:
+    from decomposition.decomposed import DecomposedIK
+
+__all__ = ["JointLearning", "JointSolve", "solves_jointly"]
+
+_SUPPORT = 256  # newest commanded joints that tau's and phi_0's generated pairs are made at
+
+
+def solves_jointly(prototypes: dict[str, Any], normalize: bool, records: Records) -> bool:
+    """Whether ``DecomposedIK`` fits these records by the joint solve.
+
+    Omega_0 and phi_0^-1 must be linear (:func:`is_linear`) in natural units (``normalize``
+    off), and every record must teach every component (fully overlapped movements).
+    """
+    linear = all(is_linear(prototypes[name]) for name in ("omega0", "phi0_inverse"))
+    return linear and not normalize and bool((records.tau & records.omega0 & records.nu).all())
+
+
+class JointSolve:
+    """State of the joint solve: Omega_0 and phi_0^-1 together, tau's forward model, the detector.
+
+    Build it with :meth:`start`; :meth:`learn` adds movements on-line and :meth:`fitted` gives
+    the components.
+
+    Attributes
+    ----------
+    omega0, phi0_inverse, forward : LinearDesign
+        Bases of Omega_0 (theta), phi_0^-1 (nu) and tau's forward model (theta).
+    rotation, position : decomposition.linear.LeastSquares
+        The homogeneous system of (C, A) rows and the system of (F, t).
+    detector : ChangeDetector
+    changes : list of int
+        Index (movements learned before it) of each movement at which a change was detected.
+    support : ndarray, shape (<= 256, 6), rad
+        The newest commanded joints.
+    """
+
+    def __init__(self, designs: tuple[LinearDesign, LinearDesign, LinearDesign], theta0, offset, estimate_offset):
+        self.omega0, self.phi0_inverse, self.forward = designs
+        rn, rt, rf = self.phi0_inverse.size, self.omega0.size, self.forward.size
+        anchor = np.zeros((3, 3 * (rn + rt)))
+        for k in range(3):  # row k of Omega_0(theta_0) . x_r = I[r, k]
+            anchor[k, 3 * rn + k * rt : 3 * rn + (k + 1) * rt] = self.omega0.basis(theta0[None])[0]
+        self.rotation = LeastSquares(np.zeros((3 * (rn + rt), 3)), constraint=(anchor, np.eye(3)))
+        self.estimate_offset = estimate_offset
+        self.offset = np.asarray(offset, dtype=np.float64)
+        prior = np.zeros((3 * rf + 3 * estimate_offset, 1))
+        if estimate_offset:
+            prior[3 * rf :, 0] = self.offset
+        self.position = LeastSquares(prior)
+        self.detector = ChangeDetector()
+        self.changes: list[int] = []
+        self.support = np.empty((0, 6))
+
+    @classmethod
+    def start(
+        cls,
+        prototypes: dict[str, Any],
+        joints: NDArray[np.float64],
+        rotation: NDArray[np.float64],
+        targets: NDArray[np.float64],
+        *,
+        theta0: NDArray[np.float64],
+        offset: NDArray[np.float64],
+        estimate_offset: bool,
+    ) -> JointSolve:
+        """Solve from a batch of movements: joints (n, 6) rad, rotations (n, 3, 3), targets (n, 3) m.
+
+        ``targets`` are the observed positions when ``estimate_offset`` (t is solved for, from
+        ``offset``), else the cross-points (sensed, or X - Omega t with t = ``offset``).
+        tau's forward model takes the basis of ``tau``'s ``forward_estimator`` where that is
+        linear, else Omega_0's.
+        """
+        forward = getattr(prototypes["tau"], "forward_estimator", None)
+        forward = forward if forward is not None and is_linear(forward) else prototypes["omega0"]
+        low, high = joints.min(axis=0), joints.max(axis=0)
+        designs = (
+            LinearDesign(prototypes["omega0"], low[:3], high[:3]),
+            LinearDesign(prototypes["phi0_inverse"], low[3:], high[3:]),
+            LinearDesign(forward, low[:3], high[:3]),
+        )
+        solve = cls(designs, theta0, offset, estimate_offset)
+        D, P = solve._rows(joints, rotation)
+        solve.rotation.add_batch(D.reshape(-1, D.shape[2]), None)
+        solve.position.add_batch(P.reshape(-1, P.shape[2]), targets.reshape(-1, 1))
+        solve.support = joints[-_SUPPORT:].copy()
+        return solve
+
+    def _rows(self, joints: NDArray, rotation: NDArray) -> tuple[NDArray, NDArray]:
+        """Rows of both systems for n movements: (n, 3, rotation unknowns), (n, 3, position unknowns)."""
+        n = len(joints)
+        bt, bn, bf = (self.omega0.basis(joints[:, :3]), self.phi0_inverse.basis(joints[:, 3:]),
+                      self.forward.basis(joints[:, :3]))  # fmt: skip
+        rn, rt, rf = bn.shape[1], bt.shape[1], bf.shape[1]
+        D = np.zeros((n, 3, 3 * (rn + rt)))
+        P = np.zeros((n, 3, 3 * rf + 3 * self.estimate_offset))
+        for c in range(3):
+            D[:, c, c * rn : (c + 1) * rn] = -bn
+            P[:, c, c * rf : (c + 1) * rf] = bf
+        D[:, :, 3 * rn :] = (np.swapaxes(rotation, 1, 2)[:, :, :, None] * bt[:, None, None, :]).reshape(n, 3, 3 * rt)
+        if self.estimate_offset:
+            P[:, :, 3 * rf :] = rotation
+        return D, P
+
+    def _solve_rotation(self, learn_omega0: bool) -> None:
+        if learn_omega0:
+            self.rotation.solve()
+            return
+        # Omega_0 suspended: its rows stay, phi_0^-1's are solved given them.
+        system, split = self.rotation, 3 * self.phi0_inverse.size
+        information = system.information[:split, :split] + RIDGE * np.eye(split)
+        rhs = RIDGE * system.solution[:split] - system.information[:split, split:] @ system.solution[split:]
+        system.solution = np.vstack([np.linalg.solve(information, rhs), system.solution[split:]])
+
+    def learn(
+        self,
+        joints: NDArray[np.float64],
+        rotation: NDArray[np.float64],
+        targets: NDArray[np.float64],
+        *,
+        first: int,
+        threshold: float | None,
+        learn_omega0: bool = True,
+    ) -> None:
+        """Learn movements one at a time, each judged by the detector before it is learned.
+
+        Parameters
+        ----------
+        joints : ndarray, shape (n, 6), rad
+        rotation : ndarray, shape (n, 3, 3)
+        targets : ndarray, shape (n, 3), m
+            As for :meth:`start`.
+        first : int
+            Movements learned before these (for ``changes``).
+        threshold : float or None
+            The detector's, in noise standard deviations; None detects nothing.
+        learn_omega0 : bool
+            False keeps Omega_0 as it is and solves phi_0^-1 given it.
+        """
+        with threadpool_limits(1):  # matrices of ~162: threads only add overhead, and contend on a busy machine
+            self._learn(joints, rotation, targets, first, threshold, learn_omega0)
+        self.support = np.vstack([self.support, joints])[-_SUPPORT:]
+
+    def _learn(
+        self,
+        joints: NDArray[np.float64],
+        rotation: NDArray[np.float64],
+        targets: NDArray[np.float64],
+        first: int,
+        threshold: float | None,
+        learn_omega0: bool,
+    ) -> None:
+        rows, position_rows = self._rows(joints, rotation)
+        for i in range(len(joints)):
+            D, P, y = rows[i], position_rows[i], targets[i][:, None]
+            gain, position_gain = self.rotation.gain(D), self.position.gain(P)
+            mean_square = np.array(
+                [np.mean((P @ self.position.solution - y) ** 2), np.mean((D @ self.rotation.solution) ** 2)]
+            )
+            leverage = np.array([self.position.leverage(P, position_gain), self.rotation.leverage(D, gain)])
+            if self.detector.observe(mean_square, leverage, threshold):
+                self.changes.append(first + i)
+                self.rotation.forget()
+                self.position.forget()
+                gain, position_gain = self.rotation.gain(D), self.position.gain(P)
+            self.rotation.add(D, None, gain)
+            self.position.add(P, y, position_gain)
+            self._solve_rotation(learn_omega0)
+            self.position.solve()
+        self.rotation.refresh(rounds=0)
+        for _ in range(REFINE):
+            self._solve_rotation(learn_omega0)
+        self.position.refresh(REFINE)
+
+    def fitted(self, tau: Any, phi0: Any, orientation: str) -> dict[str, Any]:
+        """The fitted components and the offset t, as ``DecomposedIK``'s attributes.
+
+        Parameters
+        ----------
+        tau, phi0 : regressor
+            Their prototypes, fitted on pairs generated from the solved forward models at the
+            newest commanded joints (``support``).
+        orientation : {"five", "matrix"}
+            phi_0's input.
+        """
+        rn, rt, rf = self.phi0_inverse.size, self.omega0.size, self.forward.size
+        solution = self.rotation.solution
+        omega0 = solution[3 * rn :].reshape(3, rt, 3).transpose(2, 0, 1).reshape(9, rt)
+        phi0_inverse = solution[: 3 * rn].reshape(3, rn, 3).transpose(2, 0, 1).reshape(9, rn)
+        position = self.position.solution[:, 0]
+        forward = position[: 3 * rf].reshape(3, rf)
+        theta, nu = self.support[:, :3], self.support[:, 3:]
+        cross = self.forward.basis(theta) @ forward.T
+        reference = (self.phi0_inverse.basis(nu) @ phi0_inverse.T).reshape(-1, 3, 3)
+        return {
+            "omega0_": self.omega0.estimator(omega0),
+            "phi0_inverse_": self.phi0_inverse.estimator(phi0_inverse),
+            "tau_": fit_component(tau, False, cross, theta, "tau"),
+            "phi0_": fit_component(phi0, False, orientation_features(reference, orientation), nu, "phi0"),
+            "tool_offset_": position[3 * rf :].copy() if self.estimate_offset else self.offset.copy(),
+        }
+
+
+class JointLearning:
+    """The joint solve's hooks in ``DecomposedIK``'s ``fit_records`` and ``partial_fit_records``."""
+
+    def _joint_prototypes(self: DecomposedIK) -> dict[str, Any]:
+        return {name: self._prototype(name) for name in COMPONENTS}
+
+    def _joint_targets(self: DecomposedIK, pose: Pose, offset: NDArray[np.float64]) -> NDArray[np.float64]:
+        return pose.position if self.cross_point == "estimated" else self._tau_inputs(pose, offset)
+
+    def _fit_jointly(
+        self: DecomposedIK, records: Records, theta0: NDArray[np.float64], offset: NDArray[np.float64]
+    ) -> dict[str, Any] | None:
+        """The fitted attributes by the joint solve, or None where it does not apply (:func:`solves_jointly`)."""
+        prototypes = self._joint_prototypes()
+        if getattr(self, "residual", False) or not solves_jointly(prototypes, self.normalize, records):
+            return None
+        solve = JointSolve.start(
+            prototypes,
+            records.joints,
+            records.pose.rotation,
+            self._joint_targets(records.pose, offset),
+            theta0=theta0,
+            offset=offset,
+            estimate_offset=self.cross_point == "estimated",
+        )
+        fitted = solve.fitted(prototypes["tau"], prototypes["phi0"], self.orientation)
+        return {**fitted, "solve_": solve, "changes_": [], "consistency_": []}
+
+    def _learn_jointly(self: DecomposedIK, records: Records) -> bool:
+        """Learn new records by the joint solve if the fit used it; returns whether it did."""
+        if getattr(self, "solve_", None) is None:
+            return False
+        solve = copy.deepcopy(self.solve_)  # all or nothing: kept only once the components are refitted
+        solve.learn(
+            records.joints,
+            records.pose.rotation,
+            self._joint_targets(records.pose, self.tool_offset_),
+            first=self.movements_,
+            threshold=self.change_threshold,
+            learn_omega0=self.learn_omega0 is not False,  # "auto": the joint solve is exact, keep learning
+        )
+        prototypes = self._joint_prototypes()
+        fitted = solve.fitted(prototypes["tau"], prototypes["phi0"], self.orientation)
+        self.__dict__.update(fitted, solve_=solve, changes_=list(solve.changes))
+        self.movements_ += len(records)
+        self._bound(records.joints, self._tau_inputs(records.pose, self.tool_offset_), reset=False)
+        return True

@@ -33,6 +33,7 @@ from sklearn.base import BaseEstimator, RegressorMixin
 from decomposition._base import orientation_features
 from decomposition._component import clone_regressor, fit_component
 from decomposition.cross_point import nominal_offset
+from decomposition.linear import is_linear
 from ik_env import ArmGeometry, OPWStructure, cross_point, forward_kinematics, opw_structure, project_to_so3
 
 __all__ = ["NominalComponent", "Residual", "residual_prototype"]
@@ -163,6 +164,11 @@ class Residual(RegressorMixin, BaseEstimator):
         training data lie, wherever the closed form's branches change.
     estimator_ : estimator
         The fitted correction.
+    folded_ : estimator or None
+        For a forward nominal and a correction linear in its parameters (``decomposition.linear``)
+        whose features span the nominal too (the kinematic basis and any arm): the same model
+        with the nominal folded into its coefficients, which answers instead (one linear model,
+        whose Jacobian ``learners.InverseByForward`` has in closed form). None otherwise.
     """
 
     def __init__(self, estimator: Any = None, nominal: NominalComponent | None = None, normalize: bool = False) -> None:
@@ -183,6 +189,7 @@ class Residual(RegressorMixin, BaseEstimator):
         self.low_, self.high_ = Y.min(axis=0), Y.max(axis=0)
         correction = nominal.forward(Y) - X if nominal.inverse else Y - nominal(X)[:, 0]
         self.estimator_ = fit_component(self.estimator, self.normalize, X, correction, "residual")
+        self.folded_ = None if nominal.inverse or self.normalize else _folded(self.estimator_, nominal, X)
         self.n_features_in_ = X.shape[1]
         return self
 
@@ -190,6 +197,8 @@ class Residual(RegressorMixin, BaseEstimator):
         """The nominal answer, corrected, shape (n, d_out)."""
         nominal = self._checked()
         X = np.asarray(X, dtype=np.float64)
+        if self.folded_ is not None:
+            return np.asarray(self.folded_.predict(X), dtype=np.float64).reshape(len(X), -1)
         correction = np.asarray(self.estimator_.predict(X), dtype=np.float64).reshape(len(X), -1)
         if not nominal.inverse:
             return nominal(X)[:, 0] + correction
@@ -200,6 +209,25 @@ class Residual(RegressorMixin, BaseEstimator):
         off_centre = np.linalg.norm(candidates - centre, axis=2)
         choice = np.argmin(np.round(beyond, 9) * 1e6 + off_centre, axis=1)  # inside first, then central
         return candidates[np.arange(len(X)), choice]
+
+
+def _folded(correction: Any, nominal: NominalComponent, X: NDArray) -> Any:
+    """``correction`` refitted on nominal plus correction where its features span both, else None.
+
+    Checked, not assumed: the refit must reproduce nominal plus correction to 1e-9 of their scale
+    on inputs drawn (seed 0) over the training box widened by half, which it does when both lie in
+    the features' span.
+    """
+    if not is_linear(correction):
+        return None
+    low, high = X.min(axis=0), X.max(axis=0)
+    width = np.where(high > low, high - low, 1.0)
+    n = max(1024, 4 * len(X))  # well over the features of the bases used (27 for three joints)
+    sample = np.random.default_rng(0).uniform(low - 0.5 * width, high + 0.5 * width, (n, X.shape[1]))
+    target = nominal(sample)[:, 0] + np.asarray(correction.predict(sample), dtype=np.float64).reshape(n, -1)
+    folded = clone_regressor(correction).fit(sample, target)
+    error = np.abs(np.asarray(folded.predict(sample)).reshape(n, -1) - target).max()
+    return folded if error <= 1e-9 * max(float(np.abs(target).max()), 1.0) else None
 
 
 def residual_prototype(

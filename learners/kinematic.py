@@ -121,6 +121,13 @@ class _BasisModel:
         return out[:, 0] + self.linear.intercept_, np.swapaxes(out[:, 1:], 1, 2)
 
 
+def _modelled(forward: Any) -> Any:
+    """The model that answers for a fitted forward estimator: a ``decomposition.Residual``'s folded
+    linear model where it has one (the nominal arm in the basis's coefficients), else the estimator."""
+    folded = getattr(forward, "folded_", None)
+    return forward if folded is None else folded
+
+
 def _basis_model(estimator: Any) -> _BasisModel | None:
     """The joint f and df/dy of a ``KinematicBasis`` + ``LinearRegression``/``Ridge`` pipeline, else None."""
     if isinstance(estimator, Pipeline) and len(estimator.steps) == 2:
@@ -250,8 +257,8 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         self._single_output = y.ndim == 1
         self.forward_ = clone_regressor(forward)
         self.forward_.fit(Y, X)
-        self._jacobian = forward_jacobian(self.forward_)
-        self._basis = _basis_model(self.forward_)
+        self._jacobian = forward_jacobian(_modelled(self.forward_))
+        self._basis = _basis_model(_modelled(self.forward_))
         self._X, self._Y = X, Y
         self._tree = cKDTree(X)
         # An output the samples never varied (a joint a strategy held) still gets a box to search in.
@@ -281,8 +288,9 @@ class InverseByForward(RegressorMixin, BaseEstimator):
 
     def _model(self, Y: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         if self._basis is not None:
-            if self._basis.pipeline is not self.forward_:  # replaced after fit: its own f and df/dy
-                self._basis, self._jacobian = _basis_model(self.forward_), forward_jacobian(self.forward_)
+            if self._basis.pipeline is not _modelled(self.forward_):  # replaced after fit: its own f and df/dy
+                modelled = _modelled(self.forward_)
+                self._basis, self._jacobian = _basis_model(modelled), forward_jacobian(modelled)
                 return self._model(Y)
             return self._basis(Y)
         values = self._forward(Y)

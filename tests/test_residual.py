@@ -95,9 +95,15 @@ def test_an_inverse_through_a_forward_model_gets_the_correction_on_its_forward_m
     )
     robot = NumpyPuma(PERTURBATIONS["encoder shift"], workspace="paper-psom")
     train(ik, robot, strategy="partially-overlapped", movements=64, random_state=0)
-    assert isinstance(ik.tau_.forward_, Residual)
+    forward = ik.tau_.forward_
+    assert isinstance(forward, Residual) and forward.folded_ is not None
     result = evaluate(ik, robot, n_queries=100, random_state=1)
     assert result.position_mm.mean() < 1e-3  # the basis spans the correction: exact, as without the nominal
+    # The folded model (nominal in the basis's coefficients) is the nominal plus the correction.
+    theta = WORKSPACE.sample(50, np.random.default_rng(5))[:, :3]
+    folded = forward.predict(theta)
+    forward.folded_ = None
+    np.testing.assert_allclose(folded, forward.predict(theta), atol=1e-12)
 
 
 def test_fitted_residual_learners_clone_and_pickle():

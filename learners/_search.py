@@ -20,9 +20,10 @@ from scipy.spatial import cKDTree
 from sklearn.utils._param_validation import Interval
 from sklearn.utils.validation import validate_data
 
+from decomposition._base import validated_rows as unchanged_rows
+
 __all__ = [
     "NumericInterval",
-    "hint_rows",
     "levenberg_marquardt",
     "multi_start_search",
     "nearest_stored",
@@ -55,55 +56,10 @@ class NumericInterval(Interval):
 
 
 def validated_rows(estimator: object, X: object) -> NDArray[np.float64]:
-    """X checked as ``validate_data(estimator, X, reset=False, dtype=np.float64)`` checks it.
-
-    A finite float64 2-D ndarray with the fitted number of columns, for an estimator fitted
-    without feature names, is returned as it is, as scikit-learn would, without its checks'
-    0.2 ms a call (most of a single query's answer); anything else goes through them.
-    """
-    if (
-        type(X) is np.ndarray
-        and X.dtype == np.float64
-        and X.ndim == 2
-        and X.shape[0] > 0
-        and X.shape[1] == getattr(estimator, "n_features_in_", -1)
-        and not hasattr(estimator, "feature_names_in_")
-        and np.isfinite(X).all()
-    ):
-        return X
-    return validate_data(estimator, X, reset=False, dtype=np.float64)
-
-
-def hint_rows(q_hint: object, n: int, width: int) -> NDArray[np.float64] | None:
-    """``q_hint`` as a finite float (n, width) array (one guess per query), or None when None.
-
-    Raises
-    ------
-    TypeError
-        For a value that is not an array of real numbers.
-    ValueError
-        For another shape or non-finite values; both name ``q_hint``, quote it and say what was expected.
-    """
-    if q_hint is None:
-        return None
-    expected = f"a finite float array of shape ({n}, {width}) (one guess of the answer per query)"
-    if type(q_hint) is np.ndarray and q_hint.dtype == np.float64:
-        hint = q_hint
-    else:
-        try:
-            hint = np.asarray(q_hint)
-        except (TypeError, ValueError) as error:
-            raise TypeError(f"q_hint must be {expected}, got {q_hint!r}") from error
-        if hint.dtype.kind not in "iuf" or isinstance(q_hint, bool | np.bool_):
-            raise TypeError(f"q_hint must be {expected}, got {hint.dtype} values: {q_hint!r}")
-        hint = hint.astype(np.float64)
-    if hint.shape == (width,) and n == 1:
-        hint = hint[None]
-    if hint.shape != (n, width):
-        raise ValueError(f"q_hint must be {expected}, got shape {hint.shape}: {q_hint!r}")
-    if not np.isfinite(hint).all():
-        raise ValueError(f"q_hint must be {expected}, got non-finite values: {q_hint!r}")
-    return hint
+    """X checked as ``validate_data(estimator, X, reset=False, dtype=np.float64)`` checks it, without
+    its cost for an array it would return unchanged (``decomposition``'s fast check)."""
+    rows = unchanged_rows(estimator, X)
+    return validate_data(estimator, X, reset=False, dtype=np.float64) if rows is None else rows
 
 
 def _damped_step(JtJ: NDArray, g: NDArray) -> NDArray[np.float64]:

@@ -25,8 +25,9 @@ from sklearn.utils._param_validation import HasMethods
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from decomposition import clone_regressor
+from decomposition._base import check_hint
 from ik_env import trig_basis, trig_basis_jacobian
-from learners._search import NumericInterval, hint_rows, multi_start_search, validated_rows
+from learners._search import NumericInterval, multi_start_search, validated_rows
 
 __all__ = ["InverseByForward", "KinematicBasis", "forward_jacobian"]
 
@@ -320,7 +321,7 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         if not hasattr(self, "forward_"):
             check_is_fitted(self)
         X = validated_rows(self, X)
-        hint = hint_rows(q_hint, len(X), self._Y.shape[1])
+        hint = check_hint(q_hint, len(X), self._Y.shape[1])
         apart = 0.1 * np.linalg.norm(np.ptp(self._Y, axis=0))
         best, best_cost = multi_start_search(
             self._model,

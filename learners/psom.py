@@ -38,7 +38,8 @@ from sklearn.utils import Tags
 from sklearn.utils._param_validation import StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from learners._search import NumericInterval, hint_rows, multi_start_search, validated_rows
+from decomposition._base import check_hint
+from learners._search import NumericInterval, multi_start_search, validated_rows
 
 __all__ = ["PSOM", "LocalPSOM", "grid_layout", "lagrange_basis"]
 
@@ -337,7 +338,7 @@ class PSOM(RegressorMixin, BaseEstimator):
         if not hasattr(self, "nodes_"):
             check_is_fitted(self)  # raises; asked only then, as it costs 50 us a call
         X = validated_rows(self, X)
-        hint = hint_rows(q_hint, len(X), self.nodes_.shape[-1] - self.n_inputs_)
+        hint = check_hint(q_hint, len(X), self.nodes_.shape[-1] - self.n_inputs_)
         if self.grid_on_ == "input":
             inside = np.clip(X, *self._forward_box)
             values, _ = self._evaluate(self._windows_at(inside), inside, derivative=False)

@@ -31,12 +31,16 @@ from learners._search import NumericInterval, multi_start_search, validated_rows
 
 __all__ = ["InverseByForward", "KinematicBasis", "forward_jacobian"]
 
-# A search has found the answer when its residual is within this many times the forward model's
-# RMS training residual: a query's own error (the upstream components', the sensor's) adds to the
-# model's. Measured on paper-psom from 64 movements (PyBullet's float32 poses): phi_0's searches
-# that found the answer ended 0.3 to 25 times that level (1e-8 to 1e-6), those in another
-# minimum at 1e-4 and above; at 3 times, half of the found answers were searched again.
-_FOUND = 30.0
+# A search has found the answer when its residual is within _FOUND times the forward model's RMS
+# training residual (a query's own error, the upstream components' or the sensor's, adds to the
+# model's), or within _FOUND_FLOOR of the scale of X. Measured on paper-psom from 64 noise-free
+# movements (PyBullet's float32 poses): phi_0's searches that found the answer ended 0.3 to 25
+# times the training residual (1e-8 to 1e-6), those in another minimum at 1e-4 and above, so the
+# floor spares the found ones a restart. A multiple of the training residual large enough to do
+# that (30) accepted other minima under sensor noise (0.1 mm: a residual of 3 mm): the exact
+# experiment's noisy means rose by 5-120% with maxima up to 20 mm, so the multiple stays 3.
+_FOUND = 3.0
+_FOUND_FLOOR = 1e-6
 
 
 class KinematicBasis(TransformerMixin, BaseEstimator):
@@ -209,7 +213,7 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         The hard limits of the answers.
     noise_level_ : float
         RMS norm of the forward model's residuals on its training data: a search whose
-        residual is within 30x this (or 1e-9 of the scale of X) has found the answer.
+        residual is within 3x this (or 1e-6 of the scale of X) has found the answer.
     """
 
     _parameter_constraints: ClassVar[dict[str, list]] = {
@@ -277,7 +281,7 @@ class InverseByForward(RegressorMixin, BaseEstimator):
             self.limits_ = limits
         residual = X - self._forward(Y)
         self.noise_level_ = float(np.sqrt(np.mean(np.sum(residual**2, axis=1))))
-        self._enough = max(_FOUND * self.noise_level_, 1e-9 * float(np.max(np.ptp(X, axis=0)) or 1.0))
+        self._enough = max(_FOUND * self.noise_level_, _FOUND_FLOOR * float(np.max(np.ptp(X, axis=0)) or 1.0))
         self._step = 1e-6 * np.maximum(np.ptp(Y, axis=0), 1e-3)
         return self
 

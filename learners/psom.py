@@ -55,8 +55,11 @@ _SLACK = 1e-9
 # nine orientation elements) rarely matches exactly, as the interpolated manifold misses the true
 # one: measured on paper-psom's phi_0 (1024 movements, grid sampling), 90% of the first searches
 # miss by at most 0.034 spacings and the poor minima by 0.35 and more. A fixed level, not one
-# relative to the batch's typical miss, answers a query alike alone and in a batch.
-_POOR = 0.1
+# relative to the batch's typical miss, answers a query alike alone and in a batch. Restarts below
+# 0.1 spacings still pay: paper-psom's decomposed rows at 1024 movements (3 seeds) are 0.264 mm /
+# 0.0055 rad at 0.1, 0.232 / 0.0049 at 0.03 and 0.226 / 0.0038 at 0.01 (as with the batch-relative
+# level before), for 0.36, 0.39 and 0.51 ms a query in batches of 400.
+_POOR = 0.01
 
 
 def grid_layout(A: NDArray[np.float64]) -> tuple[list[NDArray[np.float64]], NDArray[np.intp]] | str:

@@ -20,8 +20,8 @@ from learners.kinematic import InverseByForward, KinematicBasis
 __all__ = ["exact_decomposition", "exact_direct", "residual_decomposition"]
 
 
-def _basis() -> Pipeline:
-    return make_pipeline(KinematicBasis(), LinearRegression())
+def _basis(degree: int = 1) -> Pipeline:
+    return make_pipeline(KinematicBasis(degree), LinearRegression())
 
 
 def _limits(joint_limits: ArrayLike | None) -> NDArray[np.float64] | None:
@@ -33,13 +33,17 @@ def _limits(joint_limits: ArrayLike | None) -> NDArray[np.float64] | None:
     return limits
 
 
-def exact_decomposition(joint_limits: ArrayLike | None = None) -> DecomposedIK:
+def exact_decomposition(joint_limits: ArrayLike | None = None, degree: int = 1) -> DecomposedIK:
     """``DecomposedIK`` with exact forward components, tau and phi_0 inverted numerically.
 
     Parameters
     ----------
     joint_limits : array-like, shape (6, 2), rad, optional
         The robot's (low, high) per joint, e.g. ``env.unwrapped.robot.geometry.joint_limits``.
+    degree : int >= 1
+        Harmonics of the basis (``KinematicBasis``): 1 is exact for any rigid arm (27 terms a
+        component); 2 (125 terms) also follows errors that are smooth functions of the joints
+        beyond the rigid class, such as compliance under gravity (``comparison calibration``).
 
     Returns
     -------
@@ -50,10 +54,10 @@ def exact_decomposition(joint_limits: ArrayLike | None = None) -> DecomposedIK:
     limits = _limits(joint_limits)
     arm, wrist = (None, None) if limits is None else (limits[:3], limits[3:])
     return DecomposedIK(
-        tau=InverseByForward(_basis(), limits=arm),
-        phi0=InverseByForward(_basis(), limits=wrist),
-        omega0=_basis(),
-        phi0_inverse=_basis(),
+        tau=InverseByForward(_basis(degree), limits=arm),
+        phi0=InverseByForward(_basis(degree), limits=wrist),
+        omega0=_basis(degree),
+        phi0_inverse=_basis(degree),
         normalize=False,  # the basis needs radians
     )
 

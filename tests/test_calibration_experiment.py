@@ -14,11 +14,13 @@ def test_calibration_quick_runs_every_learner_and_reports_them(tmp_path):
     main(["calibration", "--quick", "--out", str(tmp_path), "--no-progress"])
     out = tmp_path / "calibration"
     rows = json.loads((out / "results.json").read_text())["rows"]
+    # Every learner at every quick budget, but the second-harmonic basis, which starts at 400.
     expected = {
         (kind, learner, m)
         for kind in calibration.QUICK_KINDS
         for learner in calibration.LEARNERS
         for m in calibration.QUICK_BUDGETS
+        if learner != "exact, degree 2"
     }
     assert {(r["kind"], r["learner"], r["movements"]) for r in rows} == expected
     by = {(r["kind"], r["learner"], r["movements"]): r for r in rows}

@@ -34,7 +34,15 @@ KINDS: dict[str, Perturbation] = {
     "thermal": Perturbation(thermal_growth=1e-4, thermal_time_constant=1000.0),
 }
 QUICK_KINDS = ("encoder shift", "compliance 5 kg")
-LEARNERS = ("calibrated", "exact", "residual exact", "residual 1-NN", "1-NN decomposed", "1-NN standard")
+LEARNERS = (
+    "calibrated",
+    "exact",
+    "exact, degree 2",
+    "residual exact",
+    "residual 1-NN",
+    "1-NN decomposed",
+    "1-NN standard",
+)
 STRATEGY = {
     name: "standard" if name in ("calibrated", "1-NN standard") else "partially-overlapped" for name in LEARNERS
 }
@@ -42,6 +50,8 @@ STRATEGY = {
 # exact one there (tests/test_residual.py), at several times its cost (a forward model without an
 # analytic Jacobian).
 RESIDUAL_EXACT_UP_TO = 400
+# The second-harmonic basis has 125 terms a component: from 400 movements on it is determined.
+DEGREE_2_FROM = 400
 
 
 def make_learner(name: str) -> Any:
@@ -51,6 +61,8 @@ def make_learner(name: str) -> Any:
         return CalibratedIK(PUMA560)
     if name == "exact":
         return exact_decomposition(limits)
+    if name == "exact, degree 2":
+        return exact_decomposition(limits, degree=2)
     if name == "residual exact":
         return residual_decomposition(limits)
     if name == "residual 1-NN":
@@ -72,7 +84,9 @@ def specs(options: Namespace) -> list[dict[str, Any]]:
         for noise in noises
         for learner in LEARNERS
         for m in budgets
-        if m >= minimum_movements(STRATEGY[learner]) and not (learner == "residual exact" and m > RESIDUAL_EXACT_UP_TO)
+        if m >= minimum_movements(STRATEGY[learner])
+        and not (learner == "residual exact" and m > RESIDUAL_EXACT_UP_TO)
+        and not (learner == "exact, degree 2" and m < DEGREE_2_FROM)
         for s in range(options.seeds)
     ]
 
@@ -143,9 +157,11 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
         "",
         "The PUMA 560 on `paper-psom`, changed from its nominal description from the first movement. Learners:",
         "`CalibratedIK(PUMA560)` (identifies the kinematic parameters, standard procedure: random movements),",
-        "`exact` (`learners.exact_decomposition`), `residual exact` (the same components learning from the nominal",
-        "model, `DecomposedIK(residual=True)`), `residual 1-NN` (`DecomposedIK(residual=True)`), `1-NN decomposed`",
-        "and `1-NN standard` (the paper's). Decomposed learners use the partially overlapped strategy.",
+        "`exact` (`learners.exact_decomposition`), `exact, degree 2` (its basis with second harmonics, 125 terms a",
+        f"component, from {DEGREE_2_FROM} movements), `residual exact` (`learners.residual_decomposition`: the exact",
+        "components learning from the nominal model), `residual 1-NN` (`DecomposedIK(residual=True)`),",
+        "`1-NN decomposed` and `1-NN standard` (the paper's). Decomposed learners use the partially overlapped",
+        "strategy.",
         f"200 queries on a fresh seed; the mean over {seeds} seed(s) of each statistic. Noisy: sensor noise of sd",
         "0.1 mm per coordinate and 0.001 rad per rotation-vector component. Movements to a precision are",
         "interpolated in log-log on the mean position error; `-`: not run at that budget.",

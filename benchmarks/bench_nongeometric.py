@@ -5,7 +5,11 @@ Run: ``python benchmarks/bench_nongeometric.py [--movements N]``.
 Times ``move`` one row at a time and batched (best of 5, ``paper-psom``) for: no errors,
 compliance (two inverse-dynamics calls per movement), periodic errors, thermal growth, and all
 of them; then prints the deflection of the PUMA at the ``paper-psom`` centre with 0, 2 and 5 kg
-at the flange for a stiffness of 1e5 N m/rad on joints 1-3 and 2e4 N m/rad on the wrist.
+at the flange for a stiffness of 1e5 N m/rad on joints 1-3 and 2e4 N m/rad on the wrist, and how
+far the cross-point then moves with the wrist joints alone (30 arm configurations of ``paper-psom``,
+20 wrist configurations each: the mean and the largest of each configuration's largest move). The
+decomposition takes the cross-point as a function of the arm joints only; a payload's torque on
+joints 2 and 3 depends on the wrist too, which is by how much that stops holding.
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ import argparse
 import numpy as np
 from _timing import best_seconds
 
-from ik_env import PUMA560, Perturbation, SimulatedRobot, make_workspace
+from ik_env import PUMA560, Perturbation, SimulatedRobot, cross_point, make_workspace
 
 COMPLIANCE = np.array([1e-5, 1e-5, 1e-5, 5e-5, 5e-5, 5e-5])  # rad/(N m)
 KINDS = {
@@ -54,7 +58,20 @@ def main() -> None:
         sag = np.linalg.norm(robot.true_pose(centre).position[0] - nominal) * 1e3
         arcsec = np.round(np.degrees(deflection) * 3600, 2).tolist()
         print(f"payload {payload:.0f} kg: joint deflection {arcsec} arcsec, flange moves {sag:.3f} mm")
+        print(f"  cross-point moved by the wrist alone: {_wrist_spread(robot)}")
         robot.close()
+
+
+def _wrist_spread(robot: SimulatedRobot) -> str:
+    """How far the deflected arm's cross-point moves when only the wrist joints change (mm)."""
+    rng = np.random.default_rng(0)
+    largest = []
+    for _ in range(30):
+        q = robot.workspace.sample(20, rng)
+        q[:, :3] = q[0, :3]  # one arm configuration, 20 wrist configurations
+        centres = cross_point(robot.geometry, robot.true_joints(q))
+        largest.append(1e3 * np.linalg.norm(centres - centres.mean(axis=0), axis=1).max())
+    return f"mean {np.mean(largest):.3f} mm, largest {np.max(largest):.3f} mm"
 
 
 if __name__ == "__main__":

@@ -31,7 +31,7 @@ import copy
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from threadpoolctl import threadpool_limits
 
 from decomposition._base import orientation_features
@@ -79,7 +79,24 @@ class JointSolve:
         The newest commanded joints.
     """
 
-    def __init__(self, designs: tuple[LinearDesign, LinearDesign, LinearDesign], theta0, offset, estimate_offset):
+    omega0: LinearDesign
+    phi0_inverse: LinearDesign
+    forward: LinearDesign
+    rotation: LeastSquares
+    position: LeastSquares
+    estimate_offset: bool
+    offset: NDArray[np.float64]
+    detector: ChangeDetector
+    changes: list[int]
+    support: NDArray[np.float64]
+
+    def __init__(
+        self,
+        designs: tuple[LinearDesign, LinearDesign, LinearDesign],
+        theta0: NDArray[np.float64],
+        offset: ArrayLike,
+        estimate_offset: bool,
+    ) -> None:
         self.omega0, self.phi0_inverse, self.forward = designs
         rn, rt, rf = self.phi0_inverse.size, self.omega0.size, self.forward.size
         anchor = np.zeros((3, 3 * (rn + rt)))
@@ -93,7 +110,7 @@ class JointSolve:
             prior[3 * rf :, 0] = self.offset
         self.position = LeastSquares(prior)
         self.detector = ChangeDetector()
-        self.changes: list[int] = []
+        self.changes = []
         self.support = np.empty((0, 6))
 
     @classmethod

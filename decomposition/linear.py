@@ -67,6 +67,12 @@ class LinearDesign:
         Box of the inputs (rad for joints).
     """
 
+    prototype: Any
+    transformers: Any
+    intercept: bool
+    width: int
+    whitening: NDArray[np.float64]
+
     def __init__(self, prototype: Any, low: NDArray[np.float64], high: NDArray[np.float64]) -> None:
         self.prototype = prototype
         steps = prototype.steps if isinstance(prototype, Pipeline) else []
@@ -111,7 +117,17 @@ class LeastSquares:
     ``solution`` is (size, columns): one column per right-hand side sharing the normal matrix.
     """
 
-    def __init__(self, prior: NDArray[np.float64], constraint: tuple[NDArray, NDArray] | None = None) -> None:
+    information: NDArray[np.float64]
+    moment: NDArray[np.float64]
+    solution: NDArray[np.float64]
+    constraint: tuple[NDArray[np.float64], NDArray[np.float64]] | None
+    rows: int
+    inverse: NDArray[np.float64]
+    since_refresh: int
+
+    def __init__(
+        self, prior: NDArray[np.float64], constraint: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+    ) -> None:
         size, columns = prior.shape
         self.information = np.zeros((size, size))
         self.moment = np.zeros((size, columns))

@@ -19,7 +19,7 @@ above ``omega0_tolerance`` times its level at suspension).
 from __future__ import annotations
 
 import copy
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -42,6 +42,9 @@ _RISEN = 3
 
 class OnlineLearning:
     """``partial_fit`` and ``partial_fit_records`` of ``DecomposedIK``."""
+
+    omega0_residual_: list[float]
+    omega0_events_: list[dict[str, Any]]
 
     def partial_fit(
         self: DecomposedIK, X: ArrayLike, y: ArrayLike, cross_points: ArrayLike | None = None

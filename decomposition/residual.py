@@ -27,7 +27,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from sklearn.base import BaseEstimator, RegressorMixin
 
 from decomposition._base import orientation_features
@@ -82,7 +82,15 @@ class NominalComponent:
     the training data's configuration.
     """
 
-    def __init__(self, geometry: ArmGeometry, kind: str, theta0: NDArray, orientation: str = "five") -> None:
+    geometry: ArmGeometry
+    kind: str
+    orientation: str
+    theta0: NDArray[np.float64]
+    inverse: bool
+    offset: NDArray[np.float64]
+    structure: OPWStructure | None
+
+    def __init__(self, geometry: ArmGeometry, kind: str, theta0: ArrayLike, orientation: str = "five") -> None:
         if kind not in KINDS:
             raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
         self.geometry, self.kind, self.orientation = geometry, kind, orientation
@@ -102,14 +110,14 @@ class NominalComponent:
     def _rotation(self, theta: NDArray, nu: NDArray) -> NDArray[np.float64]:
         return forward_kinematics(self.geometry, np.hstack([theta, nu])).rotation
 
-    def forward(self, Y: NDArray) -> NDArray[np.float64]:
+    def forward(self, Y: NDArray[np.float64]) -> NDArray[np.float64]:
         """An inverse kind's nominal forward function: the input (n, d_in) that gives joints Y (n, 3)."""
         if not self.inverse:
             raise ValueError(f"{self.kind} is a forward component: it has no forward function of its own")
         forward = NominalComponent(self.geometry, _FORWARD_OF[self.kind], self.theta0, self.orientation)
         return forward(Y)[:, 0]
 
-    def __call__(self, X: NDArray) -> NDArray[np.float64]:
+    def __call__(self, X: NDArray[np.float64]) -> NDArray[np.float64]:
         """Candidates, shape (n, k, d_out)."""
         X = np.asarray(X, dtype=np.float64)
         n, theta0 = len(X), np.broadcast_to(self.theta0, (len(X), 3))
@@ -171,6 +179,12 @@ class Residual(RegressorMixin, BaseEstimator):
         whose Jacobian ``learners.InverseByForward`` has in closed form). None otherwise.
     """
 
+    low_: NDArray[np.float64]
+    high_: NDArray[np.float64]
+    estimator_: Any
+    folded_: Any
+    n_features_in_: int
+
     def __init__(self, estimator: Any = None, nominal: NominalComponent | None = None, normalize: bool = False) -> None:
         self.estimator = estimator
         self.nominal = nominal
@@ -181,7 +195,7 @@ class Residual(RegressorMixin, BaseEstimator):
             raise TypeError(f"nominal must be a decomposition.NominalComponent, got {type(self.nominal).__name__}")
         return self.nominal
 
-    def fit(self, X: NDArray, y: NDArray) -> Residual:
+    def fit(self, X: ArrayLike, y: ArrayLike) -> Residual:
         """Fit the correction for inputs X (n, d_in) and targets y (n, d_out)."""
         nominal = self._checked()
         X, Y = np.asarray(X, dtype=np.float64), np.asarray(y, dtype=np.float64)
@@ -193,7 +207,7 @@ class Residual(RegressorMixin, BaseEstimator):
         self.n_features_in_ = X.shape[1]
         return self
 
-    def predict(self, X: NDArray) -> NDArray[np.float64]:
+    def predict(self, X: ArrayLike) -> NDArray[np.float64]:
         """The nominal answer, corrected, shape (n, d_out)."""
         nominal = self._checked()
         X = np.asarray(X, dtype=np.float64)
@@ -231,7 +245,7 @@ def _folded(correction: Any, nominal: NominalComponent, X: NDArray) -> Any:
 
 
 def residual_prototype(
-    prototype: Any, name: str, geometry: ArmGeometry, theta0: NDArray, orientation: str, normalize: bool
+    prototype: Any, name: str, geometry: ArmGeometry, theta0: ArrayLike, orientation: str, normalize: bool
 ) -> Any:
     """The component ``name``'s regressor made to learn from the nominal arm.
 

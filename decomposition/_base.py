@@ -42,6 +42,14 @@ def split_poses(X: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np
     return X[:, :3], X[:, 3:].reshape(-1, 3, 3)
 
 
+def vector(name: str, value: Any, length: int) -> NDArray[np.float64]:
+    """``value`` as a finite float (length,) array, or a ValueError naming ``name``."""
+    array = np.asarray(value, dtype=np.float64)
+    if array.shape != (length,) or not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be a finite array of shape ({length},), got {value!r}")
+    return array
+
+
 def default_regressor(estimator: Any) -> Any:
     """The user's regressor, or the paper's 1-nearest neighbour."""
     return KNeighborsRegressor(n_neighbors=1) if estimator is None else estimator

@@ -28,9 +28,11 @@ from decomposition._base import (
     default_regressor,
     orientation_features,
     split_poses,
+    vector,
 )
 from decomposition._component import is_incremental
 from decomposition._fitting import COMPONENTS, Components
+from decomposition.branches import BranchSearch
 from decomposition.cross_point import cross_point_inputs, offset_from_records
 from decomposition.direct import TrainingRange
 from decomposition.joint_solve import JointLearning
@@ -47,14 +49,7 @@ _ROLES = {"tau": slice(0, 3), "omega0": slice(0, 3), "nu": slice(3, 6)}
 _IDENTITY = np.eye(3)
 
 
-def _vector(name: str, value: Any, length: int) -> NDArray[np.float64]:
-    array = np.asarray(value, dtype=np.float64)
-    if array.shape != (length,) or not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must be a finite array of shape ({length},), got {value!r}")
-    return array
-
-
-class DecomposedIK(JointLearning, OnlineLearning, TrainingRange, PoseRegressor):
+class DecomposedIK(JointLearning, OnlineLearning, BranchSearch, TrainingRange, PoseRegressor):
     """The paper's decomposition of the IK into four 3-input component learners.
 
     Parameters
@@ -204,9 +199,9 @@ class DecomposedIK(JointLearning, OnlineLearning, TrainingRange, PoseRegressor):
     # --- what strategies ask before they move the robot ------------------------------------------
     def references(self, default: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """theta_0 and nu' (3,) rad: the parameters where given, else the halves of ``default`` (6,) rad."""
-        default = _vector("default", default, 6)
-        theta0 = default[:3] if self.theta0 is None else _vector("theta0", self.theta0, 3)
-        nu_ref = default[3:] if self.nu_ref is None else _vector("nu_ref", self.nu_ref, 3)
+        default = vector("default", default, 6)
+        theta0 = default[:3] if self.theta0 is None else vector("theta0", self.theta0, 3)
+        nu_ref = default[3:] if self.nu_ref is None else vector("nu_ref", self.nu_ref, 3)
         return theta0, nu_ref
 
     def _prototype(self, name: str) -> Any:
@@ -265,7 +260,7 @@ class DecomposedIK(JointLearning, OnlineLearning, TrainingRange, PoseRegressor):
         if reference is None:
             theta0, nu_ref = self.references(0.5 * (joints.min(axis=0) + joints.max(axis=0)))
         else:
-            reference = _vector("reference", reference, 6)
+            reference = vector("reference", reference, 6)
             theta0, nu_ref = reference[:3], reference[3:]
         records.check_held(theta0, nu_ref)
         nominal = self.nominal_geometry or nominal_geometry or PUMA560
@@ -346,6 +341,7 @@ class DecomposedIK(JointLearning, OnlineLearning, TrainingRange, PoseRegressor):
         theta = self._kept(self._ask("tau", cross, 3, theta_hint), outside, _ROLES["tau"])  # before Omega_0 is asked
         omega0 = project_to_so3(self._ask("omega0", theta, 9))
         nu = self._ask("phi0", orientation_features(omega0 @ rotation, self.orientation), 3, nu_hint)
+        theta, nu = self._other_branches(cross, rotation, theta, nu, ~outside)
         return np.hstack([theta, self._kept(nu, outside, _ROLES["nu"])])
 
     def outside(self, X: ArrayLike) -> NDArray[np.bool_]:

@@ -1,0 +1,61 @@
+"""tau's inconsistent answers searched again on the arm's other branches (decomposition.branches)."""
+
+import numpy as np
+import pytest
+
+from decomposition import DecomposedIK, evaluate, train
+from decomposition.branches import TOLERANCE, BranchSearch
+from ik_env import PUMA560, PumaIKEnv
+from learners import exact_decomposition
+
+
+@pytest.fixture(scope="module")
+def exact():
+    env = PumaIKEnv("paper-psom", position_noise=0.0, orientation_noise=0.0)
+    env.reset(seed=2)
+    ik = train(
+        exact_decomposition(PUMA560.joint_limits), env, strategy="partially-overlapped", movements=400, random_state=2
+    )
+    yield ik, env
+    env.close()
+
+
+def _first_answers(self, cross, rotation, theta, nu, rows):
+    return theta, nu
+
+
+def test_an_answer_on_a_branch_the_wrist_cannot_complete_is_searched_again(exact, monkeypatch):
+    ik, env = exact
+    after = evaluate(ik, env, n_queries=400, random_state=3)
+    # The exact experiment's run at 400 movements, seed 2: one query 5.6 mm off before the second search.
+    assert after.position_mm.max() < 1e-3 and after.orientation_rad.max() < 1e-5
+    assert after.n_outside_limits == 0
+    with monkeypatch.context() as patch:
+        patch.setattr(BranchSearch, "_other_branches", _first_answers)
+        before = evaluate(ik, env, n_queries=400, random_state=3)
+    assert before.position_mm.max() > 1.0  # the test can fail: without it that query is millimetres off
+
+
+def test_the_answers_kept_are_the_consistent_ones(exact):
+    ik, env = exact
+    queries = env.unwrapped.robot.true_pose(env.unwrapped.workspace.sample(400, np.random.default_rng(3)))
+    answers = ik.predict(queries.to_array())
+    angle = ik._consistency(answers[:, :3], answers[:, 3:], queries.rotation)
+    assert angle.max() < TOLERANCE
+
+
+def test_a_learner_that_does_not_search_answers_as_before():
+    env = PumaIKEnv("paper-psom")
+    env.reset(seed=0)
+    ik = train(DecomposedIK(), env, strategy="partially-overlapped", movements=200, random_state=0)
+    X = env.unwrapped.robot.true_pose(env.unwrapped.workspace.sample(50, np.random.default_rng(2))).to_array()
+    first = ik.predict(X)
+    theta, nu = ik._other_branches(
+        X[:, :3] - X[:, 3:].reshape(-1, 3, 3) @ ik.tool_offset_,
+        X[:, 3:].reshape(-1, 3, 3),
+        first[:, :3],
+        first[:, 3:],
+        np.ones(50, bool),
+    )
+    np.testing.assert_array_equal(np.hstack([theta, nu]), first)
+    env.close()

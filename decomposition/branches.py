@@ -16,6 +16,7 @@ and ``q_hint`` in ``predict``: ``learners.InverseByForward``) and a nominal arm 
 
 from __future__ import annotations
 
+import functools
 import inspect
 from typing import TYPE_CHECKING, Any
 
@@ -25,8 +26,8 @@ from sklearn.compose import TransformedTargetRegressor
 from sklearn.pipeline import Pipeline
 
 from decomposition._base import orientation_features
-from decomposition.residual import NominalComponent
-from ik_env import geodesic_angle, opw_structure, project_to_so3
+from decomposition.residual import NominalComponent, closed_form
+from ik_env import geodesic_angle, project_to_so3
 
 if TYPE_CHECKING:
     from decomposition.decomposed import DecomposedIK
@@ -36,6 +37,14 @@ __all__ = ["TOLERANCE", "BranchSearch"]
 TOLERANCE = 0.01
 """rad. A consistent answer of the exact set-up is within 1e-6 rad (1e-3 under 0.1 mm / 0.001 rad
 sensor noise); one on a branch the wrist cannot complete misses by 0.09 rad and more."""
+
+
+@functools.lru_cache(maxsize=32)
+def _takes_hint(kind: type) -> bool:
+    try:
+        return "q_hint" in inspect.signature(kind.predict).parameters
+    except (TypeError, ValueError, AttributeError):
+        return False
 
 
 def _searches(component: Any) -> bool:
@@ -48,12 +57,7 @@ def _searches(component: Any) -> bool:
         component = component.regressor_
     if isinstance(component, Pipeline):
         component = component.steps[-1][1]
-    if not hasattr(component, "forward_"):
-        return False
-    try:
-        return "q_hint" in inspect.signature(component.predict).parameters
-    except (TypeError, ValueError):
-        return False
+    return hasattr(component, "forward_") and _takes_hint(type(component))
 
 
 class BranchSearch:
@@ -68,11 +72,17 @@ class BranchSearch:
         return nu, self._consistency(theta, nu, rotation)
 
     def _consistency(
-        self: DecomposedIK, theta: NDArray[np.float64], nu: NDArray[np.float64], rotation: NDArray[np.float64]
+        self: DecomposedIK,
+        theta: NDArray[np.float64],
+        nu: NDArray[np.float64],
+        rotation: NDArray[np.float64],
+        omega0: NDArray[np.float64] | None = None,
     ) -> NDArray[np.float64]:
         """Angle (n,) rad between phi_0^-1(nu) and Omega_0(theta) Omega for answers (theta, nu) (n, 3) rad
-        to orientations (n, 3, 3): zero for an answer the components agree on."""
-        omega0 = project_to_so3(self._ask("omega0", theta, 9))
+        to orientations (n, 3, 3): zero for an answer the components agree on. ``omega0`` (n, 3, 3):
+        Omega_0(theta) where already known."""
+        if omega0 is None:
+            omega0 = project_to_so3(self._ask("omega0", theta, 9))
         reference = project_to_so3(self._ask("phi0_inverse", nu, 9))
         return geodesic_angle(reference, omega0 @ rotation)
 
@@ -83,15 +93,17 @@ class BranchSearch:
         theta: NDArray[np.float64],
         nu: NDArray[np.float64],
         rows: NDArray[np.bool_],
+        omega0: NDArray[np.float64],
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """theta, nu (n, 3) rad with the inconsistent answers among ``rows`` searched again.
 
         ``cross`` (n, 3) m are tau's inputs, ``rotation`` (n, 3, 3) the queries' orientations,
-        ``rows`` (n,) the queries that may be searched again (those inside the training data).
+        ``rows`` (n,) the queries that may be searched again (those inside the training data),
+        ``omega0`` (n, 3, 3) Omega_0(theta).
         """
-        if not _searches(self.tau_) or opw_structure(self.nominal_geometry_) is None:
+        if not _searches(self.tau_) or closed_form(self.nominal_geometry_) is None:
             return theta, nu
-        angle = self._consistency(theta, nu, rotation)
+        angle = self._consistency(theta, nu, rotation, omega0)
         bad = np.flatnonzero(rows & (angle > TOLERANCE))
         if not len(bad):
             return theta, nu

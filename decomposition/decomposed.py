@@ -341,7 +341,7 @@ class DecomposedIK(JointLearning, OnlineLearning, BranchSearch, TrainingRange, P
         theta = self._kept(self._ask("tau", cross, 3, theta_hint), outside, _ROLES["tau"])  # before Omega_0 is asked
         omega0 = project_to_so3(self._ask("omega0", theta, 9))
         nu = self._ask("phi0", orientation_features(omega0 @ rotation, self.orientation), 3, nu_hint)
-        theta, nu = self._other_branches(cross, rotation, theta, nu, ~outside)
+        theta, nu = self._other_branches(cross, rotation, theta, nu, ~outside, omega0)
         return np.hstack([theta, self._kept(nu, outside, _ROLES["nu"])])
 
     def outside(self, X: ArrayLike) -> NDArray[np.bool_]:

@@ -24,6 +24,7 @@ ortho-parallel arms with a spherical wrist).
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
@@ -37,6 +38,9 @@ from decomposition.linear import is_linear
 from ik_env import ArmGeometry, OPWStructure, cross_point, forward_kinematics, opw_structure, project_to_so3
 
 __all__ = ["NominalComponent", "Residual", "residual_prototype"]
+
+# A geometry's closed form is measured from its chain (about 1 ms); descriptions are frozen and hashable.
+closed_form = functools.lru_cache(maxsize=16)(opw_structure)
 
 KINDS = ("tau", "omega0", "phi0", "phi0_inverse", "tau_forward", "phi0_forward")
 _FORWARD_OF = {"tau": "tau_forward", "phi0": "phi0_forward"}  # the inverse kinds' forward functions
@@ -99,7 +103,7 @@ class NominalComponent:
         self.offset = nominal_offset(geometry)
         self.structure: OPWStructure | None = None
         if kind in ("tau", "phi0"):
-            self.structure = opw_structure(geometry)
+            self.structure = closed_form(geometry)
             if self.structure is None:
                 raise ValueError(
                     "residual learning of tau and phi_0 needs a nominal arm with a closed-form IK (axes 2 and 3 "

@@ -5,7 +5,7 @@ import pytest
 
 from decomposition import DecomposedIK, evaluate, train
 from decomposition.branches import TOLERANCE, BranchSearch
-from ik_env import PUMA560, PumaIKEnv
+from ik_env import PUMA560, PumaIKEnv, project_to_so3
 from learners import exact_decomposition
 
 
@@ -20,7 +20,7 @@ def exact():
     env.close()
 
 
-def _first_answers(self, cross, rotation, theta, nu, rows):
+def _first_answers(self, cross, rotation, theta, nu, rows, omega0):
     return theta, nu
 
 
@@ -56,6 +56,7 @@ def test_a_learner_that_does_not_search_answers_as_before():
         first[:, :3],
         first[:, 3:],
         np.ones(50, bool),
+        project_to_so3(ik.omega0_.predict(first[:, :3])),
     )
     np.testing.assert_array_equal(np.hstack([theta, nu]), first)
     env.close()

@@ -27,6 +27,7 @@ from ik_env import ArmGeometry, Pose, rotation_from_rotvec, trig_basis
 
 __all__ = [
     "axis_of_rotation_step",
+    "changed_offset",
     "closest_point_between_lines",
     "cross_point_inputs",
     "fixed_arm_residual",
@@ -251,6 +252,37 @@ def offset_from_samples(
         residual, np.asarray(position).reshape(-1) - span @ (span.T @ np.asarray(position).reshape(-1)), rcond=None
     )
     return t
+
+
+def changed_offset(
+    joints: NDArray[np.float64],
+    position: NDArray[np.float64],
+    rotation: NDArray[np.float64],
+    offset: NDArray[np.float64],
+    *,
+    factor: float = 2.0,
+) -> NDArray[np.float64] | None:
+    """A new offset t (3,) m when samples of the arm say it changed, else None.
+
+    The samples (joints (n, 6) rad, positions (n, 3) m, rotations (n, 3, 3)) are fitted by
+    ``X = Phi(theta) C + Omega t`` twice: with t held at ``offset`` and with t free
+    (:func:`offset_from_samples`). A changed tool (a bent gripper, a changed last link) leaves a
+    misfit with the old t that depends on the wrist; t is taken as changed when the RMS misfit with
+    it held exceeds ``factor`` times the free fit's (plus 1e-9 m for rounding). None also when the
+    samples cannot separate t (too few, or the wrist held).
+    """
+    basis = trig_basis(np.asarray(joints)[:, :3])
+    try:
+        free = offset_from_samples(joints, position, rotation)
+    except ValueError:
+        return None
+
+    def misfit(t: NDArray[np.float64]) -> float:
+        target = position - rotation @ t
+        coefficients, *_ = np.linalg.lstsq(basis, target, rcond=None)
+        return float(np.sqrt(np.mean((target - basis @ coefficients) ** 2)))
+
+    return free if misfit(offset) > factor * misfit(free) + 1e-9 else None
 
 
 def offset_from_records(records: Records, source: str, nominal_geometry: ArmGeometry) -> NDArray[np.float64]:

@@ -26,13 +26,18 @@ from numpy.typing import ArrayLike, NDArray
 
 from decomposition._base import split_poses
 from decomposition._fitting import COMPONENTS
-from decomposition.records import Records
+from decomposition.cross_point import changed_offset
+from decomposition.records import Memory, Records
 from ik_env import Pose, geodesic_angle, project_to_so3
 
 if TYPE_CHECKING:
     from decomposition.decomposed import DecomposedIK
 
 __all__ = ["OnlineLearning"]
+
+# The newest records (at least) a change of the tool offset is judged on: 84 unknowns (the 27-term
+# cross-point of three outputs and t), so a few times that many equations.
+_NEWEST = 200
 
 _SETTLED = 10
 """Updates over which Omega_0's residual must have stopped falling before its learning is suspended."""
@@ -115,14 +120,32 @@ class OnlineLearning:
                 contradiction=self.contradiction,
             )
             if memory.refit_due(self.refit_every):
+                offset = self._followed_offset(memory)
                 kept = None if learn_omega0 else self.omega0_
                 fitted = components.fit(memory, rounds=2, theta0=self.theta0_, omega0=kept)
                 fitted["consistency_"] = self.consistency_ + fitted["consistency_"]
                 self.__dict__.update(fitted)
+                self.tool_offset_ = offset
             self.memory_ = memory
         self.movements_ += len(records)
         self._bound(records.joints, tau_input[records.tau], reset=False)
         return self
+
+    def _followed_offset(self: DecomposedIK, memory: Memory) -> NDArray[np.float64]:
+        """The offset t (3,) m after a change of the tool, judged on the newest records; tau's inputs
+        in ``memory`` are moved to it. With ``cross_point="estimated"`` only: a sensor or the nominal
+        description gives t otherwise."""
+        offset = self.tool_offset_
+        if self.cross_point != "estimated":
+            return offset
+        rotation, tau_input = memory["rotation"], memory["tau_input"]
+        newest = slice(-max(_NEWEST, memory.since_fit), None)
+        position = tau_input[newest] + rotation[newest] @ offset
+        changed = changed_offset(memory["joints"][newest], position, rotation[newest], offset)
+        if changed is None:
+            return offset
+        memory.columns = {**memory.columns, "tau_input": tau_input + rotation @ (offset - changed)}
+        return changed
 
     def _omega0_learning(
         self: DecomposedIK, current: NDArray[np.float64], reference: NDArray[np.float64], rows: NDArray[np.bool_]

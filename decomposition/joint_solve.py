@@ -173,6 +173,8 @@ class JointSolve:
         rhs = RIDGE * system.solution[:split] - system.information[:split, split:] @ system.solution[split:]
         system.solution = np.vstack([np.linalg.solve(information, rhs), system.solution[split:]])
 
+    # Matrices of ~162: threads only add overhead, and contend on a busy machine.
+    @threadpool_limits.wrap(limits=1)
     def learn(
         self,
         joints: NDArray[np.float64],
@@ -198,19 +200,6 @@ class JointSolve:
         learn_omega0 : bool
             False keeps Omega_0 as it is and solves phi_0^-1 given it.
         """
-        with threadpool_limits(1):  # matrices of ~162: threads only add overhead, and contend on a busy machine
-            self._learn(joints, rotation, targets, first, threshold, learn_omega0)
-        self.support = np.vstack([self.support, joints])[-_SUPPORT:]
-
-    def _learn(
-        self,
-        joints: NDArray[np.float64],
-        rotation: NDArray[np.float64],
-        targets: NDArray[np.float64],
-        first: int,
-        threshold: float | None,
-        learn_omega0: bool,
-    ) -> None:
         rows, position_rows = self._rows(joints, rotation)
         for i in range(len(joints)):
             D, P, y = rows[i], position_rows[i], targets[i][:, None]
@@ -232,6 +221,7 @@ class JointSolve:
         for _ in range(REFINE):
             self._solve_rotation(learn_omega0)
         self.position.refresh(REFINE)
+        self.support = np.vstack([self.support, joints])[-_SUPPORT:]
 
     def fitted(self, tau: Any, phi0: Any, orientation: str) -> dict[str, Any]:
         """The fitted components and the offset t, as ``DecomposedIK``'s attributes.

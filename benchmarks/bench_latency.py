@@ -193,6 +193,7 @@ def main(argv: list[str] | None = None) -> None:
         single = _single(lambda i, ik=ik: ik.predict(poses[i : i + 1]), len(poses))
         batched = min(_timed(lambda ik=ik: ik.predict(poses)) for _ in range(3)) / len(poses)
         print(_row(name, single, batched, _precision(ik.predict(poses), poses), f"{movements} movements"))
+    print(_policy_row(poses))
     for row in _roboticstoolbox(joints, np.random.default_rng(2)):
         print(row)
     print("\nControl loops (the exact decomposition)")
@@ -204,6 +205,23 @@ def main(argv: list[str] | None = None) -> None:
     )
     rate, success = _reach_loop(exact, args.steps)
     print(f"- reach mode (ArmIKReach-v0's loop, PyBullet included): {rate:.0f} steps/s, {100 * success:.0f}% success")
+
+
+def _policy_row(poses: NDArray) -> str:
+    """``PolicyIK`` around SAC's policy network, untrained: its latency is the network's, whatever it learned."""
+    try:
+        from stable_baselines3 import SAC
+    except ImportError:
+        return "| PolicyIK (SAC) | skipped: stable-baselines3 is not installed (`.[rl]`) | | | | | | |"
+    from learners import PolicyIK
+
+    env = PumaIKEnv("paper-psom")
+    ik = PolicyIK(SAC("MultiInputPolicy", env, seed=0, device="cpu"), env)
+    single = _single(lambda i: ik.predict(poses[i : i + 1]), len(poses))
+    batched = min(_timed(lambda: ik.predict(poses)) for _ in range(3)) / len(poses)
+    env.close()
+    row = _row("PolicyIK (SAC network, untrained)", single, batched, (np.nan,) * 3, "precision: results.md, RL")
+    return row.replace("| nan ", "| n/a ")
 
 
 def _timed(function: Callable[[], object]) -> float:

@@ -104,33 +104,22 @@ def _roboticstoolbox(workspace_joints: NDArray, rng: np.random.Generator) -> lis
         reached = robot.fkine(q)
         return 1e3 * float(np.linalg.norm(reached.t - target.t)), float(geodesic_angle(reached.R, target.R)[0])
 
-    solutions = []
-    single = _single(lambda i: solutions.append(robot.ikine_a(targets[i])), len(targets))
-    found = solutions[-len(targets) :]
-    errors = np.array([error(s.q, t) for s, t in zip(found, targets, strict=True) if s.success])
-    rate = np.mean([s.success for s in found])
-    rows.append(
-        _row(
-            "roboticstoolbox ikine_a (closed form)",
-            single,
-            None,
-            (errors[:, 0].mean(), errors[:, 0].max(), errors[:, 1].mean()),
-            f"succeeds {100 * rate:.0f}%",
-        )
-    )
+    def timed_row(name: str, solve: Callable[[int], Any], note: str) -> str:
+        solutions = []
+        single = _single(lambda i: solutions.append(solve(i)), len(targets))
+        found = solutions[-len(targets) :]  # the warm-up's answers come first
+        errors = np.array([error(s.q, t) for s, t in zip(found, targets, strict=True) if s.success])
+        rate = np.mean([s.success for s in found])
+        precision = (errors[:, 0].mean(), errors[:, 0].max(), errors[:, 1].mean())
+        return _row(name, single, None, precision, f"succeeds {100 * rate:.0f}%{note}")
+
+    rows.append(timed_row("roboticstoolbox ikine_a (closed form)", lambda i: robot.ikine_a(targets[i]), ""))
     starts = q_rtb + rng.uniform(-0.1, 0.1, size=q_rtb.shape)
-    solutions = []
-    single = _single(lambda i: solutions.append(ets.ikine_LM(targets[i].A, q0=starts[i])), len(targets))
-    found = solutions[-len(targets) :]
-    errors = np.array([error(s.q, t) for s, t in zip(found, targets, strict=True) if s.success])
-    rate = np.mean([s.success for s in found])
     rows.append(
-        _row(
+        timed_row(
             "roboticstoolbox ets().ikine_LM (C++)",
-            single,
-            None,
-            (errors[:, 0].mean(), errors[:, 0].max(), errors[:, 1].mean()),
-            f"succeeds {100 * rate:.0f}% from 0.1 rad away",
+            lambda i: ets.ikine_LM(targets[i].A, q0=starts[i]),
+            " from 0.1 rad away",
         )
     )
     return rows

@@ -31,9 +31,12 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
+from decomposition import Evaluation
+
 __all__ = [
     "Report",
     "RowJournal",
+    "error_statistics",
     "group",
     "log_axes",
     "markdown_table",
@@ -237,6 +240,32 @@ def write_report(out: Path, report: Report) -> list[Path]:
     with _replacing(path) as file:
         file.write(report.markdown)
     return [*paths, path]
+
+
+_STATISTICS = {
+    "mean": np.mean,
+    "median": np.median,
+    "p95": lambda values: np.percentile(values, 95),
+    "max": np.max,
+}
+
+
+def error_statistics(
+    evaluation: Evaluation, statistics: Sequence[str] = ("mean", "median", "p95", "max")
+) -> dict[str, float]:
+    """An ``Evaluation``'s position (mm) and orientation (rad) errors summarised for a run's row.
+
+    Keys ``position_<statistic>_mm`` then ``orientation_<statistic>_rad``, for each of
+    ``statistics`` (``mean``, ``median``, ``p95``, ``max``) in that order.
+    """
+    rows = {}
+    for quantity, values, unit in (
+        ("position", evaluation.position_mm, "mm"),
+        ("orientation", evaluation.orientation_rad, "rad"),
+    ):
+        for statistic in statistics:
+            rows[f"{quantity}_{statistic}_{unit}"] = float(_STATISTICS[statistic](values))
+    return rows
 
 
 def markdown_table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:

@@ -14,7 +14,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from sklearn import config_context
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.compose import TransformedTargetRegressor
 from sklearn.pipeline import Pipeline, make_pipeline
@@ -29,7 +28,6 @@ __all__ = [
     "fit_component",
     "is_incremental",
     "partial_fit_component",
-    "predict_component",
 ]
 
 
@@ -132,17 +130,6 @@ def partial_fit_component(component: Any, prototype: Any, normalize: bool, X: ND
     else:
         component.partial_fit(X, Y)
     return component
-
-
-def predict_component(component: Any, X: NDArray, width: int, name: str) -> NDArray[np.float64]:
-    """A fitted component's answer for X (n, d_in) as a finite (n, width) array, or a ValueError naming it."""
-    try:
-        # X was validated (finite, float64) by the estimator's predict: skip scikit-learn's re-checks.
-        with config_context(assume_finite=True, skip_parameter_validation=True):
-            values = component.predict(X)
-    except ValueError as error:  # a standardised component whose regressor answered the wrong shape
-        raise ValueError(f"{name} must predict shape ({len(X)}, {width}) for {len(X)} inputs: {error}") from error
-    return check_output(values, len(X), width, name)
 
 
 def check_output(values: Any, n: int, width: int, name: str) -> NDArray[np.float64]:

@@ -208,6 +208,6 @@ class Kernels:
             self._built[name] = built
         try:
             values = built[1](X, hint)
-        except ValueError as error:  # a regressor that answered the wrong shape, as predict_component says
+        except ValueError as error:  # a standardised component whose regressor answered the wrong shape
             raise ValueError(f"{name} must predict shape ({len(X)}, {width}) for {len(X)} inputs: {error}") from error
         return check_output(values, len(X), width, name)

@@ -69,7 +69,7 @@ class BranchSearch:
         """phi_0's answer (n, 3) rad for arm joints theta and the answers' consistency (n,) rad."""
         omega0 = project_to_so3(self._ask("omega0", theta, 9))
         nu = self._ask("phi0", orientation_features(omega0 @ rotation, self.orientation), 3)
-        return nu, self._consistency(theta, nu, rotation)
+        return nu, self._consistency(theta, nu, rotation, omega0)
 
     def _consistency(
         self: DecomposedIK,

@@ -59,7 +59,7 @@ class TrainingRange:
             self._positions = cKDTree(np.vstack([self._positions.data, far]))
         self.joint_low_, self.joint_high_ = joints.min(axis=0), joints.max(axis=0)
         data = self._positions.data
-        self._limit = _OUTSIDE_DISTANCE * float(np.linalg.norm(np.ptp(data, axis=0)))
+        self._limit = _OUTSIDE_DISTANCE * self._diagonal()
         self._landmarks = data[:: max(1, len(data) // _LANDMARKS)]
 
     def _diagonal(self) -> float:

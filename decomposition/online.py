@@ -28,7 +28,7 @@ from decomposition._base import split_poses
 from decomposition._fitting import COMPONENTS
 from decomposition.cross_point import changed_offset
 from decomposition.records import Memory, Records
-from ik_env import Pose, geodesic_angle, project_to_so3
+from ik_env import Pose, project_to_so3
 
 if TYPE_CHECKING:
     from decomposition.decomposed import DecomposedIK
@@ -92,8 +92,8 @@ class OnlineLearning:
         components = self._components()
         # What the current Omega_0 and phi_0^-1 say of the new records, before they learn from them.
         labels = project_to_so3(self._ask("omega0", theta, 9))
-        reference = project_to_so3(self._ask("phi0_inverse", nu, 9))
-        learn_omega0 = self._omega0_learning(labels @ rotation, reference, records.omega0 & records.nu)
+        residual = self._consistency(theta, nu, rotation, labels)
+        learn_omega0 = self._omega0_learning(residual, records.omega0 & records.nu)
         if self.memory_ is None:
             fitted = {name: getattr(self, f"{name}_") for name in COMPONENTS}
             learned = components.update(fitted, self.theta0_, theta, nu, rotation, tau_input, learn_omega0)
@@ -147,17 +147,16 @@ class OnlineLearning:
         memory.columns = {**memory.columns, "tau_input": tau_input + rotation @ (offset - changed)}
         return changed
 
-    def _omega0_learning(
-        self: DecomposedIK, current: NDArray[np.float64], reference: NDArray[np.float64], rows: NDArray[np.bool_]
-    ) -> bool:
+    def _omega0_learning(self: DecomposedIK, residual: NDArray[np.float64], rows: NDArray[np.bool_]) -> bool:
         """Whether Omega_0 learns from this batch; records its residual on the batch.
 
-        ``current`` (n, 3, 3) is Omega_0(theta_i) Omega_i, ``reference`` phi_0^-1(nu_i); ``rows``
-        the records that teach both. With ``learn_omega0="auto"`` the residual decides (module
-        docstring), and each decision is kept in ``omega0_events_``.
+        ``residual`` (n,) rad is the angle between Omega_0(theta_i) Omega_i and phi_0^-1(nu_i)
+        (``BranchSearch._consistency``); ``rows`` the records that teach both. With
+        ``learn_omega0="auto"`` the residual decides (module docstring), and each decision is kept
+        in ``omega0_events_``.
         """
         if rows.any():
-            self.omega0_residual_ = [*self.omega0_residual_, float(np.median(geodesic_angle(current, reference)[rows]))]
+            self.omega0_residual_ = [*self.omega0_residual_, float(np.median(residual[rows]))]
         if self.learn_omega0 != "auto":
             return bool(self.learn_omega0)
         last = self.omega0_events_[-1] if self.omega0_events_ else None

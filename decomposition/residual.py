@@ -101,7 +101,7 @@ class NominalComponent:
         self.theta0 = np.asarray(theta0, dtype=np.float64)
         self.inverse = kind in _FORWARD_OF
         self.offset = nominal_offset(geometry)
-        self.structure: OPWStructure | None = None
+        self.structure = None
         if kind in ("tau", "phi0"):
             self.structure = closed_form(geometry)
             if self.structure is None:

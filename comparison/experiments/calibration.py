@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from comparison.perturbations import PERTURBATIONS
-from comparison.reporting import Report, group, log_axes, markdown_table, movements_for, plt
+from comparison.reporting import Report, error_statistics, group, log_axes, markdown_table, movements_for, plt
 from decomposition import DecomposedIK, DirectIK, evaluate, minimum_movements, train
 from ik_env import PUMA560, Perturbation, PumaIKEnv
 from learners import CalibratedIK, exact_decomposition, residual_decomposition
@@ -110,15 +110,7 @@ def run(spec: dict[str, Any]) -> dict[str, Any]:
     # Fresh queries: a seed no run trains with.
     result = evaluate(ik, env, n_queries=200, random_state=100_000 + spec["seed"])
     env.close()
-    p, o = result.position_mm, result.orientation_rad
-    return {
-        "position_mean_mm": float(p.mean()),
-        "position_p95_mm": float(np.percentile(p, 95)),
-        "position_max_mm": float(p.max()),
-        "orientation_mean_rad": float(o.mean()),
-        "orientation_p95_rad": float(np.percentile(o, 95)),
-        "orientation_max_rad": float(o.max()),
-    }
+    return error_statistics(result, ("mean", "p95", "max"))
 
 
 def _mean(rows: list[dict[str, Any]], key: str) -> float:

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from comparison.perturbations import PERTURBATIONS
-from comparison.reporting import Report, group, log_axes, markdown_table, plt
+from comparison.reporting import Report, error_statistics, group, log_axes, markdown_table, plt
 from decomposition import DecomposedIK, DirectIK, evaluate, train
 from ik_env import PUMA560, PumaIKEnv
 from learners import exact_decomposition, exact_direct
@@ -75,17 +75,9 @@ def run(spec: dict[str, Any]) -> dict[str, Any]:
         ik = train(direct_ik(), env, strategy="standard", movements=spec["movements"], random_state=spec["seed"])
     result = evaluate(ik, env, n_queries=400, random_state=1 + spec["seed"])
     env.close()
-    p, o = result.position_mm, result.orientation_rad
     return {
-        "position_mean_mm": float(p.mean()),
-        "position_median_mm": float(np.median(p)),
-        "position_p95_mm": float(np.percentile(p, 95)),
-        "position_max_mm": float(p.max()),
-        "orientation_mean_rad": float(o.mean()),
-        "orientation_median_rad": float(np.median(o)),
-        "orientation_p95_rad": float(np.percentile(o, 95)),
-        "orientation_max_rad": float(o.max()),
-        "outside_limits_pct": 100.0 * result.n_outside_limits / len(p),
+        **error_statistics(result),
+        "outside_limits_pct": 100.0 * result.n_outside_limits / len(result.position_mm),
     }
 
 

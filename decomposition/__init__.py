@@ -28,6 +28,7 @@ from decomposition.evaluation import Evaluation, check_omega0, evaluate
 from decomposition.labels import relabel
 from decomposition.records import Memory, Records
 from decomposition.residual import NominalComponent, Residual
+from decomposition.self_check import SelfCheckError, SelfCheckWarning, pose_misfit
 from decomposition.strategies import SAMPLINGS, STRATEGIES, Stage, Strategy
 from decomposition.training import minimum_movements, train
 from decomposition.wrist import WristOffsetWarning, wrist_residual, wrist_warning
@@ -42,6 +43,8 @@ __all__ = [
     "NominalComponent",
     "Records",
     "Residual",
+    "SelfCheckError",
+    "SelfCheckWarning",
     "Stage",
     "Strategy",
     "WristOffsetWarning",
@@ -55,6 +58,7 @@ __all__ = [
     "offset_from_sensed",
     "offset_from_three_observations",
     "orientation_features",
+    "pose_misfit",
     "relabel",
     "train",
     "wrist_residual",

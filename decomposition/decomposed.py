@@ -24,11 +24,9 @@ from decomposition._base import (
     MEMORY_CONSTRAINTS,
     REGRESSOR,
     PoseRegressor,
-    check_hint,
     default_regressor,
     orientation_features,
     split_poses,
-    vector,
 )
 from decomposition._component import is_incremental
 from decomposition._fitting import COMPONENTS, Components
@@ -39,6 +37,7 @@ from decomposition.joint_solve import JointLearning
 from decomposition.online import OnlineLearning
 from decomposition.records import Memory, Records
 from decomposition.residual import residual_prototype
+from decomposition.validation import check_hint, vector
 from decomposition.wrist import check_wrist
 from ik_env import PUMA560, ArmGeometry, Pose, project_to_so3
 

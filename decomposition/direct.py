@@ -13,7 +13,6 @@ from decomposition._base import (
     MEMORY_CONSTRAINTS,
     REGRESSOR,
     PoseRegressor,
-    check_hint,
     default_regressor,
     orientation_features,
     split_poses,
@@ -21,6 +20,7 @@ from decomposition._base import (
 from decomposition._component import fit_component, is_incremental, partial_fit_component
 from decomposition._fast import Kernels
 from decomposition.records import Memory, Records
+from decomposition.validation import check_hint
 
 __all__ = ["DirectIK"]
 

@@ -20,7 +20,7 @@ from scipy.spatial import cKDTree
 from sklearn.utils._param_validation import Interval
 from sklearn.utils.validation import validate_data
 
-from decomposition._base import validated_rows as unchanged_rows
+from decomposition.validation import validated_rows as unchanged_rows
 
 __all__ = [
     "NumericInterval",

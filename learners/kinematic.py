@@ -25,7 +25,7 @@ from sklearn.utils._param_validation import HasMethods
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from decomposition import clone_regressor
-from decomposition._base import check_hint
+from decomposition.validation import check_hint
 from ik_env import trig_basis, trig_basis_jacobian
 from learners._search import NumericInterval, multi_start_search, validated_rows
 

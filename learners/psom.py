@@ -38,7 +38,7 @@ from sklearn.utils import Tags
 from sklearn.utils._param_validation import StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from decomposition._base import check_hint
+from decomposition.validation import check_hint
 from learners._search import NumericInterval, multi_start_search, validated_rows
 
 __all__ = ["PSOM", "LocalPSOM", "grid_layout", "lagrange_basis"]

@@ -1,0 +1,105 @@
+"""Checks of the arrays users hand to the IK estimators: poses, joint hints, vectors.
+
+Public so that every estimator of the project (``decomposition``'s and ``learners``') refuses
+the same bad input with the same message, naming the argument, the value and what was expected.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ik_env import real_array
+
+__all__ = ["ROTATION_TOLERANCE", "check_hint", "check_rotations", "refuse_non_real", "validated_rows", "vector"]
+
+ROTATION_TOLERANCE = 1e-6
+"""A pose's rotation block must be orthonormal to this (max |R^T R - I|, |det R - 1|), as the env's targets."""
+
+
+def vector(name: str, value: Any, length: int) -> NDArray[np.float64]:
+    """``value`` as a finite float (length,) array, or a ValueError naming ``name``."""
+    array = np.asarray(value, dtype=np.float64)
+    if array.shape != (length,) or not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be a finite array of shape ({length},), got {value!r}")
+    return array
+
+
+def validated_rows(estimator: Any, X: Any) -> NDArray[np.float64] | None:
+    """X as it is when it is what ``validate_data(estimator, X, reset=False)`` would return unchanged, else None.
+
+    A finite, float64, 2-D ndarray with the fitted number of columns, for an estimator fitted
+    without feature names: scikit-learn's checks cost about 0.2 ms a call, most of a single
+    query's answer, and would return the array itself. Anything else (lists, frames, other
+    dtypes, NaN) returns None, for ``validate_data`` to convert or to refuse with its own error.
+    """
+    if (
+        type(X) is np.ndarray
+        and X.dtype == np.float64
+        and X.ndim == 2
+        and X.shape[0] > 0
+        and X.shape[1] == getattr(estimator, "n_features_in_", -1)
+        and not hasattr(estimator, "feature_names_in_")
+        and np.isfinite(X).all()
+    ):
+        return X
+    return None
+
+
+def check_hint(q_hint: Any, n: int, width: int) -> NDArray[np.float64] | None:
+    """``q_hint`` as a finite float (n, width) array of joint angles (rad), or None when None.
+
+    Raises
+    ------
+    TypeError
+        For a value that is not an array of real numbers.
+    ValueError
+        For another shape, or non-finite values; both name the argument and the value.
+    """
+    if q_hint is None:
+        return None
+    if type(q_hint) is np.ndarray and q_hint.dtype == np.float64 and q_hint.shape == (n, width):
+        hint = q_hint
+    else:
+        hint = real_array(q_hint, "q_hint", f"joint angles of shape ({n}, {width}) in rad")
+        if hint.shape == (width,) and n == 1:
+            hint = hint[None]
+        if hint.shape != (n, width):
+            raise ValueError(
+                f"q_hint must be joint angles of shape ({n}, {width}) in rad (one row per query), "
+                f"got shape {hint.shape}: {q_hint!r}"
+            )
+    if not np.isfinite(hint).all():
+        raise ValueError(f"q_hint must be finite joint angles of shape ({n}, {width}) in rad, got {q_hint!r}")
+    return hint
+
+
+def refuse_non_real(value: ArrayLike, name: str, expected: str) -> None:
+    """Strings, bools and dates convert to floats silently: refuse them by name.
+
+    Complex numbers are left to scikit-learn's validation, whose ValueError is the convention.
+    """
+    if value is not None and np.asarray(value).dtype.kind not in "iufc":
+        real_array(value, name, expected)
+
+
+def check_rotations(X: NDArray[np.float64], name: str = "X", tolerance: float = ROTATION_TOLERANCE) -> None:
+    """Refuse pose rows (n, 12) whose rotation block (columns 3-11, row-major) is no rotation matrix.
+
+    Raises
+    ------
+    ValueError
+        Naming the first bad row, its rotation block and how far it is from a rotation.
+    """
+    R = X[:, 3:].reshape(-1, 3, 3)
+    drift = np.abs(np.swapaxes(R, 1, 2) @ R - np.eye(3)).max(axis=(1, 2))
+    det = np.linalg.det(R)
+    bad = ~((drift <= tolerance) & (np.abs(det - 1.0) <= tolerance))
+    if bad.any():
+        row = int(np.argmax(bad))
+        raise ValueError(
+            f"{name}[{row}, 3:] must be a rotation matrix, row-major (orthonormal within {tolerance:g}, det +1), "
+            f"got max |R^T R - I| = {drift[row]:.3g} and det {det[row]:.6g}: {np.round(R[row], 6).tolist()}"
+        )

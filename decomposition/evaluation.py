@@ -33,12 +33,27 @@ class Evaluation:
     outside_limits : ndarray of bool, shape (n_queries,), optional
         Answers with a joint outside the robot's joint limits: the robot would refuse them,
         so their errors are what the answer would reach, not what the robot does.
+    tolerance_mm, tolerance_rad : float
+        An answer succeeds when within both (``success``, ``success_rate``).
     """
 
     position_mm: NDArray[np.float64]
     orientation_rad: NDArray[np.float64]
     movements: int = -1
     outside_limits: NDArray[np.bool_] | None = None
+    tolerance_mm: float = 1.0
+    tolerance_rad: float = 0.01
+
+    @property
+    def success(self) -> NDArray[np.bool_]:
+        """Answers (n_queries,) within ``tolerance_mm`` and ``tolerance_rad`` of their query, and inside the limits."""
+        within = (self.position_mm <= self.tolerance_mm) & (self.orientation_rad <= self.tolerance_rad)
+        return within if self.outside_limits is None else within & ~self.outside_limits
+
+    @property
+    def success_rate(self) -> float:
+        """The fraction of answers that succeed (``success``)."""
+        return float(self.success.mean())
 
     @property
     def n_outside_limits(self) -> int:
@@ -70,12 +85,16 @@ class Evaluation:
             "orientation_mean_rad": self.orientation_mean,
             "orientation_sd_rad": self.orientation_sd,
             "outside_limits": self.n_outside_limits,
+            "success_rate": self.success_rate,
+            "tolerance_mm": self.tolerance_mm,
+            "tolerance_rad": self.tolerance_rad,
         }
 
     def __str__(self) -> str:
         text = (
             f"position {self.position_mean:.3f} +- {self.position_sd:.3f} mm, "
-            f"orientation {self.orientation_mean:.4f} +- {self.orientation_sd:.4f} rad"
+            f"orientation {self.orientation_mean:.4f} +- {self.orientation_sd:.4f} rad; "
+            f"{100 * self.success_rate:.1f}% within {self.tolerance_mm:g} mm and {self.tolerance_rad:g} rad"
         )
         if self.n_outside_limits:
             text += f"; {self.n_outside_limits} of {len(self.position_mm)} answers outside the joint limits"
@@ -83,7 +102,13 @@ class Evaluation:
 
 
 def evaluate(
-    ik: Any, robot: Any, *, n_queries: int = 200, random_state: int | np.random.Generator | None = None
+    ik: Any,
+    robot: Any,
+    *,
+    n_queries: int = 200,
+    random_state: int | np.random.Generator | None = None,
+    tolerance_mm: float = 1.0,
+    tolerance_rad: float = 0.01,
 ) -> Evaluation:
     """Query ``ik`` with reachable poses and measure its answers on the true robot.
 
@@ -100,11 +125,18 @@ def evaluate(
     n_queries : int
         The paper uses 200 (nearest neighbour) and 400 (PSOM).
     random_state : int, Generator or None
+    tolerance_mm, tolerance_rad : float > 0
+        The success tolerance (``Evaluation.success_rate``): within 1 mm and 0.01 rad by default.
 
     Returns
     -------
     Evaluation
     """
+    if not callable(getattr(ik, "predict", None)):
+        raise TypeError(f"ik must be a fitted learner with predict(X (n, 12)) -> joints (n, 6), got {ik!r}")
+    for name, value in (("tolerance_mm", tolerance_mm), ("tolerance_rad", tolerance_rad)):
+        if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating) or not value > 0:
+            raise ValueError(f"{name} must be a number > 0, got {value!r}")
     if isinstance(n_queries, bool) or not isinstance(n_queries, int | np.integer) or n_queries < 1:
         raise ValueError(f"n_queries must be a positive int, got {n_queries!r}")
     robot = as_robot(robot)
@@ -120,6 +152,8 @@ def evaluate(
         geodesic_angle(reached.rotation, queries.rotation),
         int(getattr(ik, "movements_", -1)),
         ~np.all((answers >= limits[:, 0]) & (answers <= limits[:, 1]), axis=1),
+        float(tolerance_mm),
+        float(tolerance_rad),
     )
 
 

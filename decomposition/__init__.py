@@ -26,10 +26,11 @@ from decomposition.decomposed import DecomposedIK
 from decomposition.direct import DirectIK
 from decomposition.evaluation import Evaluation, check_omega0, evaluate
 from decomposition.labels import relabel
+from decomposition.protocols import DecompositionLearner, RecordLearner
 from decomposition.records import Memory, Records
 from decomposition.residual import NominalComponent, Residual
 from decomposition.self_check import SelfCheckError, SelfCheckWarning, pose_misfit
-from decomposition.strategies import SAMPLINGS, STRATEGIES, Stage, Strategy
+from decomposition.strategies import SAMPLINGS, STRATEGIES, Plan, Stage, Strategy
 from decomposition.training import minimum_movements, train
 from decomposition.wrist import WristOffsetWarning, wrist_residual, wrist_warning
 
@@ -37,10 +38,13 @@ __all__ = [
     "SAMPLINGS",
     "STRATEGIES",
     "DecomposedIK",
+    "DecompositionLearner",
     "DirectIK",
     "Evaluation",
     "Memory",
     "NominalComponent",
+    "Plan",
+    "RecordLearner",
     "Records",
     "Residual",
     "SelfCheckError",

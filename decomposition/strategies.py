@@ -13,7 +13,8 @@ moves, records and hands over. What a budget of M movements buys:
   phase 2 moves theta at nu' and teaches tau and Omega_0 from the same movements. M/2 each.
 - ``"fully-overlapped"``: arbitrary movements (random, or the ``joints`` a task visits) teach
   every component at once, on-line; called again, it continues from where it stopped.
-- ``"standard"``: random movements of all six joints for ``DirectIK``; called again on a fitted
+- ``"standard"``: random movements of all six joints for ``DirectIK`` (or any other
+  ``RecordLearner`` that is not a decomposition); called again on a fitted
   learner (random sampling), it continues on-line like the fully overlapped strategy.
 
 ``sampling="grid"`` puts the movements on regular grids instead: two 3-D grids of n^3 nodes
@@ -25,17 +26,16 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
-from decomposition.decomposed import DecomposedIK
-from decomposition.direct import DirectIK
+from decomposition.protocols import DecompositionLearner, RecordLearner
 from decomposition.records import ROLES
 from ik_env import Workspace
 
-__all__ = ["CHUNK", "SAMPLINGS", "STRATEGIES", "Stage", "Strategy"]
+__all__ = ["CHUNK", "SAMPLINGS", "STRATEGIES", "Plan", "Stage", "Strategy"]
 
 SAMPLINGS = ("random", "grid")
 CHUNK = 50
@@ -68,6 +68,41 @@ class Stage:
     reference: NDArray[np.float64] | None = None
 
 
+@dataclass(frozen=True)
+class Plan:
+    """Everything a strategy's stages depend on, fixed by ``train`` before anything moves.
+
+    Attributes
+    ----------
+    workspace : ik_env.Workspace
+        The joint box the movements are drawn from.
+    budget : int
+        Movements the stages may spend, at most.
+    sampling : {"random", "grid"}
+    joints : ndarray, shape (m, 6), rad, or None
+        On-line strategies: the configurations to visit in order, instead of random ones.
+    rng : numpy.random.Generator
+    continued : bool
+        Whether the learner is fitted and the strategy continues from its state.
+    theta0, nu_ref : ndarray, shape (3,), rad
+        The references the decomposition holds the arm and the wrist at (the learner's
+        ``references``; the workspace centre for other learners).
+    cross_point : {"estimated", "sensed", "nominal"}
+        How the learner finds the cross-point ("nominal" for learners that need none): with
+        "estimated", the decomposition's strategies spend three movements on it.
+    """
+
+    workspace: Workspace
+    budget: int
+    sampling: str
+    joints: NDArray[np.float64] | None
+    rng: np.random.Generator
+    continued: bool
+    theta0: NDArray[np.float64]
+    nu_ref: NDArray[np.float64]
+    cross_point: str
+
+
 def _grid(low: NDArray[np.float64], high: NDArray[np.float64], n: int) -> NDArray[np.float64]:
     axes = [np.linspace(lo, hi, n) for lo, hi in zip(low, high, strict=True)]
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(low))
@@ -95,9 +130,16 @@ class Strategy:
     """What every strategy declares: its learner, samplings and minimum budget, and its stages."""
 
     name: ClassVar[str]
-    learner: ClassVar[type]
+    learner: ClassVar[type] = DecompositionLearner
+    """The contract of the learners it trains (``decomposition.protocols``)."""
+    trains: ClassVar[str] = "DecomposedIK (a DecompositionLearner)"
+    """The learners it trains, in words, for errors."""
     samplings: ClassVar[tuple[str, ...]] = ("random",)
     takes_joints: ClassVar[bool] = False
+
+    def accepts(self, ik: object) -> bool:
+        """Whether the strategy trains ``ik`` (it implements ``learner``)."""
+        return isinstance(ik, self.learner)
 
     def minimum(self, cross_point: str, sampling: str) -> int:
         """The smallest budget the strategy can run on, fresh."""
@@ -107,18 +149,8 @@ class Strategy:
         """Whether, called on a fitted learner, the strategy continues from its state (on-line)."""
         return False
 
-    def stages(
-        self,
-        ik: Any,
-        workspace: Workspace,
-        budget: int,
-        *,
-        sampling: str,
-        joints: NDArray[np.float64] | None,
-        rng: np.random.Generator,
-        continued: bool,
-    ) -> Iterator[Stage]:
-        """The movements to make, at most ``budget`` in all, drawn from ``rng`` as they are needed."""
+    def stages(self, plan: Plan) -> Iterator[Stage]:
+        """The movements to make, at most ``plan.budget`` in all, drawn from ``plan.rng`` as they are needed."""
         raise NotImplementedError
 
 
@@ -132,20 +164,10 @@ class _Offline(Strategy):
             return 16  # 2 * 2^3
         return (3 if cross_point == "estimated" else 1) + (2 if self.three_phases else 1)
 
-    def stages(
-        self,
-        ik: Any,
-        workspace: Workspace,
-        budget: int,
-        *,
-        sampling: str,
-        joints: NDArray[np.float64] | None,
-        rng: np.random.Generator,
-        continued: bool,
-    ) -> Iterator[Stage]:
-        theta0, nu_ref = ik.references(workspace.center)
+    def stages(self, plan: Plan) -> Iterator[Stage]:
+        theta0, nu_ref, workspace, budget, rng = plan.theta0, plan.nu_ref, plan.workspace, plan.budget, plan.rng
         low, high = workspace.low, workspace.high
-        if sampling == "grid":
+        if plan.sampling == "grid":
             n = int(np.floor((budget / 2) ** (1 / 3) + 1e-9))
             nu_grid, theta_grid = _grid(low[3:], high[3:], n), _grid(low[:3], high[:3], n)
             # Grid nodes (0,0,0), (0,0,1), (0,1,1) step nu_3 alone, then nu_2 alone: the cross-point steps.
@@ -153,7 +175,7 @@ class _Offline(Strategy):
             nu_prime = nu_grid[np.argmin(np.linalg.norm((nu_grid - nu_ref) / workspace.half_width[3:], axis=1))]
             phase_nu, phase_theta, phase_tau = nu_grid, theta_grid, np.empty((0, 6))
         else:
-            estimated = ik.cross_point == "estimated"
+            estimated = plan.cross_point == "estimated"
             steps = _cross_point_steps(nu_ref, workspace) if estimated else nu_ref[None]
             n_nu = max(len(steps), budget // (3 if self.three_phases else 2))
             n_tau = (budget - n_nu) // 2 if self.three_phases else 0
@@ -174,13 +196,11 @@ class _Offline(Strategy):
 
 class Independent(_Offline):
     name = "independent"
-    learner = DecomposedIK
     three_phases = True
 
 
 class PartiallyOverlapped(_Offline):
     name = "partially-overlapped"
-    learner = DecomposedIK
     samplings: ClassVar[tuple[str, ...]] = ("random", "grid")
     three_phases = False
 
@@ -189,7 +209,6 @@ class FullyOverlapped(Strategy):
     """Arbitrary movements teach every component; the first chunk starts with the cross-point steps."""
 
     name = "fully-overlapped"
-    learner = DecomposedIK
     takes_joints = True
 
     def minimum(self, cross_point: str, sampling: str) -> int:
@@ -198,34 +217,24 @@ class FullyOverlapped(Strategy):
     def continues(self, fitted: bool, sampling: str) -> bool:
         return fitted
 
-    def stages(
-        self,
-        ik: Any,
-        workspace: Workspace,
-        budget: int,
-        *,
-        sampling: str,
-        joints: NDArray[np.float64] | None,
-        rng: np.random.Generator,
-        continued: bool,
-    ) -> Iterator[Stage]:
-        taken = 0
+    def stages(self, plan: Plan) -> Iterator[Stage]:
+        taken, budget = 0, plan.budget
 
         def take(size: int) -> NDArray[np.float64]:
             """The next configurations: the task's, or random ones in the workspace."""
             nonlocal taken
-            if joints is None:
-                return workspace.sample(size, rng)
-            batch = joints[taken : taken + size]
+            if plan.joints is None:
+                return plan.workspace.sample(size, plan.rng)
+            batch = plan.joints[taken : taken + size]
             taken += len(batch)
             return batch
 
         spent = 0
-        if not continued:
-            theta0, nu_ref = ik.references(workspace.center)
+        if not plan.continued:
+            theta0, nu_ref = plan.theta0, plan.nu_ref
             steps = np.empty((0, 6))
-            if ik.cross_point == "estimated":
-                steps = _with(theta0, _cross_point_steps(nu_ref, workspace))
+            if plan.cross_point == "estimated":
+                steps = _with(theta0, _cross_point_steps(nu_ref, plan.workspace))
             first = np.vstack([steps, take(min(CHUNK, budget - len(steps)))])
             held = np.where(np.arange(len(first)) < len(steps), "arm", "none")
             yield Stage(first, held=held, then="fit", reference=np.concatenate([theta0, nu_ref]))
@@ -242,7 +251,8 @@ class Standard(Strategy):
     """Random (or 6-D grid) movements of all six joints; continued on-line when called again."""
 
     name = "standard"
-    learner = DirectIK
+    learner = RecordLearner
+    trains = "DirectIK, CalibratedIK or another RecordLearner that is not a decomposition"
     samplings: ClassVar[tuple[str, ...]] = ("random", "grid")
 
     def minimum(self, cross_point: str, sampling: str) -> int:
@@ -251,29 +261,24 @@ class Standard(Strategy):
     def continues(self, fitted: bool, sampling: str) -> bool:
         return fitted and sampling == "random"
 
-    def stages(
-        self,
-        ik: Any,
-        workspace: Workspace,
-        budget: int,
-        *,
-        sampling: str,
-        joints: NDArray[np.float64] | None,
-        rng: np.random.Generator,
-        continued: bool,
-    ) -> Iterator[Stage]:
-        if continued:
+    def accepts(self, ik: object) -> bool:
+        # A decomposition learns from its own strategies' held movements, not from random ones alone.
+        return isinstance(ik, RecordLearner) and not isinstance(ik, DecompositionLearner)
+
+    def stages(self, plan: Plan) -> Iterator[Stage]:
+        workspace, budget = plan.workspace, plan.budget
+        if plan.continued:
             spent = 0
             while spent < budget:
-                batch = workspace.sample(min(CHUNK, budget - spent), rng)
+                batch = workspace.sample(min(CHUNK, budget - spent), plan.rng)
                 yield Stage(batch, then="partial_fit")
                 spent += len(batch)
             return
-        if sampling == "grid":
+        if plan.sampling == "grid":
             n = int(np.floor(budget ** (1 / 6) + 1e-9))
             q = _grid(workspace.low, workspace.high, n)
         else:
-            q = workspace.sample(budget, rng)
+            q = workspace.sample(budget, plan.rng)
         yield Stage(q, then="fit")
 
 

@@ -2,19 +2,23 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, TypeVar
 
+import gymnasium as gym
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from sklearn.exceptions import NotFittedError
 from sklearn.utils.validation import check_is_fitted
 from tqdm.auto import tqdm
 
+from decomposition.protocols import DecompositionLearner, RecordLearner
 from decomposition.records import Records
-from decomposition.strategies import SAMPLINGS, STRATEGIES, Strategy
+from decomposition.strategies import SAMPLINGS, STRATEGIES, Plan, Strategy
 from ik_env import Pose, Robot, as_generator, as_joints, as_robot
 
 __all__ = ["minimum_movements", "train"]
+
+Learner = TypeVar("Learner", bound=RecordLearner)
 
 
 def _strategy(name: Any) -> Strategy:
@@ -38,10 +42,15 @@ def _fitted(ik: Any) -> bool:
 
 def _check(plan: Strategy, ik: Any, robot: Robot, movements: Any, sampling: Any, joints: Any) -> bool:
     """Validate ``train``'s arguments before anything moves; returns whether training continues."""
-    if not isinstance(ik, plan.learner):
-        others = [name for name, s in STRATEGIES.items() if isinstance(ik, s.learner)]
+    if not plan.accepts(ik):
+        others = [name for name, s in STRATEGIES.items() if s.accepts(ik)]
+        if not others:
+            raise TypeError(
+                f"ik must be a learner with fit_records and partial_fit_records (decomposition.RecordLearner), "
+                f"such as DecomposedIK or DirectIK, got {ik!r}"
+            )
         raise ValueError(
-            f"strategy {plan.name!r} trains a {plan.learner.__name__}, got {type(ik).__name__}; "
+            f"strategy {plan.name!r} trains a {plan.trains}, got {type(ik).__name__}; "
             f"a {type(ik).__name__} takes {others}"
         )
     if sampling not in SAMPLINGS:
@@ -86,8 +95,8 @@ class _Mover:
 
 
 def train(
-    ik: Any,
-    robot: Any,
+    ik: Learner,
+    robot: Robot | gym.Env,
     *,
     strategy: str,
     movements: int,
@@ -95,13 +104,15 @@ def train(
     joints: ArrayLike | None = None,
     random_state: int | np.random.Generator | None = None,
     progress: bool = False,
-) -> Any:
+) -> Learner:
     """Move the robot by ``strategy``'s stages and fit ``ik`` on what it observes.
 
     Parameters
     ----------
-    ik : DecomposedIK or DirectIK
-        The learner; ``ik.movements_`` then counts the movements it has learned from.
+    ik : decomposition.RecordLearner
+        The learner: ``DecomposedIK`` for the decomposition's strategies (a
+        ``decomposition.DecompositionLearner``), ``DirectIK`` or any other ``RecordLearner`` for
+        ``"standard"``; ``ik.movements_`` then counts the movements it has learned from.
     robot : ik_env.Robot or gymnasium.Env
         The arm that spends the movements: a ``PumaIK`` env (its ``unwrapped.robot``) or any
         object implementing the ``ik_env.Robot`` protocol.
@@ -126,8 +137,13 @@ def train(
     task = None if joints is None else as_joints(joints, "joints")
     rng = as_generator(random_state, "random_state")
     nominal = getattr(arm, "nominal_geometry", arm.geometry)
+    if isinstance(ik, DecompositionLearner):
+        theta0, nu_ref = ik.references(arm.workspace.center)
+        cross_point = ik.cross_point
+    else:
+        theta0, nu_ref, cross_point = arm.workspace.center[:3], arm.workspace.center[3:], "nominal"
     stages = plan.stages(
-        ik, arm.workspace, int(movements), sampling=sampling, joints=task, rng=rng, continued=continued
+        Plan(arm.workspace, int(movements), sampling, task, rng, continued, theta0, nu_ref, cross_point)
     )
     mover = _Mover(arm, int(movements), progress, f"{strategy} training")
     collected: list[Records] = []

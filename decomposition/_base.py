@@ -13,7 +13,7 @@ from sklearn.utils import Tags, get_tags
 from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from decomposition.validation import refuse_non_real, validated_rows
+from decomposition.validation import check_rotations, refuse_non_real, validated_rows
 from ik_env import orientation_five
 
 __all__ = ["ORIENTATIONS", "PoseRegressor", "default_regressor", "orientation_features", "split_poses"]
@@ -69,6 +69,7 @@ class PoseRegressor(RegressorMixin, MetaEstimatorMixin, BaseEstimator):
             raise ValueError(f"X must have 12 columns (position in m, then rotation row-major), got {X.shape[1]}")
         if y.ndim != 2 or y.shape[1] != 6:
             raise ValueError(f"y must be joint angles of shape (n, 6) in rad, got shape {y.shape}")
+        check_rotations(X, "X")
         return X, y
 
     def _validate_query(self, X: ArrayLike) -> NDArray[np.float64]:
@@ -76,10 +77,11 @@ class PoseRegressor(RegressorMixin, MetaEstimatorMixin, BaseEstimator):
         if fitted is None or not fitted():
             check_is_fitted(self)  # raises NotFittedError; asked only then, as it costs 50 us a call
         rows = validated_rows(self, X)
-        if rows is not None:
-            return rows
-        refuse_non_real(X, "X", "poses (n, 12)")
-        return validate_data(self, X, reset=False, dtype=np.float64)
+        if rows is None:
+            refuse_non_real(X, "X", "poses (n, 12)")
+            rows = validate_data(self, X, reset=False, dtype=np.float64)
+        check_rotations(rows, "X")
+        return rows
 
     def score(self, X: ArrayLike, y: ArrayLike, sample_weight: ArrayLike | None = None) -> float:
         """R^2 of the predicted joints, as for any scikit-learn regressor (higher is better).

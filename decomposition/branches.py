@@ -5,34 +5,36 @@ the PUMA) or near the workspace's edges, the configuration it finds may be one f
 solution lies inside the joint limits; phi_0 then ends on the edge of its box and the answer
 misses the pose by millimetres (one query in a few hundred on ``paper-psom``). That shows, without
 the robot, in the decomposition's own consistency: the reference orientation phi_0^-1(nu) should
-equal Omega_0(theta) Omega. Where it misses by more than :data:`TOLERANCE`, tau searches again
-from each of the nominal arm's closed-form configurations for that cross-point (given as hints),
-and the most consistent answer is kept: never a worse one than the first.
+equal Omega_0(theta) Omega. In a wide workspace (``"full"``) tau's search can also end in another
+basin, a configuration whose cross-point misses the query's by centimetres; that shows in tau's own
+forward model. Where an answer's self-check (``FittedDecomposition.misfit``: both, as one residual
+in metres) exceeds ``decomposition.self_check.TOLERANCE`` (1 mm, or :data:`TOLERANCE` rad), tau
+searches again from each of the nominal arm's closed-form configurations for that cross-point
+(given as hints), where the nominal arm has a closed form (``ik_env.opw_structure``), then from
+fixed starts spread over the training box, and the most consistent answer is kept: never a worse
+one than the first.
 
 Only for a tau that inverts a forward model by a search that takes hints (a fitted ``forward_``
-and ``q_hint`` in ``predict``: ``learners.InverseByForward``) and a nominal arm with a closed form
-(``ik_env.opw_structure``); anything else answers as before.
+and ``q_hint`` in ``predict``: ``learners.InverseByForward``); anything else answers as before.
 """
 
 from __future__ import annotations
 
 import functools
 import inspect
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 from sklearn.compose import TransformedTargetRegressor
 from sklearn.pipeline import Pipeline
 
-from decomposition._base import orientation_features
+from decomposition.fitted import FittedDecomposition
 from decomposition.residual import NominalComponent, closed_form
-from ik_env import geodesic_angle, project_to_so3
+from decomposition.self_check import ORIENTATION_LENGTH
+from decomposition.self_check import TOLERANCE as SELF_CHECK_TOLERANCE
 
-if TYPE_CHECKING:
-    from decomposition.decomposed import DecomposedIK
-
-__all__ = ["TOLERANCE", "BranchSearch"]
+__all__ = ["TOLERANCE", "search_branches"]
 
 TOLERANCE = 0.01
 """rad. A consistent answer of the exact set-up is within 1e-6 rad (1e-3 under 0.1 mm / 0.001 rad
@@ -60,61 +62,74 @@ def _searches(component: Any) -> bool:
     return hasattr(component, "forward_") and _takes_hint(type(component))
 
 
-class BranchSearch:
-    """``DecomposedIK``'s second search of tau's inconsistent answers (module doc)."""
+def _known(residual: NDArray[np.float64], angle: NDArray[np.float64]) -> NDArray[np.float64]:
+    # Without a position model (NaN residual), the orientation's consistency alone judges an answer.
+    return np.where(np.isnan(residual), ORIENTATION_LENGTH * angle, residual)
 
-    def _completed(
-        self: DecomposedIK, theta: NDArray[np.float64], rotation: NDArray[np.float64]
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """phi_0's answer (n, 3) rad for arm joints theta and the answers' consistency (n,) rad."""
-        omega0 = project_to_so3(self._ask("omega0", theta, 9))
-        nu = self._ask("phi0", orientation_features(omega0 @ rotation, self.orientation), 3)
-        return nu, self._consistency(theta, nu, rotation, omega0)
 
-    def _consistency(
-        self: DecomposedIK,
-        theta: NDArray[np.float64],
-        nu: NDArray[np.float64],
-        rotation: NDArray[np.float64],
-        omega0: NDArray[np.float64] | None = None,
-    ) -> NDArray[np.float64]:
-        """Angle (n,) rad between phi_0^-1(nu) and Omega_0(theta) Omega for answers (theta, nu) (n, 3) rad
-        to orientations (n, 3, 3): zero for an answer the components agree on. ``omega0`` (n, 3, 3):
-        Omega_0(theta) where already known."""
-        if omega0 is None:
-            omega0 = project_to_so3(self._ask("omega0", theta, 9))
-        reference = project_to_so3(self._ask("phi0_inverse", nu, 9))
-        return geodesic_angle(reference, omega0 @ rotation)
+def search_branches(
+    fitted: FittedDecomposition,
+    cross: NDArray[np.float64],
+    position: NDArray[np.float64],
+    rotation: NDArray[np.float64],
+    theta: NDArray[np.float64],
+    nu: NDArray[np.float64],
+    omega0: NDArray[np.float64],
+    rows: NDArray[np.bool_],
+    starts: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """theta, nu (n, 3) rad with the inconsistent answers among ``rows`` searched again, and their residuals.
 
-    def _other_branches(
-        self: DecomposedIK,
-        cross: NDArray[np.float64],
-        rotation: NDArray[np.float64],
-        theta: NDArray[np.float64],
-        nu: NDArray[np.float64],
-        rows: NDArray[np.bool_],
-        omega0: NDArray[np.float64],
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """theta, nu (n, 3) rad with the inconsistent answers among ``rows`` searched again.
+    Parameters
+    ----------
+    fitted : FittedDecomposition
+    cross, position : ndarray, shape (n, 3), m
+        tau's inputs and the queries' positions.
+    rotation : ndarray, shape (n, 3, 3)
+        The queries' orientations.
+    theta, nu : ndarray, shape (n, 3), rad
+        The first answers.
+    omega0 : ndarray, shape (n, 3, 3)
+        Omega_0(theta).
+    rows : ndarray of bool, shape (n,)
+        The queries that may be searched again (those inside the training data).
+    starts : ndarray, shape (m, 3), rad
+        Arm configurations tau's search also starts from, besides the nominal arm's closed-form
+        configurations (a wide workspace's other basins).
 
-        ``cross`` (n, 3) m are tau's inputs, ``rotation`` (n, 3, 3) the queries' orientations,
-        ``rows`` (n,) the queries that may be searched again (those inside the training data),
-        ``omega0`` (n, 3, 3) Omega_0(theta).
-        """
-        if not _searches(self.tau_) or closed_form(self.nominal_geometry_) is None:
-            return theta, nu
-        angle = self._consistency(theta, nu, rotation, omega0)
-        bad = np.flatnonzero(rows & (angle > TOLERANCE))
-        if not len(bad):
-            return theta, nu
-        theta, nu = theta.copy(), nu.copy()
-        best_theta, best_nu, best = theta[bad], nu[bad], angle[bad]
-        branches = NominalComponent(self.nominal_geometry_, "tau", self.theta0_)(cross[bad])  # (m, 4, 3)
-        for k in range(branches.shape[1]):
-            candidate = self._ask("tau", cross[bad], 3, branches[:, k])
-            candidate_nu, candidate_angle = self._completed(candidate, rotation[bad])
-            better = candidate_angle < best
-            best_theta[better], best_nu[better] = candidate[better], candidate_nu[better]
-            best[better] = candidate_angle[better]
-        theta[bad], nu[bad] = best_theta, best_nu
-        return theta, nu
+    Returns
+    -------
+    theta, nu : ndarray, shape (n, 3), rad
+    residual : ndarray, shape (n,), m
+        Each answer's self-check (``FittedDecomposition.check``); never larger than the first answer's.
+    """
+    residual, angle = fitted.check(theta, nu, position, rotation, omega0)
+    if not _searches(fitted.tau):
+        return theta, nu, residual
+    known = _known(residual, angle)
+    bad = np.flatnonzero(rows & (known > SELF_CHECK_TOLERANCE))
+    if not len(bad):
+        return theta, nu, residual
+    theta, nu, residual = theta.copy(), nu.copy(), residual.copy()
+    best_theta, best_nu, best, best_known = theta[bad], nu[bad], residual[bad], known[bad]
+    hints = [np.broadcast_to(start, (len(bad), 3)) for start in starts]
+    branches = 0
+    if closed_form(fitted.nominal) is not None:
+        configurations = NominalComponent(fitted.nominal, "tau", fitted.theta0)(cross[bad])  # (m, 4, 3)
+        branches = configurations.shape[1]
+        hints = [configurations[:, k] for k in range(branches)] + hints
+    for k, hint in enumerate(hints):
+        # Every closed-form branch is tried (the most consistent wins); the other starts only while needed.
+        if k >= branches and not (best_known > SELF_CHECK_TOLERANCE).any():
+            break
+        candidate = fitted.ask("tau", cross[bad], 3, np.ascontiguousarray(hint))
+        candidate_nu, candidate_omega0 = fitted.completed(candidate, rotation[bad])
+        candidate_residual, candidate_angle = fitted.check(
+            candidate, candidate_nu, position[bad], rotation[bad], candidate_omega0
+        )
+        candidate_known = _known(candidate_residual, candidate_angle)
+        better = candidate_known < best_known
+        best_theta[better], best_nu[better] = candidate[better], candidate_nu[better]
+        best[better], best_known[better] = candidate_residual[better], candidate_known[better]
+    theta[bad], nu[bad], residual[bad] = best_theta, best_nu, best
+    return theta, nu, residual

@@ -30,16 +30,18 @@ from decomposition._base import (
 )
 from decomposition._component import is_incremental
 from decomposition._fitting import COMPONENTS, Components
-from decomposition.branches import BranchSearch
+from decomposition.branches import search_branches
 from decomposition.cross_point import cross_point_inputs, offset_from_records
 from decomposition.direct import TrainingRange
+from decomposition.fitted import FittedDecomposition
 from decomposition.joint_solve import JointLearning
 from decomposition.online import OnlineLearning
 from decomposition.records import Memory, Records
 from decomposition.residual import residual_prototype
+from decomposition.self_check import FAILURE_POLICIES, TOLERANCE, apply_failure_policy
 from decomposition.validation import check_hint, vector
 from decomposition.wrist import check_wrist
-from ik_env import PUMA560, ArmGeometry, Pose, project_to_so3
+from ik_env import PUMA560, ArmGeometry, Pose
 
 __all__ = ["COMPONENTS", "CROSS_POINTS", "DecomposedIK"]
 
@@ -48,7 +50,7 @@ _ROLES = {"tau": slice(0, 3), "omega0": slice(0, 3), "nu": slice(3, 6)}
 _IDENTITY = np.eye(3)
 
 
-class DecomposedIK(JointLearning, OnlineLearning, BranchSearch, TrainingRange, PoseRegressor):
+class DecomposedIK(JointLearning, OnlineLearning, TrainingRange, PoseRegressor):
     """The paper's decomposition of the IK into four 3-input component learners.
 
     Parameters
@@ -101,6 +103,14 @@ class DecomposedIK(JointLearning, OnlineLearning, BranchSearch, TrainingRange, P
         estimated from their neighbours, stops training tau (``decomposition.online``, ``Memory.add``).
     omega0_tolerance : float > 1
         ``learn_omega0="auto"`` resumes when the residual exceeds this times its level at suspension.
+    on_failure : {"warn", "raise", "nan"}
+        What ``predict`` does with answers whose self-check (``predict(X, return_residual=True)``)
+        exceeds ``self_check_tolerance`` after the second search (``decomposition.branches``): keep
+        the most consistent answer found and warn once a call (``SelfCheckWarning``), raise
+        ``SelfCheckError``, or return NaN rows. Answers without a self-check (NaN: a tau with no
+        forward model) never fail.
+    self_check_tolerance : float > 0, m
+        The residual above which an answer fails (``decomposition.self_check``: 1e-3 is 1 mm and 0.01 rad).
 
     Attributes
     ----------
@@ -146,6 +156,8 @@ class DecomposedIK(JointLearning, OnlineLearning, BranchSearch, TrainingRange, P
         "neighbours": [Interval(Integral, 1, None, closed="left")],
         **MEMORY_CONSTRAINTS,
         "change_threshold": [None, Interval(Real, 0, None, closed="neither")],
+        "on_failure": [StrOptions(set(FAILURE_POLICIES))],
+        "self_check_tolerance": [Interval(Real, 0, None, closed="neither")],
     }
 
     def __init__(
@@ -172,6 +184,8 @@ class DecomposedIK(JointLearning, OnlineLearning, BranchSearch, TrainingRange, P
         change_threshold: float | None = 8.0,
         contradiction: float | None = 4.0,
         omega0_tolerance: float = 2.0,
+        on_failure: str = "warn",
+        self_check_tolerance: float = TOLERANCE,
     ) -> None:
         self.estimator = estimator
         self.tau = tau
@@ -194,6 +208,8 @@ class DecomposedIK(JointLearning, OnlineLearning, BranchSearch, TrainingRange, P
         self.change_threshold = change_threshold
         self.contradiction = contradiction
         self.omega0_tolerance = omega0_tolerance
+        self.on_failure = on_failure
+        self.self_check_tolerance = self_check_tolerance
 
     # --- what strategies ask before they move the robot ------------------------------------------
     def references(self, default: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -315,7 +331,7 @@ class DecomposedIK(JointLearning, OnlineLearning, BranchSearch, TrainingRange, P
         return Components(prototypes, self.normalize, self.orientation, self.neighbours, frozenset(COMPONENTS))
 
     def _ask(self, name: str, X: NDArray[np.float64], width: int, hint: NDArray | None = None) -> NDArray[np.float64]:
-        return self._ask_fast(name, getattr(self, f"{name}_"), X, width, hint)
+        return self._component_kernels().ask(name, getattr(self, f"{name}_"), X, width, hint)
 
     def _kept(self, joints: NDArray[np.float64], outside: NDArray[np.bool_], part: slice) -> NDArray[np.float64]:
         # Beyond the training data the nominal arm still answers: clipping would only make it worse.
@@ -324,24 +340,73 @@ class DecomposedIK(JointLearning, OnlineLearning, BranchSearch, TrainingRange, P
     def __sklearn_is_fitted__(self) -> bool:
         return hasattr(self, "tau_")
 
-    # --- operation --------------------------------------------------------------------------------
-    def predict(self, X: ArrayLike, q_hint: ArrayLike | None = None) -> NDArray[np.float64]:
-        """Joints (n, 6) rad for poses X (n, 12) by the operation module (Fig. 7), clipped to the box if ``outside``.
+    def fitted_decomposition(self) -> FittedDecomposition:
+        """What the fit has learned, as a value: the components, t, theta_0 and the nominal arm."""
+        return FittedDecomposition(
+            self.tau_,
+            self.omega0_,
+            self.phi0_,
+            self.phi0_inverse_,
+            self.tool_offset_,
+            self.theta0_,
+            self.nominal_geometry_,
+            self.orientation,
+            self._component_kernels(),
+        )
 
-        ``q_hint`` (n, 6) rad, optional: a guess of each answer (the previous one in a control loop);
-        tau and phi_0 start their search there if they search (``learners.InverseByForward``, ``PSOM``).
+    # --- operation --------------------------------------------------------------------------------
+    def predict(
+        self, X: ArrayLike, q_hint: ArrayLike | None = None, return_residual: bool = False
+    ) -> NDArray[np.float64] | tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Joints (n, 6) rad for poses X (n, 12) by the operation module (Fig. 7), each answer self-checked.
+
+        Parameters
+        ----------
+        X : array-like, shape (n, 12)
+            Poses: position (m), then rotation row-major.
+        q_hint : array-like, shape (n, 6), rad, optional
+            A guess of each answer (the previous one in a control loop); tau and phi_0 start their
+            search there if they search (``learners.InverseByForward``, ``PSOM``).
+        return_residual : bool
+            Also return each answer's self-check.
+
+        Returns
+        -------
+        joints : ndarray, shape (n, 6), rad
+            Clipped to the training box for poses ``outside`` it; an answer whose self-check fails
+            is searched again (``decomposition.branches``), then dealt with by ``on_failure``.
+        residual : ndarray, shape (n,), m
+            With ``return_residual``: the pose misfit the decomposition's own forward models predict
+            for each answer (``decomposition.self_check``; ``FittedDecomposition.check``); NaN where
+            tau has no forward model (a nearest-neighbour table, a PSOM).
         """
         X = self._validate_query(X)
         hint = check_hint(q_hint, len(X), 6)
+        fitted = self.fitted_decomposition()
         position, rotation = split_poses(X)
         cross = position - rotation @ self.tool_offset_
         outside = self._beyond(cross)
         theta_hint, nu_hint = (None, None) if hint is None else (hint[:, :3], hint[:, 3:])
-        theta = self._kept(self._ask("tau", cross, 3, theta_hint), outside, _ROLES["tau"])  # before Omega_0 is asked
-        omega0 = project_to_so3(self._ask("omega0", theta, 9))
-        nu = self._ask("phi0", orientation_features(omega0 @ rotation, self.orientation), 3, nu_hint)
-        theta, nu = self._other_branches(cross, rotation, theta, nu, ~outside, omega0)
-        return np.hstack([theta, self._kept(nu, outside, _ROLES["nu"])])
+        theta = self._kept(fitted.ask("tau", cross, 3, theta_hint), outside, _ROLES["tau"])  # before Omega_0 is asked
+        omega0 = fitted.rotation_to_reference(theta)
+        nu = fitted.ask("phi0", orientation_features(omega0 @ rotation, self.orientation), 3, nu_hint)
+        theta, nu, residual = search_branches(
+            fitted, cross, position, rotation, theta, nu, omega0, ~outside, self._search_starts()
+        )
+        kept = self._kept(nu, outside, _ROLES["nu"])
+        if kept is not nu:  # clipped answers reach another pose than the one checked
+            rows = np.flatnonzero(outside)
+            residual[rows] = fitted.check(theta[rows], kept[rows], position[rows], rotation[rows])[0]
+        joints = apply_failure_policy(
+            np.hstack([theta, kept]), residual, self.self_check_tolerance, self.on_failure, type(self).__name__
+        )
+        return (joints, residual) if return_residual else joints
+
+    def _search_starts(self) -> NDArray[np.float64]:
+        """Arm configurations (8, 3) rad spread over the training box: the centres of its eight octants."""
+        low, high = self.joint_low_[:3], self.joint_high_[:3]
+        corners = np.array(np.meshgrid([0.25, 0.75], [0.25, 0.75], [0.25, 0.75], indexing="ij")).reshape(3, -1).T
+        return low + corners * (high - low)
 
     def outside(self, X: ArrayLike) -> NDArray[np.bool_]:
         """Whether each pose (n, 12) lies outside what the learner was trained on, shape (n,).

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import copy
+from numbers import Real
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
+from sklearn.utils._param_validation import Interval, StrOptions
 
 from decomposition._base import (
     MEMORY_CONSTRAINTS,
@@ -19,8 +21,11 @@ from decomposition._base import (
 )
 from decomposition._component import fit_component, is_incremental, partial_fit_component
 from decomposition._fast import Kernels
+from decomposition.fitted import forward_model
 from decomposition.records import Memory, Records
+from decomposition.self_check import FAILURE_POLICIES, TOLERANCE, apply_failure_policy, pose_misfit
 from decomposition.validation import check_hint
+from ik_env import geodesic_angle, project_to_so3
 
 __all__ = ["DirectIK"]
 
@@ -36,6 +41,13 @@ _KEEP_APART = 0.02
 # is never nearer than the nearest of all, so one within the limit settles the question exactly,
 # in 2 us against 12 us for the tree (nearly every query in a workspace has one).
 _LANDMARKS = 32
+
+
+def _angle_between(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Angle (n,) rad between the directions of rows a and b (n, 3); a zero row is pi away."""
+    norm = np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1)
+    cross = np.linalg.norm(np.cross(a, b), axis=1)
+    return np.where(norm > 0, np.arctan2(cross, np.sum(a * b, axis=1)), np.pi)
 
 
 class TrainingRange:
@@ -80,14 +92,12 @@ class TrainingRange:
             return joints
         return np.where(outside[:, None], np.clip(joints, self.joint_low_[part], self.joint_high_[part]), joints)
 
-    def _ask_fast(
-        self, name: str, component: Any, X: NDArray[np.float64], width: int, hint: NDArray[np.float64] | None = None
-    ) -> NDArray[np.float64]:
-        """A fitted component's answer for X (n, d_in) as a finite (n, width) array (``decomposition._fast``)."""
+    def _component_kernels(self) -> Kernels:
+        """The fitted components' fast evaluators (``decomposition._fast``), built on first use."""
         kernels = self.__dict__.get("_kernels")
         if kernels is None:
             kernels = self.__dict__["_kernels"] = Kernels()
-        return kernels.ask(name, component, X, width, hint)
+        return kernels
 
     def __getstate__(self) -> dict[str, Any]:
         # The kernels are rebuilt on the first query: a pickle stays the size of the fitted learner.
@@ -121,6 +131,11 @@ class DirectIK(TrainingRange, PoseRegressor):
         times the noise estimated from the stored neighbours' own disagreement (``Memory.add``):
         the same joints give the same pose on an unchanged arm, so the robot has changed there.
         None keeps only ``forget_radius``.
+    on_failure : {"warn", "raise", "nan"}
+        What ``predict`` does with answers whose self-check exceeds ``self_check_tolerance``: keep
+        them and warn once a call (``SelfCheckWarning``), raise ``SelfCheckError``, or return NaN rows.
+    self_check_tolerance : float > 0, m
+        The residual above which an answer fails (``decomposition.self_check``: 1e-3 is 1 mm and 0.01 rad).
 
     Attributes
     ----------
@@ -146,7 +161,12 @@ class DirectIK(TrainingRange, PoseRegressor):
     Omega_0 is asked.
     """
 
-    _parameter_constraints: dict = {"estimator": REGRESSOR, **MEMORY_CONSTRAINTS}  # noqa: RUF012 - sklearn's convention
+    _parameter_constraints: dict = {  # noqa: RUF012 - sklearn's convention
+        "estimator": REGRESSOR,
+        **MEMORY_CONSTRAINTS,
+        "on_failure": [StrOptions(set(FAILURE_POLICIES))],
+        "self_check_tolerance": [Interval(Real, 0, None, closed="neither")],
+    }
 
     def __init__(
         self,
@@ -158,6 +178,8 @@ class DirectIK(TrainingRange, PoseRegressor):
         forget_radius: float = 0.02,
         refit_every: float = 0.1,
         contradiction: float | None = 4.0,
+        on_failure: str = "warn",
+        self_check_tolerance: float = TOLERANCE,
     ) -> None:
         self.estimator = estimator
         self.orientation = orientation
@@ -166,6 +188,8 @@ class DirectIK(TrainingRange, PoseRegressor):
         self.forget_radius = forget_radius
         self.refit_every = refit_every
         self.contradiction = contradiction
+        self.on_failure = on_failure
+        self.self_check_tolerance = self_check_tolerance
 
     def _inputs(self, X: NDArray[np.float64]) -> NDArray[np.float64]:
         position, rotation = split_poses(X)
@@ -226,7 +250,9 @@ class DirectIK(TrainingRange, PoseRegressor):
         """``partial_fit`` on the poses and joints of a strategy's records."""
         return self.partial_fit(records.pose.to_array(), records.joints)
 
-    def predict(self, X: ArrayLike, q_hint: ArrayLike | None = None) -> NDArray[np.float64]:
+    def predict(
+        self, X: ArrayLike, q_hint: ArrayLike | None = None, return_residual: bool = False
+    ) -> NDArray[np.float64] | tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Joints (n, 6) rad for poses X (n, 12), clipped to the joint box for those ``outside`` (Notes).
 
         Parameters
@@ -236,15 +262,42 @@ class DirectIK(TrainingRange, PoseRegressor):
         q_hint : array-like, shape (n, 6), rad, optional
             A guess of each answer, such as the previous answer in a control loop: a regressor
             that searches (``learners.InverseByForward``) starts there; others ignore it.
+        return_residual : bool
+            Also return each answer's self-check.
 
         Returns
         -------
-        ndarray, shape (n, 6), rad
+        joints : ndarray, shape (n, 6), rad
+            An answer whose self-check fails is dealt with by ``on_failure``.
+        residual : ndarray, shape (n,), m
+            With ``return_residual``: the pose misfit the regressor's own forward model predicts for
+            each answer (``decomposition.self_check``); NaN for a regressor without one (only
+            ``learners.InverseByForward`` has one). With the paper's five orientation elements the
+            orientation misfit is the larger of the angles between the predicted and the queried
+            third column and third row of the rotation: zero exactly when those five elements
+            agree, a lower bound of the full angle.
         """
         X = self._validate_query(X)
         hint = check_hint(q_hint, len(X), 6)
-        joints = self._ask_fast("estimator", self.model_, self._inputs(X), 6, hint)
-        return self._kept(joints, self._beyond(X[:, :3]), slice(0, 6))
+        joints = self._component_kernels().ask("estimator", self.model_, self._inputs(X), 6, hint)
+        joints = self._kept(joints, self._beyond(X[:, :3]), slice(0, 6))
+        residual = self._self_check(joints, X)
+        joints = apply_failure_policy(joints, residual, self.self_check_tolerance, self.on_failure, type(self).__name__)
+        return (joints, residual) if return_residual else joints
+
+    def _self_check(self, joints: NDArray[np.float64], X: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The residual (n,) m of answers (n, 6) rad to poses X (n, 12) by the regressor's forward model."""
+        forward = forward_model(self.model_)
+        if forward is None:
+            return np.full(len(X), np.nan)
+        predicted = forward(joints)
+        position, rotation = split_poses(X)
+        if self.orientation == "matrix":
+            angle = geodesic_angle(project_to_so3(predicted[:, 3:]), rotation)
+        else:
+            column, row = predicted[:, 3:6], np.hstack([predicted[:, 6:8], predicted[:, 5:6]])
+            angle = np.maximum(_angle_between(column, rotation[:, :, 2]), _angle_between(row, rotation[:, 2, :]))
+        return pose_misfit(np.linalg.norm(predicted[:, :3] - position, axis=1), angle)
 
     def outside(self, X: ArrayLike) -> NDArray[np.bool_]:
         """Whether each pose (n, 12) lies outside what the learner was trained on, shape (n,).

@@ -92,7 +92,7 @@ class OnlineLearning:
         components = self._components()
         # What the current Omega_0 and phi_0^-1 say of the new records, before they learn from them.
         labels = project_to_so3(self._ask("omega0", theta, 9))
-        residual = self._consistency(theta, nu, rotation, labels)
+        residual = self.fitted_decomposition().consistency(theta, nu, rotation, labels)
         learn_omega0 = self._omega0_learning(residual, records.omega0 & records.nu)
         if self.memory_ is None:
             fitted = {name: getattr(self, f"{name}_") for name in COMPONENTS}
@@ -151,7 +151,7 @@ class OnlineLearning:
         """Whether Omega_0 learns from this batch; records its residual on the batch.
 
         ``residual`` (n,) rad is the angle between Omega_0(theta_i) Omega_i and phi_0^-1(nu_i)
-        (``BranchSearch._consistency``); ``rows`` the records that teach both. With
+        (``FittedDecomposition.consistency``); ``rows`` the records that teach both. With
         ``learn_omega0="auto"`` the residual decides (module docstring), and each decision is kept
         in ``omega0_events_``.
         """

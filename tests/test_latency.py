@@ -62,7 +62,7 @@ def test_the_kernels_answer_as_the_components_own_predict(learners, name):
     if isinstance(ik, DirectIK):
         inputs = ik._inputs(queries)
         np.testing.assert_allclose(
-            ik._ask_fast("estimator", ik.model_, inputs, 6), ik.model_.predict(inputs), atol=1e-12
+            ik._component_kernels().ask("estimator", ik.model_, inputs, 6), ik.model_.predict(inputs), atol=1e-12
         )
         np.testing.assert_allclose(ik.predict(queries), ik.model_.predict(inputs), rtol=0, atol=1e-12)
         return

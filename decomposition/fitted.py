@@ -1,0 +1,149 @@
+"""A fitted decomposition as a value: its four components, the offset t, theta_0 and the nominal arm.
+
+``DecomposedIK`` learns; what it has learned is a :class:`FittedDecomposition`, over which the
+operation (Fig. 7), the components' consistency, the second search of tau's branches
+(``decomposition.branches``) and every answer's self-check (``decomposition.self_check``) are
+computed. It holds the fitted components themselves, not copies: building one costs nothing, and
+it answers as the estimator's attributes do at that moment.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from sklearn.compose import TransformedTargetRegressor
+from sklearn.pipeline import Pipeline
+from sklearn.preprocessing import StandardScaler
+
+from decomposition._base import orientation_features
+from decomposition._fast import Kernels
+from decomposition.self_check import pose_misfit
+from ik_env import ArmGeometry, geodesic_angle, project_to_so3
+
+__all__ = ["FittedDecomposition", "forward_model"]
+
+Forward = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+
+
+def forward_model(component: Any) -> Forward | None:
+    """The forward function (n, d_out) -> (n, d_in), in natural units, of a fitted inverse component.
+
+    A component that inverts a forward model of its own (``learners.InverseByForward``: a fitted
+    ``forward_``), bare or standardised by ``DecomposedIK`` (``TransformedTargetRegressor`` and a
+    ``Pipeline`` of ``StandardScaler`` s around it); None for any other (a nearest-neighbour table has
+    no forward model).
+    """
+    output_scaler = input_scalers = None
+    if type(component) is TransformedTargetRegressor:
+        if not isinstance(component.transformer_, StandardScaler) or component.func is not None:
+            return None
+        output_scaler, component = component.transformer_, component.regressor_
+    if type(component) is Pipeline:
+        *steps, (_, last) = component.steps
+        if not all(isinstance(step, StandardScaler) for _, step in steps):
+            return None
+        input_scalers, component = [step for _, step in steps], last
+    inner = getattr(component, "forward_", None)
+    if inner is None or not callable(getattr(inner, "predict", None)):
+        return None
+
+    def forward(Y: NDArray[np.float64]) -> NDArray[np.float64]:
+        if output_scaler is not None:
+            Y = output_scaler.transform(Y)
+        X = np.asarray(inner.predict(Y), dtype=np.float64).reshape(len(Y), -1)
+        for scaler in reversed(input_scalers or []):
+            X = scaler.inverse_transform(X)
+        return X
+
+    return forward
+
+
+@dataclass(frozen=True)
+class FittedDecomposition:
+    """What a fitted ``DecomposedIK`` knows, and the computations over it.
+
+    Attributes
+    ----------
+    tau, omega0, phi0, phi0_inverse : fitted estimator
+        The components (``DecomposedIK.tau_`` ...).
+    tool_offset : ndarray, shape (3,), m
+        t of DeltaX(Omega) = Omega t, in the gripper frame.
+    theta0 : ndarray, shape (3,), rad
+    nominal : ArmGeometry
+    orientation : {"five", "matrix"}
+        phi_0's input.
+    kernels : Kernels
+        The components' fast evaluators (``decomposition._fast``), kept by the estimator.
+    """
+
+    tau: Any
+    omega0: Any
+    phi0: Any
+    phi0_inverse: Any
+    tool_offset: NDArray[np.float64]
+    theta0: NDArray[np.float64]
+    nominal: ArmGeometry
+    orientation: str
+    kernels: Kernels
+
+    def ask(self, name: str, X: NDArray[np.float64], width: int, hint: NDArray | None = None) -> NDArray[np.float64]:
+        """Component ``name``'s answer (n, width) for inputs X (n, d_in), or a ValueError naming it."""
+        return self.kernels.ask(name, getattr(self, name), X, width, hint)
+
+    def rotation_to_reference(self, theta: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Omega_0(theta) (n, 3, 3), projected onto SO(3), for arm joints theta (n, 3) rad."""
+        return project_to_so3(self.ask("omega0", theta, 9))
+
+    def consistency(
+        self,
+        theta: NDArray[np.float64],
+        nu: NDArray[np.float64],
+        rotation: NDArray[np.float64],
+        omega0: NDArray[np.float64] | None = None,
+    ) -> NDArray[np.float64]:
+        """Angle (n,) rad between phi_0^-1(nu) and Omega_0(theta) Omega for answers (theta, nu) (n, 3) rad
+        to orientations (n, 3, 3): zero for an answer the components agree on. ``omega0`` (n, 3, 3):
+        Omega_0(theta) where already known."""
+        if omega0 is None:
+            omega0 = self.rotation_to_reference(theta)
+        reference = project_to_so3(self.ask("phi0_inverse", nu, 9))
+        return geodesic_angle(reference, omega0 @ rotation)
+
+    def completed(
+        self, theta: NDArray[np.float64], rotation: NDArray[np.float64], omega0: NDArray[np.float64] | None = None
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """phi_0's answer (n, 3) rad for arm joints theta (n, 3) rad and orientations (n, 3, 3), and Omega_0(theta)."""
+        if omega0 is None:
+            omega0 = self.rotation_to_reference(theta)
+        return self.ask("phi0", orientation_features(omega0 @ rotation, self.orientation), 3), omega0
+
+    def check(
+        self,
+        theta: NDArray[np.float64],
+        nu: NDArray[np.float64],
+        position: NDArray[np.float64],
+        rotation: NDArray[np.float64],
+        omega0: NDArray[np.float64] | None = None,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Self-check of answers (theta, nu) (n, 3) rad to poses (n, 3) m, (n, 3, 3): residual (n,) m, angle (n,) rad.
+
+        By the decomposition's own forward models: the orientation the answer reaches is
+        Omega_0(theta)^T phi_0^-1(nu), so its misfit ``angle`` is the components' ``consistency``;
+        the position is tau's forward model at theta (the cross-point) plus that orientation times
+        t. ``residual`` is ``pose_misfit`` of both: NaN where tau has no forward model
+        (``forward_model``). ``omega0`` (n, 3, 3): Omega_0(theta) where already known.
+        """
+        if omega0 is None:
+            omega0 = self.rotation_to_reference(theta)
+        reference = project_to_so3(self.ask("phi0_inverse", nu, 9))
+        angle = geodesic_angle(reference, omega0 @ rotation)
+        forward = forward_model(self.tau)
+        if forward is None:
+            return pose_misfit(np.full(len(theta), np.nan), angle), angle
+        reached = np.swapaxes(omega0, 1, 2) @ reference
+        predicted = forward(theta) + reached @ self.tool_offset
+        return pose_misfit(np.linalg.norm(predicted - position, axis=1), angle), angle

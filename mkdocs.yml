@@ -24,6 +24,9 @@ nav:
       - comparison: api/comparison.md
 not_in_nav: |
   /results/**
+# The griffe extension below is build code, not a page to publish.
+exclude_docs: |
+  /_griffe_roles.py
 plugins:
   - search
   - mkdocstrings:
@@ -31,6 +34,9 @@ plugins:
         python:
           paths: [.]
           options:
+            # The docstrings' Sphinx roles and "::" blocks, as links and code blocks.
+            extensions:
+              - !relative $config_dir/docs/_griffe_roles.py
             docstring_style: numpy
             show_source: false
             show_root_heading: true
@@ -46,7 +52,10 @@ markdown_extensions:
       permalink: true
   - pymdownx.superfences
   - pymdownx.highlight
+# With strict: true each of these warnings fails the build.
 validation:
   links:
     not_found: warn
     anchors: warn
+    absolute_links: warn
+    unrecognized_links: warn

@@ -124,6 +124,8 @@ def _fenced(lines: list[str], start: int, end: int, resolve: Resolver) -> Iterat
         yield _roles(text, resolve)
         yield ""
     block = lines[start + 1 : end]
+    while not block[0].strip():
+        del block[0]
     depth = min(_indent(row) for row in block if row.strip())
     # Sphinx highlights a literal block as Python unless told otherwise.
     yield f"{pad}```python"
@@ -141,19 +143,20 @@ def _roles(text: str, resolve: Resolver) -> str:
 
 def _role_markup(kind: str, content: str, resolve: Resolver) -> str:
     """The HTML for one role's content (``target``, ``~a.b``, ``!a``, ``title <target>``)."""
+    suppress = content.startswith("!")
+    content = content.removeprefix("!")
     if titled := _TITLED.match(content):
         title, target = titled["title"], titled["target"]
     else:
-        target = content
-        title = None
-    suppress = target.startswith("!")
-    target = target.lstrip("!")
-    if title is None:
-        title = target.lstrip("~.").rsplit(".", 1)[-1] if target.startswith("~") else target
+        # As Sphinx shows it: no leading dot; after a tilde, the last component only.
+        target = content.removeprefix("~")
+        title = content.lstrip(".")
+        if title.startswith("~"):
+            title = title[1:].rsplit(".", 1)[-1]
     code = f"<code>{html.escape(title)}</code>"
     if suppress:
         return code
-    identifier = html.escape(resolve(kind, target.lstrip("~")), quote=True)
+    identifier = html.escape(resolve(kind, target), quote=True)
     return f'<autoref identifier="{identifier}" optional>{code}</autoref>'
 
 

@@ -30,11 +30,12 @@ from griffe import AliasResolutionError, CyclicAliasError, Extension, GriffeLoad
 
 # The Python domain's roles, with or without their ``py:`` prefix.
 _ROLE = re.compile(r":(?:py:)?(?P<kind>mod|func|data|const|class|meth|attr|exc|obj):`(?P<content>[^`]+)`")
+# ``title <target>`` gives a link text of its own.
+_TITLED = re.compile(r"(?P<title>.*?)\s*<(?P<target>[^<>]+)>$")
+_FENCE = re.compile(r"^\s*(```|~~~)")
+
 # Maps a role's kind and target, as written, to the identifier to link to.
 Resolver = Callable[[str, str], str]
-# ``title <target>`` gives a link text of its own.
-_TITLED = re.compile(r"(?P<title>.*?)\s*<(?P<target>[^<>]+)>$", re.DOTALL)
-_FENCE = re.compile(r"^\s*(```|~~~)")
 
 
 class SphinxRoles(Extension):

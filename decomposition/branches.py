@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import functools
 import inspect
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -29,12 +30,13 @@ from numpy.typing import NDArray
 from sklearn.compose import TransformedTargetRegressor
 from sklearn.pipeline import Pipeline
 
+from decomposition._base import orientation_features
 from decomposition.fitted import FittedDecomposition
 from decomposition.residual import NominalComponent, closed_form
 from decomposition.self_check import ORIENTATION_LENGTH
 from decomposition.self_check import TOLERANCE as SELF_CHECK_TOLERANCE
 
-__all__ = ["TOLERANCE", "search_branches"]
+__all__ = ["TOLERANCE", "answer", "box_starts", "search_branches"]
 
 TOLERANCE = 0.01
 """rad. A consistent answer of the exact set-up is within 1e-6 rad (1e-3 under 0.1 mm / 0.001 rad
@@ -60,6 +62,12 @@ def _searches(component: Any) -> bool:
     if isinstance(component, Pipeline):
         component = component.steps[-1][1]
     return hasattr(component, "forward_") and _takes_hint(type(component))
+
+
+def box_starts(low: NDArray[np.float64], high: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Arm configurations (8, 3) rad spread over the box ``low``..``high`` (3,) rad: its eight octants' centres."""
+    corners = np.array(np.meshgrid([0.25, 0.75], [0.25, 0.75], [0.25, 0.75], indexing="ij")).reshape(3, -1).T
+    return low + corners * (high - low)
 
 
 def _known(residual: NDArray[np.float64], angle: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -133,3 +141,40 @@ def search_branches(
         best[better], best_known[better] = candidate_residual[better], candidate_known[better]
     theta[bad], nu[bad], residual[bad] = best_theta, best_nu, best
     return theta, nu, residual
+
+
+def answer(
+    fitted: FittedDecomposition,
+    position: NDArray[np.float64],
+    rotation: NDArray[np.float64],
+    hint: NDArray[np.float64] | None,
+    outside: NDArray[np.bool_],
+    clip: Callable[[NDArray[np.float64], NDArray[np.bool_], slice], NDArray[np.float64]],
+    starts: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The operation (Fig. 7) with the second search: joints (n, 6) rad and their self-check (n,) m.
+
+    Parameters
+    ----------
+    fitted : FittedDecomposition
+    position, rotation : ndarray, shape (n, 3) m and (n, 3, 3)
+        The queries.
+    hint : ndarray, shape (n, 6), rad, or None
+        Where tau's and phi_0's searches start.
+    outside : ndarray of bool, shape (n,)
+        Queries outside the training data: ``clip`` (joints (n, k), outside, columns) bounds
+        their theta before Omega_0 is asked and their nu after; they are not searched again.
+    starts : ndarray, shape (m, 3), rad
+        The second search's starts besides the closed form's (``decomposition.branches``).
+    """
+    cross = position - rotation @ fitted.tool_offset
+    theta_hint, nu_hint = (None, None) if hint is None else (hint[:, :3], hint[:, 3:])
+    theta = clip(fitted.ask("tau", cross, 3, theta_hint), outside, slice(0, 3))
+    omega0 = fitted.rotation_to_reference(theta)
+    nu = fitted.ask("phi0", orientation_features(omega0 @ rotation, fitted.orientation), 3, nu_hint)
+    theta, nu, residual = search_branches(fitted, cross, position, rotation, theta, nu, omega0, ~outside, starts)
+    kept = clip(nu, outside, slice(3, 6))
+    if kept is not nu:  # clipped answers reach another pose than the one checked
+        rows = np.flatnonzero(outside)
+        residual[rows] = fitted.check(theta[rows], kept[rows], position[rows], rotation[rows])[0]
+    return np.hstack([theta, kept]), residual

@@ -25,12 +25,11 @@ from decomposition._base import (
     REGRESSOR,
     PoseRegressor,
     default_regressor,
-    orientation_features,
     split_poses,
 )
 from decomposition._component import is_incremental
 from decomposition._fitting import COMPONENTS, Components
-from decomposition.branches import search_branches
+from decomposition.branches import answer, box_starts
 from decomposition.cross_point import cross_point_inputs, offset_from_records
 from decomposition.direct import TrainingRange
 from decomposition.fitted import FittedDecomposition
@@ -382,31 +381,12 @@ class DecomposedIK(JointLearning, OnlineLearning, TrainingRange, PoseRegressor):
         """
         X = self._validate_query(X)
         hint = check_hint(q_hint, len(X), 6)
-        fitted = self.fitted_decomposition()
         position, rotation = split_poses(X)
-        cross = position - rotation @ self.tool_offset_
-        outside = self._beyond(cross)
-        theta_hint, nu_hint = (None, None) if hint is None else (hint[:, :3], hint[:, 3:])
-        theta = self._kept(fitted.ask("tau", cross, 3, theta_hint), outside, _ROLES["tau"])  # before Omega_0 is asked
-        omega0 = fitted.rotation_to_reference(theta)
-        nu = fitted.ask("phi0", orientation_features(omega0 @ rotation, self.orientation), 3, nu_hint)
-        theta, nu, residual = search_branches(
-            fitted, cross, position, rotation, theta, nu, omega0, ~outside, self._search_starts()
-        )
-        kept = self._kept(nu, outside, _ROLES["nu"])
-        if kept is not nu:  # clipped answers reach another pose than the one checked
-            rows = np.flatnonzero(outside)
-            residual[rows] = fitted.check(theta[rows], kept[rows], position[rows], rotation[rows])[0]
-        joints = apply_failure_policy(
-            np.hstack([theta, kept]), residual, self.self_check_tolerance, self.on_failure, type(self).__name__
-        )
+        outside = self._beyond(position - rotation @ self.tool_offset_)
+        starts = box_starts(self.joint_low_[:3], self.joint_high_[:3])
+        joints, residual = answer(self.fitted_decomposition(), position, rotation, hint, outside, self._kept, starts)
+        joints = apply_failure_policy(joints, residual, self.self_check_tolerance, self.on_failure, type(self).__name__)
         return (joints, residual) if return_residual else joints
-
-    def _search_starts(self) -> NDArray[np.float64]:
-        """Arm configurations (8, 3) rad spread over the training box: the centres of its eight octants."""
-        low, high = self.joint_low_[:3], self.joint_high_[:3]
-        corners = np.array(np.meshgrid([0.25, 0.75], [0.25, 0.75], [0.25, 0.75], indexing="ij")).reshape(3, -1).T
-        return low + corners * (high - low)
 
     def outside(self, X: ArrayLike) -> NDArray[np.bool_]:
         """Whether each pose (n, 12) lies outside what the learner was trained on, shape (n,).

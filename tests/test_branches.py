@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from decomposition import DecomposedIK, decomposed, evaluate, train
-from decomposition.branches import TOLERANCE, search_branches
+from decomposition import DecomposedIK, branches, evaluate, train
+from decomposition.branches import TOLERANCE, box_starts, search_branches
 from ik_env import PUMA560, PumaIKEnv
 from learners import exact_decomposition
 
@@ -31,7 +31,7 @@ def test_an_answer_on_a_branch_the_wrist_cannot_complete_is_searched_again(exact
     assert after.position_mm.max() < 1e-3 and after.orientation_rad.max() < 1e-5
     assert after.n_outside_limits == 0
     with monkeypatch.context() as patch:
-        patch.setattr(decomposed, "search_branches", _first_answers)
+        patch.setattr(branches, "search_branches", _first_answers)
         patch.setattr(ik, "on_failure", "nan")
         X = env.unwrapped.robot.true_pose(env.unwrapped.workspace.sample(400, np.random.default_rng(3))).to_array()
         first = ik.predict(X)
@@ -69,7 +69,7 @@ def test_a_learner_that_does_not_search_answers_as_before():
         first[:, 3:],
         fitted.rotation_to_reference(first[:, :3]),
         np.ones(50, bool),
-        ik._search_starts(),
+        box_starts(ik.joint_low_[:3], ik.joint_high_[:3]),
     )
     np.testing.assert_array_equal(np.hstack([theta, nu]), first)
     # 1-NN's tau has no forward model: no position self-check, so no residual at all.

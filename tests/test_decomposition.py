@@ -238,7 +238,8 @@ def test_sensed_cross_point_uses_the_sensor():
     with pytest.raises(ValueError, match="cross_point_sensor=True"):
         train(DecomposedIK(cross_point="sensed"), no_sensor, strategy="partially-overlapped", movements=100)
     with pytest.raises(ValueError, match="needs cross_points"):
-        DecomposedIK(cross_point="sensed").fit(np.zeros((40, 12)), np.zeros((40, 6)))
+        poses = np.tile(np.r_[0.0, 0.0, 0.0, np.eye(3).ravel()], (40, 1))
+        DecomposedIK(cross_point="sensed").fit(poses, np.zeros((40, 6)))
 
 
 def test_fully_overlapped_fit_beats_the_trivial_fixed_point(samples):

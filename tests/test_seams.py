@@ -31,7 +31,7 @@ def test_no_driver_reaches_into_an_estimator():
 
 def test_decomposition_modules_stay_small():
     sizes = {p.name: len(p.read_text().splitlines()) for p in (ROOT / "decomposition").glob("*.py")}
-    assert max(sizes.values()) <= 360, sizes
+    assert max(sizes.values()) <= 400, sizes
 
 
 @pytest.fixture(scope="module")

@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 from sklearn.base import BaseEstimator, RegressorMixin
 
 from decomposition._base import orientation_features
-from decomposition._component import clone_regressor, fit_component
+from decomposition._component import check_output, check_regressor, clone_regressor, fit_component
 from decomposition.cross_point import nominal_offset
 from decomposition.linear import is_linear
 from ik_env import ArmGeometry, OPWStructure, cross_point, forward_kinematics, opw_structure, project_to_so3
@@ -44,6 +44,8 @@ closed_form = functools.lru_cache(maxsize=16)(opw_structure)
 
 KINDS = ("tau", "omega0", "phi0", "phi0_inverse", "tau_forward", "phi0_forward")
 _FORWARD_OF = {"tau": "tau_forward", "phi0": "phi0_forward"}  # the inverse kinds' forward functions
+# Errors name the component whose regressor the user gave (a forward kind is an inverse's forward_estimator).
+_COMPONENT = {"tau_forward": "tau's forward_estimator", "phi0_forward": "phi0's forward_estimator"}
 
 
 def _wrap(angles: NDArray) -> NDArray[np.float64]:
@@ -199,6 +201,10 @@ class Residual(RegressorMixin, BaseEstimator):
             raise TypeError(f"nominal must be a decomposition.NominalComponent, got {type(self.nominal).__name__}")
         return self.nominal
 
+    def _name(self) -> str:
+        kind = self._checked().kind
+        return _COMPONENT.get(kind, kind)
+
     def fit(self, X: ArrayLike, y: ArrayLike) -> Residual:
         """Fit the correction for inputs X (n, d_in) and targets y (n, d_out)."""
         nominal = self._checked()
@@ -206,7 +212,7 @@ class Residual(RegressorMixin, BaseEstimator):
         Y = Y.reshape(len(Y), -1)
         self.low_, self.high_ = Y.min(axis=0), Y.max(axis=0)
         correction = nominal.forward(Y) - X if nominal.inverse else Y - nominal(X)[:, 0]
-        self.estimator_ = fit_component(self.estimator, self.normalize, X, correction, "residual")
+        self.estimator_ = fit_component(self.estimator, self.normalize, X, correction, self._name())
         self.folded_ = None if nominal.inverse or self.normalize else _folded(self.estimator_, nominal, X)
         self.n_features_in_ = X.shape[1]
         return self
@@ -217,7 +223,9 @@ class Residual(RegressorMixin, BaseEstimator):
         X = np.asarray(X, dtype=np.float64)
         if self.folded_ is not None:
             return np.asarray(self.folded_.predict(X), dtype=np.float64).reshape(len(X), -1)
-        correction = np.asarray(self.estimator_.predict(X), dtype=np.float64).reshape(len(X), -1)
+        # A correction of the inverse kinds is in their inputs, of the forward ones in their outputs.
+        width = X.shape[1] if nominal.inverse else len(self.low_)
+        correction = check_output(self.estimator_.predict(X), len(X), width, self._name())
         if not nominal.inverse:
             return nominal(X)[:, 0] + correction
         centre = 0.5 * (self.low_ + self.high_)
@@ -258,6 +266,7 @@ def residual_prototype(
     the inverse's own outputs); any other is wrapped in ``Residual`` itself, which standardises
     the correction when ``normalize``. Either is fitted without standardisation around it.
     """
+    check_regressor(prototype, name)
     params = prototype.get_params(deep=False) if hasattr(prototype, "get_params") else {}
     if name in ("tau", "phi0") and "forward_estimator" in params:
         forward = params["forward_estimator"]

@@ -36,7 +36,7 @@ from decomposition.direct import TrainingRange
 from decomposition.joint_solve import JointLearning
 from decomposition.online import OnlineLearning
 from decomposition.records import Memory, Records
-from decomposition.residual import residual_prototype
+from decomposition.residual import check_nominal, residual_prototype
 from decomposition.validation import check_hint, vector
 from decomposition.wrist import check_wrist
 from ik_env import PUMA560, ArmGeometry, Pose, project_to_so3
@@ -263,6 +263,8 @@ class DecomposedIK(JointLearning, OnlineLearning, BranchSearch, TrainingRange, P
             theta0, nu_ref = reference[:3], reference[3:]
         records.check_held(theta0, nu_ref)
         nominal = self.nominal_geometry or nominal_geometry or PUMA560
+        if self.residual:
+            check_nominal(records, nominal)
         offset = offset_from_records(records, self.cross_point, nominal)
         self.wrist_residual_: float | None = check_wrist(records, nominal)
         components = self._components(theta0, nominal)

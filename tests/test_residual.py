@@ -10,8 +10,9 @@ from sklearn.neighbors import KNeighborsRegressor
 
 from comparison.perturbations import PERTURBATIONS
 from decomposition import DecomposedIK, NominalComponent, Residual, evaluate, train
-from decomposition.residual import _zyz
-from ik_env import PUMA560, ROBOTS, cross_point, forward_kinematics, make_workspace, orientation_five
+from decomposition.records import Records
+from decomposition.residual import NOMINAL_TOLERANCE, _zyz, check_nominal
+from ik_env import PUMA560, ROBOTS, Perturbation, cross_point, forward_kinematics, make_workspace, orientation_five
 from learners import InverseByForward
 
 WORKSPACE = make_workspace("paper-psom", PUMA560)
@@ -126,3 +127,55 @@ def test_bad_residual_settings_are_clear_errors():
         Residual(KNeighborsRegressor(1), nominal=None).fit(np.zeros((3, 3)), np.zeros((3, 3)))
     with pytest.raises(ValueError, match="forward_estimator given explicitly"):
         train(DecomposedIK(tau=InverseByForward(), residual=True), robot, strategy="partially-overlapped", movements=16)
+
+
+# --- the nominal arm checked against the records ---------------------------------------------------
+def _records(geometry, workspace="reference", n=200, seed=0):
+    q = make_workspace(workspace, geometry).sample(n, np.random.default_rng(seed))
+    return Records.observed(q, forward_kinematics(geometry, q))
+
+
+def test_another_arms_data_with_the_default_nominal_is_refused_naming_the_misfit_and_the_fix():
+    # Before: fitted silently, and answered the KUKA's poses 129 mm off on average.
+    kuka = ROBOTS["kuka-kr6-r700"]
+    records = _records(kuka)
+    ik = DecomposedIK(residual=True)
+    message = (
+        r"the nominal arm 'puma560' is not the robot of these records: .* misses the observed poses by \d+ mm median "
+        r"\(\d+ mm max\) and \d\.\d\d rad median .* nominal_geometry="
+    )
+    with pytest.raises(ValueError, match=message):
+        ik.fit(records.pose.to_array(), records.joints)
+    assert not hasattr(ik, "tau_")  # all or nothing
+    fitted = DecomposedIK(residual=True, nominal_geometry=kuka).fit(records.pose.to_array(), records.joints)
+    np.testing.assert_allclose(fitted.predict(records.pose.to_array()[:20]), records.joints[:20], atol=1e-9)
+
+
+# The calibration experiment's geometric changes; its others (compliance, periodic and thermal errors) stay
+# below 1 mm and 0.001 rad, which only the simulated robot computes.
+@pytest.mark.parametrize("kind", [*PERTURBATIONS, "all together"])
+@pytest.mark.parametrize("workspace", ["paper-psom", "paper-nn", "full"])
+def test_the_calibration_experiments_changes_stay_well_inside_the_nominal_tolerance(kind, workspace):
+    change = sum(PERTURBATIONS.values(), Perturbation()) if kind == "all together" else PERTURBATIONS[kind]
+    q = make_workspace(workspace, PUMA560).sample(300, np.random.default_rng(0))
+    misfit = check_nominal(Records.observed(q, forward_kinematics(PUMA560.perturbed(change), q)), PUMA560)
+    assert misfit.position_median < NOMINAL_TOLERANCE[0] / 2
+    assert misfit.orientation_median < NOMINAL_TOLERANCE[1] / 3
+
+
+@pytest.mark.parametrize("nominal", ["puma560", "kuka-kr6-r700"])
+@pytest.mark.parametrize("arm", list(ROBOTS))
+def test_every_other_arm_is_refused_with_a_wide_margin(arm, nominal):
+    if arm == nominal:
+        assert check_nominal(_records(ROBOTS[arm]), ROBOTS[nominal]).position_max < 1e-9
+        return
+    with pytest.raises(ValueError, match="is not the robot of these records") as caught:
+        check_nominal(_records(ROBOTS[arm]), ROBOTS[nominal])
+    median_mm = float(str(caught.value).split(" mm median")[0].rsplit(" ", 1)[1])
+    assert median_mm > 2.5 * NOMINAL_TOLERANCE[0] * 1e3
+
+
+@pytest.mark.parametrize("tolerance", [(0.0, 0.5), (0.2,), (0.2, float("nan"))])
+def test_a_bad_nominal_tolerance_is_refused(tolerance):
+    with pytest.raises(ValueError, match="tolerance must be two positive numbers"):
+        check_nominal(_records(PUMA560), PUMA560, tolerance=tolerance)

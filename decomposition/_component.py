@@ -74,29 +74,28 @@ def regressor_tags(estimator: Any) -> Tags:
         For a class instead of an instance.
     """
     check_regressor(estimator, "estimator")
-    if hasattr(estimator, "__sklearn_tags__"):
-        try:
-            return get_tags(estimator)
-        except AttributeError as error:
-            if "__sklearn_tags__" not in str(error):
-                raise
+    own = _own_tags(estimator)
+    if own is not None:
+        return own
     tags = _Defaults().__sklearn_tags__()
     tags.target_tags.multi_output = True
     return tags
 
 
+def _own_tags(estimator: Any) -> Tags | None:
+    """What ``get_tags`` says of the estimator, None where it has no tags to say."""
+    if not hasattr(estimator, "__sklearn_tags__"):
+        return None
+    try:
+        return get_tags(estimator)
+    except AttributeError as error:
+        if "__sklearn_tags__" not in str(error):
+            raise
+    return None
+
+
 class _Defaults(RegressorMixin, BaseEstimator):
     """The default tags of a scikit-learn regressor."""
-
-
-def _has_tags(estimator: Any) -> bool:
-    if not hasattr(estimator, "__sklearn_tags__"):
-        return False
-    try:
-        get_tags(estimator)
-    except AttributeError:
-        return False
-    return True
 
 
 def clone_regressor(estimator: Any) -> Any:
@@ -158,7 +157,8 @@ class ComponentError(ValueError):
 
 def _estimator(prototype: Any, name: str) -> Any:
     check_regressor(prototype, name)
-    return prototype if hasattr(prototype, "get_params") and _has_tags(prototype) else FitPredict(prototype)
+    sklearn_like = hasattr(prototype, "get_params") and _own_tags(prototype) is not None
+    return prototype if sklearn_like else FitPredict(prototype)
 
 
 def _regressor(component: Any) -> tuple[Any, Any]:

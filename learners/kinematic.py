@@ -308,7 +308,9 @@ class InverseByForward(RegressorMixin, BaseEstimator):
             columns.append((self._forward(Y + shift) - self._forward(Y - shift)) / (2 * h))
         return values, np.stack(columns, axis=2)
 
-    def predict(self, X: ArrayLike, q_hint: ArrayLike | None = None) -> NDArray[np.float64]:
+    def predict(
+        self, X: ArrayLike, q_hint: ArrayLike | None = None, return_residual: bool = False
+    ) -> NDArray[np.float64] | tuple[NDArray[np.float64], NDArray[np.float64]]:
         """y for each query x (n, d_in): the solution of f(y) = x nearest the training data.
 
         Parameters
@@ -317,10 +319,16 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         q_hint : array-like, shape (n, d_out), optional
             A first start per query, such as the previous answer in a control loop; a query it
             leaves above the noise level (or beyond ``limits``) goes on from the training samples.
+        return_residual : bool
+            Also return each answer's self-check, ``|f(y) - x|`` by the forward model.
 
         Returns
         -------
-        ndarray, shape (n, d_out) (or (n,) for a y of one column)
+        answers : ndarray, shape (n, d_out) (or (n,) for a y of one column)
+        residual : ndarray, shape (n,), in the units of X
+            Only with ``return_residual``: the Euclidean norm of the forward model's misfit at the
+            answer as returned (after any clipping to ``limits``). ``DecomposedIK`` asks tau with
+            a cross-point, so there it is in metres.
         """
         if not hasattr(self, "forward_"):
             check_is_fitted(self)
@@ -366,7 +374,12 @@ class InverseByForward(RegressorMixin, BaseEstimator):
                 best[row], best_cost[row] = solution.x, 2 * solution.cost
         if self.limits_ is not None:
             best = np.clip(best, self.limits_[:, 0], self.limits_[:, 1])
-        return best[:, 0] if self._single_output else best
+        answers = best[:, 0] if self._single_output else best
+        if not return_residual:
+            return answers
+        # The forward model's own predict at the very answers: the search's cost was taken before
+        # the clipping to the limits, through the basis's kernel.
+        return answers, np.linalg.norm(self._forward(best) - X, axis=1)
 
     def __sklearn_tags__(self) -> Tags:
         tags = super().__sklearn_tags__()

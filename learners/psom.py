@@ -38,7 +38,7 @@ from sklearn.utils import Tags
 from sklearn.utils._param_validation import StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from decomposition.validation import check_hint
+from decomposition.validation import check_hint, refuse_non_real
 from learners._search import NumericInterval, multi_start_search, validated_rows
 
 __all__ = ["PSOM", "LocalPSOM", "grid_layout", "lagrange_basis"]
@@ -324,7 +324,9 @@ class PSOM(RegressorMixin, BaseEstimator):
         return self._evaluate(self._windows_at(inside), inside, derivative=True)[1][:, self.n_inputs_ :, :]
 
     # --- queries ----------------------------------------------------------------------------------
-    def predict(self, X: ArrayLike, q_hint: ArrayLike | None = None) -> NDArray[np.float64]:
+    def predict(
+        self, X: ArrayLike, q_hint: ArrayLike | None = None, return_residual: bool = False
+    ) -> NDArray[np.float64] | tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Outputs for inputs X (n, d_in): a forward evaluation or a best-match search.
 
         Parameters
@@ -333,37 +335,72 @@ class PSOM(RegressorMixin, BaseEstimator):
         q_hint : array-like, shape (n, d_out), optional
             For a search (grid on the output): a first start per query, such as the previous
             answer in a control loop, tried before the nearest node. A forward evaluation ignores it.
+        return_residual : bool
+            Also return each answer's self-check: how far the map's point at the answer lies from
+            the query, ``|w_in(s*) - x|``.
 
         Returns
         -------
-        ndarray, shape (n, d_out) (or (n,) for a y of one column)
+        answers : ndarray, shape (n, d_out) (or (n,) for a y of one column)
+        residual : ndarray, shape (n,), in the units of X
+            Only with ``return_residual``. The Euclidean norm of the input components' misfit at
+            the answer: for a search, the best match's miss (``DecomposedIK`` asks tau with a
+            cross-point, so there in metres); for a forward evaluation, which answers at the
+            query clipped to the grid's box, the distance the clipping moved it (0 inside).
         """
         if not hasattr(self, "nodes_"):
             check_is_fitted(self)  # raises; asked only then, as it costs 50 us a call
         X = validated_rows(self, X)
         hint = check_hint(q_hint, len(X), self.nodes_.shape[-1] - self.n_inputs_)
+        inputs = slice(0, self.n_inputs_)
         if self.grid_on_ == "input":
             inside = np.clip(X, *self._forward_box)
             values, _ = self._evaluate(self._windows_at(inside), inside, derivative=False)
-            out = values[:, self.n_inputs_ :]
+            # The grid components of w(s) are s itself: the map's point at the answer is the clipped query.
+            reached = inside
         else:
-            out = self._search(X, slice(0, self.n_inputs_), hint)
-        return out[:, 0] if self._single_output else out
+            values = self._search(X, inputs, hint)
+            reached = values[:, inputs]
+        out = values[:, self.n_inputs_ :]
+        answers = out[:, 0] if self._single_output else out
+        if not return_residual:
+            return answers
+        return answers, np.linalg.norm(reached - X, axis=1)
 
     def predict_inverse(self, Y: ArrayLike) -> NDArray[np.float64]:
-        """Inputs for outputs Y (n, d_out), from the same map: the inverse query."""
+        """Inputs (n, d_in) for outputs Y (n, d_out), from the same map: the inverse query.
+
+        Raises
+        ------
+        ValueError
+            For a Y that is not a finite array of d_out columns (a 1-D Y for a map of one output).
+        """
         check_is_fitted(self)
-        Y = np.asarray(Y, dtype=np.float64).reshape(len(Y), -1)
+        width = self.nodes_.shape[-1] - self.n_inputs_
+        refuse_non_real(Y, "Y", f"outputs of shape (n, {width})")
+        if np.iscomplexobj(Y):
+            raise ValueError(f"Y must be real outputs of shape (n, {width}), got complex values")
+        outputs = np.asarray(Y, dtype=np.float64)
+        if outputs.ndim == 1 and width == 1:
+            outputs = outputs[:, None]
+        if outputs.ndim != 2 or outputs.shape[1] != width or len(outputs) == 0:
+            raise ValueError(f"Y must be outputs of shape (n, {width}) with n >= 1, got shape {np.shape(Y)}")
+        if not np.isfinite(outputs).all():
+            bad = int(np.count_nonzero(~np.isfinite(outputs)))
+            raise ValueError(
+                f"Y must be finite outputs of shape (n, {width}), "
+                f"got {bad} NaN or infinite values in shape {np.shape(Y)}"
+            )
         if self.grid_on_ == "output":
-            inside = np.clip(Y, *self._forward_box)
+            inside = np.clip(outputs, *self._forward_box)
             values, _ = self._evaluate(self._windows_at(inside), inside, derivative=False)
             return values[:, : self.n_inputs_]
-        return self._search(Y, slice(self.n_inputs_, None))
+        return self._search(outputs, slice(self.n_inputs_, None))[:, : self.n_inputs_]
 
     def _search(self, x: NDArray[np.float64], mask: slice, hint: NDArray | None = None) -> NDArray[np.float64]:
         """Best match of the ``mask`` components to ``x``, from ``hint`` (grid coordinates) first if given.
 
-        Returns the other components.
+        Returns the map's whole point w(s*) (B, d_in + d_out) at the best match.
         """
         flat = self.nodes_.reshape(-1, self.nodes_.shape[-1])
         tree = self._tree if mask == slice(0, self.n_inputs_) else cKDTree(flat[:, mask])
@@ -389,9 +426,7 @@ class PSOM(RegressorMixin, BaseEstimator):
             hint=hint,
         )
         values, _ = self._evaluate(self._windows_at(best_s), best_s, derivative=False)
-        keep = np.ones(values.shape[1], dtype=bool)
-        keep[mask] = False
-        return values[:, keep]
+        return values
 
     # --- on-line refinement ------------------------------------------------------------------------
     def partial_fit(self, X: ArrayLike, y: ArrayLike) -> PSOM:

@@ -195,3 +195,21 @@ def test_inverse_by_forward_rejects_what_it_cannot_handle(rng):
     inverse = InverseByForward().fit(rng.normal(size=(40, 3)), rng.uniform(-1, 1, size=(40, 2)))
     with pytest.raises(ValueError, match="expecting 3 features"):
         inverse.predict(np.zeros((2, 4)))
+
+
+def test_inverse_by_forward_returns_the_forward_models_misfit_at_its_answer(rng):
+    """return_residual: |f(y) - x| by the forward model, at the answers as returned (after the limits' clip)."""
+    y = rng.uniform([0.2, 0.3], [1.2, 2.0], size=(80, 2))
+    inverse = InverseByForward(limits=[[0.2, 1.2], [0.3, 2.0]]).fit(_planar_arm(y), y)
+    reachable = _planar_arm(rng.uniform([0.3, 0.4], [1.1, 1.9], size=(10, 2)))
+    beyond = 3.0 * reachable / np.linalg.norm(reachable, axis=1, keepdims=True)  # 1.5 m beyond the reach of 1.5 m
+    queries = np.vstack([reachable, beyond])
+    answers, residual = inverse.predict(queries, return_residual=True)
+    np.testing.assert_array_equal(answers, inverse.predict(queries))  # the default: the same answers alone
+    assert isinstance(inverse.predict(queries), np.ndarray) and residual.shape == (20,)
+    misfit = np.linalg.norm(inverse.forward_.predict(answers) - queries, axis=1)
+    np.testing.assert_allclose(residual, misfit, atol=1e-12)
+    assert np.all(residual[:10] < 1e-9) and np.all(residual[10:] >= 1.5 - 1e-6)
+    single = InverseByForward().fit(y[:, :1] ** 3, y[:, 0])  # one output: (n,) answers, a residual each
+    answer, misfit = single.predict([[0.5], [27.0]], return_residual=True)
+    assert answer.shape == (2,) and misfit[0] < 1e-9 and misfit[1] > 1.0

@@ -171,3 +171,42 @@ def test_decomposed_local_psom_learns_the_puma_on_grids():
     direct = train(DirectIK(LocalPSOM(4)), env, strategy="standard", movements=64, sampling="grid")
     assert np.isfinite(evaluate(direct, env, n_queries=20, random_state=1).position_mean)
     env.close()
+
+
+@pytest.mark.parametrize("make", [PSOM, lambda: LocalPSOM(n_local=4)])
+def test_a_search_returns_the_maps_misfit_at_its_answer(make, rng):
+    """return_residual: |w_in(s*) - x|, the map's own forward model at the answer, against the query."""
+    inverse = make().fit(_near_identity(GRID), GRID)  # grid on y: predict searches
+    forward = make().fit(GRID, _near_identity(GRID))  # the same nodes, the grid on X: w_in as a forward map
+    reachable = _near_identity(_inside(20, rng))
+    beyond = reachable + np.array([3.0, 0.0, 0.0])  # no point of the map lies there
+    queries = np.vstack([reachable, beyond])
+    answers, residual = inverse.predict(queries, return_residual=True)
+    np.testing.assert_array_equal(answers, inverse.predict(queries))  # the default: the same answers alone
+    assert isinstance(inverse.predict(queries), np.ndarray) and residual.shape == (40,)
+    np.testing.assert_allclose(residual, np.linalg.norm(forward.predict(answers) - queries, axis=1), atol=1e-12)
+    assert np.all(residual[:20] < 1e-9) and np.all(residual[20:] > 1.0)
+
+
+def test_a_forward_evaluation_returns_how_far_the_query_was_clipped():
+    psom = PSOM().fit(GRID, _polynomial(GRID))
+    queries = np.array([[0.5, 1.0, 0.0], [1.5, 1.0, 0.0], [2.0, -1.0, 0.5]])  # inside; 0.5 beyond; (1, 1) beyond
+    answers, residual = psom.predict(queries, return_residual=True)
+    np.testing.assert_array_equal(answers, psom.predict(queries))
+    np.testing.assert_allclose(residual, [0.0, 0.5, np.sqrt(2.0)], atol=1e-8)  # the box's slack is 1e-9 of it
+
+
+def test_predict_inverse_refuses_nan_and_the_wrong_width_naming_y():
+    forward = PSOM().fit(GRID, _near_identity(GRID))  # outputs of 3 columns
+    outputs = _near_identity(GRID[:4])
+    with pytest.raises(ValueError, match=r"Y must be finite outputs of shape \(n, 3\), got 1 NaN .*shape \(4, 3\)"):
+        forward.predict_inverse(np.where(outputs == outputs[1, 2], np.nan, outputs))
+    with pytest.raises(ValueError, match=r"Y must be outputs of shape \(n, 3\) with n >= 1, got shape \(4, 2\)"):
+        forward.predict_inverse(outputs[:, :2])
+    with pytest.raises(ValueError, match=r"Y must be outputs of shape \(n, 3\) with n >= 1, got shape \(3,\)"):
+        forward.predict_inverse(outputs[0])
+    with pytest.raises(TypeError, match="Y must be"):
+        forward.predict_inverse([["a", "b", "c"]])
+    single = PSOM().fit(GRID, GRID[:, 0] + GRID[:, 1] ** 2)  # one output column: a 1-D Y is its rows
+    outputs = single.predict(GRID[:3])  # (3,)
+    np.testing.assert_allclose(single.predict(single.predict_inverse(outputs)), outputs, atol=1e-9)

@@ -8,7 +8,8 @@ per fitted component and kept by :class:`Kernels`:
 
 - a standardised component (``TransformedTargetRegressor(make_pipeline(StandardScaler(), r),
   transformer=StandardScaler())``) is the scalers' affine maps around the kernel of ``r``;
-- a 1-nearest-neighbour ``KNeighborsRegressor`` is a ``cKDTree`` lookup of its stored samples;
+- a 1-nearest-neighbour ``KNeighborsRegressor`` is a ``cKDTree`` lookup of its stored samples
+  (in the scikit-learn releases where their private layout was checked; its ``predict`` elsewhere);
 - ``LinearRegression`` and ``Ridge`` are a matrix product;
 - a ``Pipeline`` is its steps' ``transform`` and its last step's kernel;
 - any other regressor is its own ``predict``, given the previous answers as ``q_hint`` when it
@@ -21,10 +22,12 @@ arrays it read, and :class:`Kernels` rebuilds it when the component or one of th
 from __future__ import annotations
 
 import inspect
+import re
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+import sklearn
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 from sklearn.compose import TransformedTargetRegressor
@@ -35,18 +38,35 @@ from sklearn.preprocessing import StandardScaler
 
 from decomposition._component import FitPredict, check_output
 
-__all__ = ["Kernels", "kernel"]
+__all__ = ["Kernels", "kernel", "nearest_layout_verified"]
 
 Kernel = Callable[[NDArray[np.float64], NDArray[np.float64] | None], Any]
+
+
+# scikit-learn releases (major, minor) in which ``KNeighborsRegressor`` was checked to keep its
+# fitted samples as the ndarrays ``_fit_X`` (n, d) and ``_y`` (n,) or (n, k), its 1-NN answer
+# being ``_y`` at the nearest row of ``_fit_X``: 1.8.0 and 1.9.1. No public attribute holds them,
+# so in any other release a 1-NN component answers through its own ``predict``.
+_NEAREST_LAYOUT_VERIFIED = ((1, 8), (1, 9))
+
+
+def nearest_layout_verified(version: str) -> bool:
+    """Whether scikit-learn ``version`` (such as ``"1.9.1"``) is one whose ``_fit_X``/``_y`` layout was checked."""
+    match = re.match(r"(\d+)\.(\d+)", version)
+    return match is not None and (int(match[1]), int(match[2])) in _NEAREST_LAYOUT_VERIFIED
+
+
+_NEAREST_LAYOUT = nearest_layout_verified(sklearn.__version__)
 
 
 class _Nearest:
     """A 1-nearest-neighbour regressor's answer: the stored output of the nearest stored input.
 
     scikit-learn's ``KNeighborsRegressor`` keeps its samples in ``_fit_X`` and ``_y`` (no public
-    name holds them); its own tree costs 60 us a query against 12 us for scipy's ``cKDTree``. The
-    nearest sample is the same but for exact ties (two stored inputs at the same distance), where
-    either answer is one the regressor might give.
+    name holds them; read only in the releases of ``_NEAREST_LAYOUT_VERIFIED``); its own tree
+    costs 60 us a query against 12 us for scipy's ``cKDTree``. The nearest sample is the same but
+    for exact ties (two stored inputs at the same distance), where either answer is one the
+    regressor might give.
     """
 
     def __init__(self, inputs: NDArray[np.float64], outputs: NDArray[np.float64]) -> None:
@@ -166,7 +186,8 @@ def kernel(component: Any) -> tuple[Kernel, list[tuple[Any, str, Any]]]:
         last, last_read = kernel(component.steps[-1][1])
         return _Pipeline(transforms, last), read + last_read
     if (
-        type(component) is KNeighborsRegressor
+        _NEAREST_LAYOUT
+        and type(component) is KNeighborsRegressor
         and component.n_neighbors == 1
         and component.weights == "uniform"
         and getattr(component, "effective_metric_", None) == "euclidean"

@@ -7,9 +7,12 @@ import pickle
 
 import numpy as np
 import pytest
+import sklearn
+from sklearn.neighbors import KNeighborsRegressor
 
-from decomposition import DecomposedIK, DirectIK, train
+from decomposition import DecomposedIK, DirectIK, _fast, train
 from decomposition._base import orientation_features, split_poses
+from decomposition._fast import kernel, nearest_layout_verified
 from ik_env import PUMA560, PumaIKEnv, forward_kinematics, project_to_so3
 from learners import PSOM, InverseByForward, LocalPSOM, exact_decomposition
 
@@ -165,3 +168,20 @@ def test_a_bad_hint_is_refused_by_name(learners, q_hint, error, match):
     bad = q_hint[:, :3] if isinstance(q_hint, np.ndarray) and q_hint.ndim == 2 else q_hint
     with pytest.raises(error, match="q_hint"):
         tau.predict(queries[:3, :3], q_hint=bad)
+
+
+def test_the_nearest_neighbour_kernel_reads_sklearn_privates_only_where_their_layout_was_checked(monkeypatch, rng):
+    assert nearest_layout_verified("1.8.0") and nearest_layout_verified("1.9.1")
+    assert not any(map(nearest_layout_verified, ["1.7.2", "1.10.0", "2.0.dev0", "unknown"]))
+    assert _fast._NEAREST_LAYOUT == nearest_layout_verified(sklearn.__version__)
+    X, y = rng.normal(size=(40, 4)), rng.normal(size=(40, 3))
+    model = KNeighborsRegressor(n_neighbors=1).fit(X, y)
+    queries = rng.normal(size=(10, 4))
+    monkeypatch.setattr(_fast, "_NEAREST_LAYOUT", True)  # a checked release: the tree of the stored samples
+    fast, read = kernel(model)
+    assert isinstance(fast, _fast._Nearest) and read == [(model, "_fit_X", model._fit_X)]
+    np.testing.assert_array_equal(fast(queries, None), model.predict(queries))
+    monkeypatch.setattr(_fast, "_NEAREST_LAYOUT", False)  # any other: the regressor's own predict
+    plain, read = kernel(model)
+    assert isinstance(plain, _fast._Predict) and read == []
+    np.testing.assert_array_equal(plain(queries, None), model.predict(queries))

@@ -17,7 +17,9 @@ from scipy.spatial import cKDTree
 from sklearn.utils.validation import check_is_fitted
 
 from decomposition import DirectIK
-from ik_env import ArmGeometry, ChainGeometry, as_joints, forward_kinematics, frames
+from decomposition.self_check import pose_misfit
+from decomposition.validation import check_hint, check_rotations
+from ik_env import ArmGeometry, ChainGeometry, as_joints, forward_kinematics, frames, geodesic_angle
 from ik_env.closed_form import OPWStructure, homogeneous, invert, opw_structure
 from learners._error_model import PARAMETER_NAMES, ErrorModel, hat, identifiable, residuals
 from learners._search import NumericInterval, _choose_starts, levenberg_marquardt
@@ -187,7 +189,7 @@ class CalibratedIK(DirectIK):
         """Identify the arm from poses X (n, 12) observed at joints y (n, 6) rad; forgets earlier fits."""
         self._check_params()
         X, y = self._validate_training(X, y, reset=True)
-        _check_rotations(X)
+        check_rotations(X)
         self._identify(X, y, start=np.zeros(48))
         self._bound(y, X[:, :3], reset=True)
         self.movements_: int = len(X)
@@ -199,7 +201,7 @@ class CalibratedIK(DirectIK):
             return self.fit(X, y)
         self._check_params()
         X, y = self._validate_training(X, y, reset=False)
-        _check_rotations(X)
+        check_rotations(X)
         self._identify(np.vstack([self._X, X]), np.vstack([self._joints, y]), start=self.parameters_)
         self._bound(y, X[:, :3], reset=False)
         self.movements_ += len(X)
@@ -291,12 +293,60 @@ class CalibratedIK(DirectIK):
         return self._features(np.hstack([position, rotation.reshape(-1, 9)])), jacobian
 
     # --- answering ------------------------------------------------------------------------------
-    def predict(self, X: ArrayLike) -> NDArray[np.float64]:
-        """Joints (n, 6) rad that put the calibrated model at poses X (n, 12), inside the joint limits."""
+    def predict(
+        self, X: ArrayLike, q_hint: ArrayLike | None = None, return_residual: bool = False
+    ) -> NDArray[np.float64] | tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Joints (n, 6) rad that put the calibrated model at poses X (n, 12), inside the joint limits.
+
+        Parameters
+        ----------
+        X : array-like, shape (n, 12)
+            Poses: position (m), then rotation row-major.
+        q_hint : array-like, shape (n, 6), rad, optional
+            A guess of each answer, such as the previous answer in a control loop. A search starts
+            there first (moved inside the joint limits as every start is); where it reaches the
+            pose, its answer is the one returned, on the hint's branch whichever branch the
+            training data took. A query it leaves unsolved is answered as without a hint.
+        return_residual : bool
+            Also return each answer's self-check by the calibrated model.
+
+        Returns
+        -------
+        joints : ndarray, shape (n, 6), rad
+        residual : ndarray, shape (n,), m
+            Only with ``return_residual``: ``decomposition.self_check.pose_misfit`` of the
+            calibrated model's pose at the answer against the query, the larger of the position
+            misfit (m) and 0.1 m/rad times the orientation misfit (rad).
+        """
         X = self._validate_query(X)
-        _check_rotations(X)
+        check_rotations(X)
+        hint = check_hint(q_hint, len(X), 6)
         targets = self._features(X)
         low, high = self.nominal.joint_limits[:, 0], self.nominal.joint_limits[:, 1]
+        # A start beyond a limit begins just inside it: one on the limit stops at a minimum there.
+        inset = _INSET * (high - low)
+        joints = np.empty((len(X), 6))
+        rest = np.arange(len(X))
+        if hint is not None:
+            s, cost = levenberg_marquardt(
+                self._forward, targets, np.clip(hint, low + inset, high - inset), low, high, **self._lm()
+            )
+            reached = np.sqrt(cost) <= _SOLVED
+            joints[reached], rest = s[reached], np.flatnonzero(~reached)
+        if len(rest):
+            joints[rest] = self._answer(targets[rest], X[rest], low, high, inset)
+        if not return_residual:
+            return joints
+        reached_pose = forward_kinematics(self.calibrated_geometry_, joints)
+        position = np.linalg.norm(reached_pose.position - X[:, :3], axis=1)
+        return joints, pose_misfit(position, geodesic_angle(reached_pose.rotation, X[:, 3:].reshape(-1, 3, 3)))
+
+    def _lm(self) -> dict[str, float]:
+        """The Levenberg-Marquardt settings of every IK search."""
+        return {"max_iter": int(self.max_iter), "tol": 1e-13}
+
+    def _answer(self, targets: NDArray, X: NDArray, low: NDArray, high: NDArray, inset: NDArray) -> NDArray:
+        """Joints (n, 6) for features ``targets`` (n, 12) of poses X (n, 12), without a hint (Notes)."""
         pool = min(8 * int(self.n_starts), len(self._joints))
         _, nearest = self._tree.query(targets, k=pool)
         nearest = nearest.reshape(len(X), pool)
@@ -316,8 +366,6 @@ class CalibratedIK(DirectIK):
             differs = np.any(other != solutions, axis=2)
             starts = np.concatenate([solutions, other, starts], axis=1)
             usable = np.concatenate([np.ones(differs.shape, dtype=bool), differs, usable], axis=1)
-        # A start beyond a limit begins just inside it: one on the limit stops at a minimum there.
-        inset = _INSET * (high - low)
         return self._search(targets, np.clip(starts, low + inset, high - inset), usable, low, high)
 
     def _closed_form_starts(self, X: NDArray, low: NDArray, high: NDArray) -> NDArray[np.float64]:
@@ -372,9 +420,7 @@ class CalibratedIK(DirectIK):
         for k in range(starts.shape[1]):
             rows = pending[usable[pending, k]]
             if len(rows):
-                s, cost = levenberg_marquardt(
-                    self._forward, targets[rows], starts[rows, k], low, high, max_iter=int(self.max_iter), tol=1e-13
-                )
+                s, cost = levenberg_marquardt(self._forward, targets[rows], starts[rows, k], low, high, **self._lm())
                 reached = np.sqrt(cost) <= _SOLVED
                 beyond = np.sum(np.maximum(box_low - s, 0.0) + np.maximum(s - box_high, 0.0), axis=1)
                 was = best_reached[rows]
@@ -414,16 +460,3 @@ def _covariance(J: NDArray, residual: NDArray) -> NDArray[np.float64]:
     _, s, Vt = np.linalg.svd(J, full_matrices=False)
     variance = float(residual @ residual) / dof
     return variance * (Vt.T / s**2) @ Vt
-
-
-def _check_rotations(X: NDArray) -> None:
-    """Refuse pose rows whose rotation part is no rotation matrix (1e-6), naming the first."""
-    R = X[:, 3:].reshape(-1, 3, 3)
-    drift = np.abs(np.swapaxes(R, 1, 2) @ R - np.eye(3)).max(axis=(1, 2))
-    bad = (drift > 1e-6) | (np.linalg.det(R) < 0.0)
-    if bad.any():
-        row = int(np.argmax(bad))
-        raise ValueError(
-            f"X[{row}, 3:] must be a rotation matrix, row-major (orthonormal within 1e-6, det +1), "
-            f"got {np.round(R[row], 6).tolist()}"
-        )

@@ -269,7 +269,8 @@ def test_bad_data_is_refused_naming_the_argument(rng):
         ik.fit(np.where(X == X[3, 4], np.nan, X), q)
     sheared = X.copy()
     sheared[5, 3] += 0.01
-    with pytest.raises(ValueError, match=r"X\[5, 3:\] must be a rotation matrix"):
+    # The project's one rotation check (decomposition.validation), which says how far the block is from one.
+    with pytest.raises(ValueError, match=r"X\[5, 3:\] must be a rotation matrix.*got max \|R\^T R - I\| = 0.0"):
         ik.fit(sheared, q)
     with pytest.raises(TypeError, match="y must be joint angles"):
         ik.fit(X, q.astype(str))
@@ -327,3 +328,39 @@ def test_clones_and_pickles_answer_alike(rng):
     queries = forward_kinematics(PUMA560.perturbed(PUMA_CHANGE), PSOM.sample(50, rng)).to_array()
     np.testing.assert_array_equal(restored.predict(queries), ik.predict(queries))
     assert restored.identified_ == ik.identified_
+
+
+def test_a_hint_on_another_branch_gives_that_branchs_answer(rng):
+    # A change that keeps the arm an OPW one, so that the closed form gives its eight exact solutions.
+    true = PUMA560.perturbed(Perturbation(joint_offset=OFFSETS, a=A, tool_translation=TOOL))
+    ik = CalibratedIK(PUMA560).fit(*_samples(true, PSOM, 12, rng))
+    queries = forward_kinematics(true, PSOM.sample(20, rng))
+    cold = ik.predict(queries.to_array())
+    solutions, reachable = opw_structure(true).solve(queries.position, queries.rotation)
+    low, high = PUMA560.joint_limits[:, 0], PUMA560.joint_limits[:, 1]
+    other = reachable & np.all((solutions >= low) & (solutions <= high), axis=2)
+    other &= np.max(np.abs(solutions - cold[:, None]), axis=2) > 0.5  # another branch (elbow, shoulder, wrist)
+    rows = np.flatnonzero(other.any(axis=1))
+    assert len(rows) >= 10
+    hint = solutions[rows, np.argmax(other[rows], axis=1)]
+    warm = ik.predict(queries.to_array()[rows], q_hint=hint + 0.05)
+    np.testing.assert_allclose(warm, hint, atol=1e-9)  # the hint's branch, exactly
+    assert np.all(np.max(np.abs(warm - cold[rows]), axis=1) > 0.5)  # not the one chosen without it
+    np.testing.assert_allclose(ik.predict(queries.to_array()[rows], q_hint=cold[rows] + 0.05), cold[rows], atol=1e-9)
+    with pytest.raises(ValueError, match=r"q_hint must be .*shape \(3, 6\).*got shape \(2, 6\)"):
+        ik.predict(queries.to_array()[:3], q_hint=hint[:2])
+
+
+def test_return_residual_is_the_calibrated_models_pose_misfit(rng):
+    true = PUMA560.perturbed(PUMA_CHANGE)
+    ik = CalibratedIK(PUMA560).fit(*_samples(true, PSOM, 12, rng))
+    queries = forward_kinematics(true, PSOM.sample(10, rng)).to_array()
+    far = queries[:3].copy()
+    far[:, 0] += 3.0  # 3 m beyond the reach of the arm
+    X = np.vstack([queries, far])
+    joints, residual = ik.predict(X, return_residual=True)
+    np.testing.assert_array_equal(joints, ik.predict(X))  # the default: the same answers alone
+    assert isinstance(ik.predict(X), np.ndarray) and residual.shape == (13,)
+    position, orientation = _pose_errors(ik.calibrated_geometry_, joints, Pose.from_array(X))
+    np.testing.assert_allclose(residual, np.maximum(position, 0.1 * orientation), rtol=1e-12, atol=1e-15)
+    assert np.all(residual[:10] < 1e-9) and np.all(residual[10:] > 1.0)  # metres

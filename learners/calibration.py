@@ -8,7 +8,7 @@ calibrated model, started from the nominal arm's closed form where it has one.
 from __future__ import annotations
 
 from numbers import Integral, Real
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -167,6 +167,19 @@ class CalibratedIK(DirectIK):
         "max_iter": [NumericInterval(Integral, 1, None, closed="left")],
     }
 
+    parameters_: NDArray[np.float64]
+    standard_errors_: NDArray[np.float64]
+    identifiable_: NDArray[np.bool_]
+    identified_: dict[str, tuple[float, float]]
+    rank_: int
+    condition_number_: float
+    singular_values_: NDArray[np.float64]
+    position_rms_: float
+    orientation_rms_: float
+    calibrated_geometry_: ChainGeometry
+    closed_form_: OPWStructure | None
+    movements_: int
+
     def __init__(
         self,
         nominal: ArmGeometry,
@@ -190,25 +203,31 @@ class CalibratedIK(DirectIK):
         self._check_params()
         X, y = self._validate_training(X, y, reset=True)
         check_rotations(X)
-        self._identify(X, y, start=np.zeros(48))
+        fitted = self._identify(X, y, start=np.zeros(48))
         self._bound(y, X[:, :3], reset=True)
-        self.movements_: int = len(X)
+        vars(self).update(fitted, movements_=len(X))
         return self
 
     def partial_fit(self, X: ArrayLike, y: ArrayLike) -> CalibratedIK:
-        """Add samples and identify again on all of them, from the current estimate (the first call is ``fit``)."""
+        """Add samples and identify again on all of them, from the current estimate (the first call is ``fit``).
+
+        All or nothing: if it fails, every fitted attribute stays as it was.
+        """
         if not hasattr(self, "parameters_"):
             return self.fit(X, y)
         self._check_params()
         X, y = self._validate_training(X, y, reset=False)
         check_rotations(X)
-        self._identify(np.vstack([self._X, X]), np.vstack([self._joints, y]), start=self.parameters_)
+        fitted = self._identify(np.vstack([self._X, X]), np.vstack([self._joints, y]), start=self.parameters_)
         self._bound(y, X[:, :3], reset=False)
-        self.movements_ += len(X)
+        vars(self).update(fitted, movements_=self.movements_ + len(X))
         return self
 
-    def _identify(self, X: NDArray, y: NDArray, start: NDArray) -> None:
-        """Run the identifiability analysis and the fit; set every fitted attribute, or none on failure."""
+    def _identify(self, X: NDArray, y: NDArray, start: NDArray) -> dict[str, Any]:
+        """The identifiability analysis and the fit on X (n, 12), y (n, 6): every attribute they set, by name.
+
+        Changes nothing of ``self``: the caller sets them all at once, once nothing else can fail.
+        """
         model = ErrorModel(self.nominal)
         L = float(self.length_scale)
         _, J0 = residuals(model, np.zeros(48), X, y, L)
@@ -238,23 +257,26 @@ class CalibratedIK(DirectIK):
         errors[kept] = np.sqrt(np.diag(covariance))
         pairs = residual.reshape(-1, 2, 3)
 
-        self.parameters_: NDArray[np.float64] = np.asarray(p, dtype=np.float64)
-        self.standard_errors_ = errors
-        self.identifiable_: NDArray[np.bool_] = np.isin(np.arange(48), kept)
-        self.identified_: dict[str, tuple[float, float]] = {
-            PARAMETER_NAMES[j]: (float(p[j]), float(errors[j])) for j in kept
+        return {
+            "parameters_": np.asarray(p, dtype=np.float64),
+            "standard_errors_": errors,
+            "identifiable_": np.isin(np.arange(48), kept),
+            "identified_": {PARAMETER_NAMES[j]: (float(p[j]), float(errors[j])) for j in kept},
+            "rank_": len(kept),
+            "condition_number_": float(kept_singular[0] / kept_singular[-1]),
+            "singular_values_": np.concatenate([singular, np.zeros(48 - len(singular))]),
+            "position_rms_": float(np.sqrt(np.mean(np.sum(pairs[:, 0] ** 2, axis=1)))),
+            "orientation_rms_": float(np.sqrt(np.mean(np.sum(pairs[:, 1] ** 2, axis=1)))) / L,
+            "calibrated_geometry_": model.geometry(p, self.nominal),
+            "closed_form_": opw_structure(self.nominal) if self.closed_form else None,
+            "_model": model,
+            "_covariance": covariance,
+            "_kept": kept,
+            "_X": X.copy(),
+            "_joints": y.copy(),
+            "_tree": cKDTree(self._features(X)),
+            "_joint_tree": cKDTree(y),
         }
-        self.rank_: int = len(kept)
-        self.condition_number_: float = float(kept_singular[0] / kept_singular[-1])
-        self.singular_values_: NDArray[np.float64] = np.concatenate([singular, np.zeros(48 - len(singular))])
-        self.position_rms_: float = float(np.sqrt(np.mean(np.sum(pairs[:, 0] ** 2, axis=1))))
-        self.orientation_rms_: float = float(np.sqrt(np.mean(np.sum(pairs[:, 1] ** 2, axis=1)))) / L
-        self.calibrated_geometry_: ChainGeometry = model.geometry(p, self.nominal)
-        self.closed_form_: OPWStructure | None = opw_structure(self.nominal) if self.closed_form else None
-        self._model, self._covariance, self._kept = model, covariance, kept
-        self._X, self._joints = X.copy(), y.copy()
-        self._tree = cKDTree(self._features(X))
-        self._joint_tree = cKDTree(y)
 
     # --- the calibrated model -----------------------------------------------------------------
     def pose_covariance(self, joints: ArrayLike) -> NDArray[np.float64]:

@@ -1,5 +1,6 @@
 """CalibratedIK: kinematic calibration identifies what it can, exactly; model-based IK answers on the calibrated arm."""
 
+import copy
 import pickle
 from pathlib import Path
 
@@ -364,3 +365,44 @@ def test_return_residual_is_the_calibrated_models_pose_misfit(rng):
     position, orientation = _pose_errors(ik.calibrated_geometry_, joints, Pose.from_array(X))
     np.testing.assert_allclose(residual, np.maximum(position, 0.1 * orientation), rtol=1e-12, atol=1e-15)
     assert np.all(residual[:10] < 1e-9) and np.all(residual[10:] > 1.0)  # metres
+
+
+def _fitted_attributes(ik):
+    return {name: value for name, value in vars(ik).items() if name.endswith("_") and not name.startswith("__")}
+
+
+def _same(a, b):
+    if isinstance(a, np.ndarray):
+        return isinstance(b, np.ndarray) and a.shape == b.shape and np.array_equal(a, b)
+    return a is b or a == b
+
+
+def test_a_failed_partial_fit_changes_nothing(rng, monkeypatch):
+    """All or nothing: a partial_fit that fails late (building the calibrated geometry) keeps every fitted attribute."""
+    X, q = _samples(PUMA560.perturbed(PUMA_CHANGE), PSOM, 30, rng)
+    ik = CalibratedIK(PUMA560).fit(X[:12], q[:12])
+    # Copies of what could change in place; the geometry and the closed form are immutable values.
+    before = {
+        name: copy.copy(value) if isinstance(value, np.ndarray | dict) else value
+        for name, value in _fitted_attributes(ik).items()
+    }
+    queries = forward_kinematics(PUMA560.perturbed(PUMA_CHANGE), PSOM.sample(20, rng)).to_array()
+    answers = ik.predict(queries)
+
+    def fail(*args, **kwargs):
+        raise RuntimeError("geometry failed")
+
+    with monkeypatch.context() as patch:
+        patch.setattr(ErrorModel, "geometry", fail)
+        with pytest.raises(RuntimeError, match="geometry failed"):
+            ik.partial_fit(X[12:], q[12:])
+    after = _fitted_attributes(ik)
+    assert set(after) == set(before)
+    changed = [name for name in before if not _same(before[name], after[name])]
+    assert not changed, changed
+    np.testing.assert_array_equal(ik.predict(queries), answers)
+    # What the next partial_fit starts from is untouched too: it ends where one that never failed does.
+    ik.partial_fit(X[12:], q[12:])
+    clean = CalibratedIK(PUMA560).fit(X[:12], q[:12]).partial_fit(X[12:], q[12:])
+    np.testing.assert_array_equal(ik.parameters_, clean.parameters_)
+    assert ik.movements_ == clean.movements_ == 30

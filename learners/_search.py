@@ -1,13 +1,14 @@
-"""What the PSOM and ``InverseByForward`` share: their numerical search, and a parameter constraint.
+"""What the PSOM, ``InverseByForward`` and ``CalibratedIK`` share: their numerical search, and a parameter constraint.
 
 ``levenberg_marquardt`` solves a batch of independent small least-squares problems at once:
 each problem i minimises |x_i - f(s_i)|^2 over s_i in a box, one call of ``model`` evaluates f
 and its Jacobian for every problem still running, so the cost is a few vectorised calls per
 iteration whatever the batch size, and each problem stops on its own.
 
-``multi_start_search`` runs it from several starts per query: the stored point (a PSOM node, a
-training sample) nearest the query, then next-nearest ones lying apart from every start before,
-until the query's residual is good enough.
+``multi_start_search`` runs it from several starts per query: any given first (a hint, a closed
+form's solutions), then the stored point (a PSOM node, a training sample) nearest the query, then
+next-nearest ones lying apart from every start before, until the query's residual is good enough
+and its answer acceptable.
 """
 
 from __future__ import annotations
@@ -239,17 +240,19 @@ def multi_start_search(
     good_enough: float | Callable[[NDArray], float],
     max_iter: int,
     tol: float,
-    acceptable: Callable[[NDArray], NDArray] | None = None,
-    hint: NDArray | None = None,
+    penalty: Callable[[NDArray, NDArray], NDArray] | None = None,
+    first: NDArray | None = None,
+    first_usable: NDArray | None = None,
 ) -> tuple[NDArray, NDArray]:
-    """Minimise |targets - f(s)|^2 per row by Levenberg-Marquardt from up to ``n_starts`` starts.
+    """Minimise |targets - f(s)|^2 per row by Levenberg-Marquardt from up to ``n_starts`` stored starts.
 
-    The starts of a query are stored points: the one nearest the query, then the next-nearest
-    ones (among the ``8 n_starts`` nearest) that are ``apart`` from every start before, since a
-    poor minimum's neighbours tend to lie in its basin. Attempt k runs, batched, on the queries
-    whose best residual so far is above the good-enough level and which have a k-th start; each
-    query keeps its best answer. The further starts are only chosen for the queries the first
-    attempt left above that level: most queries cost one nearest-point look-up and one search.
+    The stored starts of a query are stored points: the one nearest the query, then the
+    next-nearest ones (among the ``8 n_starts`` nearest) that are ``apart`` from every start
+    before, since a poor minimum's neighbours tend to lie in its basin. Any ``first`` starts of a
+    query come before them. Attempt k runs, batched, on the queries not yet solved that have a
+    k-th start; each query keeps its best answer, and is solved once that answer is at the
+    good-enough level with no penalty. The further stored starts are only chosen for the queries
+    left unsolved by the nearest one: most queries cost one nearest-point look-up and one search.
 
     Parameters
     ----------
@@ -263,7 +266,7 @@ def multi_start_search(
     low, high : ndarray, shape (m,)
         The box the solutions stay in.
     n_starts : int
-        Most starts per query, >= 1.
+        Most stored starts per query, >= 1.
     apart : callable
         ``apart(a, b)`` with ids a, b (B,) says (B,) bool whether point a may start after b.
     good_enough : float or callable
@@ -273,14 +276,17 @@ def multi_start_search(
         Levenberg-Marquardt iterations per attempt.
     tol : float
         A search stops when its step is below this, in the units of s.
-    acceptable : callable, optional
-        ``acceptable(s)`` with s (B, m) says (B,) bool whether an answer may be kept (e.g. inside
-        a robot's joint limits): an acceptable answer beats any other, and a query whose best
-        answer is not acceptable goes on to its next start.
-    hint : ndarray, shape (B, m), optional
-        A first start per query (the previous answer in a control loop), tried before the stored
-        points; a query it leaves above the good-enough level goes on with the stored points.
-        Rows are clipped to [low, high].
+    penalty : callable, optional
+        ``penalty(s, cost)`` with answers s (B, m) and their squared residual norms (B,) says
+        (B,) how far each answer is from an acceptable one: 0 for acceptable, inf for never (an
+        answer beyond a robot's joint limits), or a distance to prefer the least beyond a soft
+        bound. Answers compare by penalty, then by cost; a query whose best answer has a penalty
+        goes on to its next start. None: every answer is acceptable.
+    first : ndarray, shape (B, K, m), optional
+        Starts per query tried before the stored points, in order (the previous answer in a
+        control loop; a closed form's solutions). Rows are clipped to [low, high].
+    first_usable : ndarray of bool, shape (B, K), optional
+        Which of ``first`` to try; None tries them all.
 
     Returns
     -------
@@ -292,32 +298,43 @@ def multi_start_search(
     n = len(targets)
     best = np.empty((n, starts.shape[1]))
     best_cost = np.full(n, np.inf)
-    best_ok = np.zeros(n, dtype=bool)
+    best_penalty = np.full(n, np.inf)
     limit = None
 
-    def attempt(rows: NDArray, first: NDArray) -> NDArray:
-        """Search the queries ``rows`` from ``first``; returns those still above the good-enough level."""
+    def attempt(rows: NDArray, start: NDArray) -> None:
+        """Search the queries ``rows`` from ``start``, keeping each one's better answer."""
         nonlocal limit
-        s, cost = levenberg_marquardt(model, targets[rows], first, low, high, max_iter=max_iter, tol=tol)
-        ok = np.ones(len(s), dtype=bool) if acceptable is None else acceptable(s)
-        was_ok = best_ok[rows]
-        better = (ok & ~was_ok) | ((ok == was_ok) & (cost < best_cost[rows]))
+        s, cost = levenberg_marquardt(model, targets[rows], start, low, high, max_iter=max_iter, tol=tol)
+        short = np.zeros(len(s)) if penalty is None else penalty(s, cost)
+        was = best_penalty[rows]
+        better = (short < was) | ((short == was) & (cost < best_cost[rows]))
         chosen = rows[better]
-        best[chosen], best_cost[chosen], best_ok[chosen] = s[better], cost[better], ok[better]
+        best[chosen], best_cost[chosen], best_penalty[chosen] = s[better], cost[better], short[better]
         if limit is None:
             limit = good_enough(np.sqrt(cost)) if callable(good_enough) else good_enough
-        return rows[(np.sqrt(best_cost[rows]) > limit) | ~best_ok[rows]]
+
+    def unsolved(rows: NDArray) -> NDArray:
+        """The queries of ``rows`` whose best answer is above the good-enough level or has a penalty."""
+        if limit is None:  # nothing searched yet
+            return rows
+        return rows[(np.sqrt(best_cost[rows]) > limit) | (best_penalty[rows] > 0.0)]
 
     pending = np.arange(n)
-    if hint is not None:
-        best[:] = np.minimum(np.maximum(hint, low), high)
-        pending = attempt(pending, best.copy())
-        if not len(pending):
-            return best, best_cost
+    if first is not None:
+        first = np.minimum(np.maximum(first, low), high)
+        best[:] = first[:, 0]
+        for k in range(first.shape[1]):
+            rows = pending if first_usable is None else pending[first_usable[pending, k]]
+            if len(rows):
+                attempt(rows, first[rows, k])
+                pending = unsolved(pending)
+            if not len(pending):
+                return best, best_cost
     nearest = nearest_stored(tree, targets[pending])
-    if hint is None:
+    if first is None:
         best[:] = starts[nearest]
-    pending = attempt(pending, starts[nearest])
+    attempt(pending, starts[nearest])
+    pending = unsolved(pending)
     if not len(pending) or n_starts == 1:
         return best, best_cost
     # The further starts, for the queries left (the first of them is the nearest point, tried already).
@@ -331,5 +348,6 @@ def multi_start_search(
         pending = pending[count[position[pending]] > k]
         if not len(pending):
             break
-        pending = attempt(pending, starts[chosen[position[pending], k]])
+        attempt(pending, starts[chosen[position[pending], k]])
+        pending = unsolved(pending)
     return best, best_cost

@@ -288,6 +288,10 @@ class InverseByForward(RegressorMixin, BaseEstimator):
     def _within_limits(self, Y: NDArray[np.float64]) -> NDArray[np.bool_]:
         return np.all((Y >= self.limits_[:, 0]) & (Y <= self.limits_[:, 1]), axis=1)
 
+    def _beyond_limits(self, Y: NDArray[np.float64], cost: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The search's penalty of answers Y (n, d_out): none within ``limits``, never acceptable beyond."""
+        return np.where(self._within_limits(Y), 0.0, np.inf)
+
     def _forward(self, Y: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.asarray(self.forward_.predict(Y), dtype=np.float64).reshape(len(Y), -1)
 
@@ -349,8 +353,8 @@ class InverseByForward(RegressorMixin, BaseEstimator):
             good_enough=self._enough,
             max_iter=self.max_iter,
             tol=self.tol,
-            acceptable=None if self.limits_ is None else self._within_limits,
-            hint=hint,
+            penalty=None if self.limits_ is None else self._beyond_limits,
+            first=None if hint is None else hint[:, None],
         )
         inside = np.ones(len(X), dtype=bool) if self.limits_ is None else self._within_limits(best)
         low, high = self.low_, self.high_

@@ -423,7 +423,7 @@ class PSOM(RegressorMixin, BaseEstimator):
             good_enough=self._poor,
             max_iter=self.max_iter,
             tol=self.tol,
-            hint=hint,
+            first=None if hint is None else hint[:, None],
         )
         values, _ = self._evaluate(self._windows_at(best_s), best_s, derivative=False)
         return values

@@ -288,6 +288,10 @@ class InverseByForward(RegressorMixin, BaseEstimator):
     def _within_limits(self, Y: NDArray[np.float64]) -> NDArray[np.bool_]:
         return np.all((Y >= self.limits_[:, 0]) & (Y <= self.limits_[:, 1]), axis=1)
 
+    def _beyond_limits(self, Y: NDArray[np.float64], cost: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The search's penalty of answers Y (n, d_out): none within ``limits``, never acceptable beyond."""
+        return np.where(self._within_limits(Y), 0.0, np.inf)
+
     def _forward(self, Y: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.asarray(self.forward_.predict(Y), dtype=np.float64).reshape(len(Y), -1)
 
@@ -308,7 +312,9 @@ class InverseByForward(RegressorMixin, BaseEstimator):
             columns.append((self._forward(Y + shift) - self._forward(Y - shift)) / (2 * h))
         return values, np.stack(columns, axis=2)
 
-    def predict(self, X: ArrayLike, q_hint: ArrayLike | None = None) -> NDArray[np.float64]:
+    def predict(
+        self, X: ArrayLike, q_hint: ArrayLike | None = None, return_residual: bool = False
+    ) -> NDArray[np.float64] | tuple[NDArray[np.float64], NDArray[np.float64]]:
         """y for each query x (n, d_in): the solution of f(y) = x nearest the training data.
 
         Parameters
@@ -317,10 +323,16 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         q_hint : array-like, shape (n, d_out), optional
             A first start per query, such as the previous answer in a control loop; a query it
             leaves above the noise level (or beyond ``limits``) goes on from the training samples.
+        return_residual : bool
+            Also return each answer's self-check, ``|f(y) - x|`` by the forward model.
 
         Returns
         -------
-        ndarray, shape (n, d_out) (or (n,) for a y of one column)
+        answers : ndarray, shape (n, d_out) (or (n,) for a y of one column)
+        residual : ndarray, shape (n,), in the units of X
+            Only with ``return_residual``: the Euclidean norm of the forward model's misfit at the
+            answer as returned (after any clipping to ``limits``). ``DecomposedIK`` asks tau with
+            a cross-point, so there it is in metres.
         """
         if not hasattr(self, "forward_"):
             check_is_fitted(self)
@@ -341,8 +353,8 @@ class InverseByForward(RegressorMixin, BaseEstimator):
             good_enough=self._enough,
             max_iter=self.max_iter,
             tol=self.tol,
-            acceptable=None if self.limits_ is None else self._within_limits,
-            hint=hint,
+            penalty=None if self.limits_ is None else self._beyond_limits,
+            first=None if hint is None else hint[:, None],
         )
         inside = np.ones(len(X), dtype=bool) if self.limits_ is None else self._within_limits(best)
         low, high = self.low_, self.high_
@@ -366,7 +378,12 @@ class InverseByForward(RegressorMixin, BaseEstimator):
                 best[row], best_cost[row] = solution.x, 2 * solution.cost
         if self.limits_ is not None:
             best = np.clip(best, self.limits_[:, 0], self.limits_[:, 1])
-        return best[:, 0] if self._single_output else best
+        answers = best[:, 0] if self._single_output else best
+        if not return_residual:
+            return answers
+        # The forward model's own predict at the very answers: the search's cost was taken before
+        # the clipping to the limits, through the basis's kernel.
+        return answers, np.linalg.norm(self._forward(best) - X, axis=1)
 
     def __sklearn_tags__(self) -> Tags:
         tags = super().__sklearn_tags__()

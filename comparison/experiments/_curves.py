@@ -10,6 +10,7 @@ from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from comparison.learner_spec import make_regressor
 from comparison.reporting import (
@@ -79,8 +80,12 @@ def run(spec: dict[str, Any]) -> dict[str, Any]:
     return {"spent": result.pop("movements"), **result}
 
 
-def _mean_curves(rows):
-    """{procedure: (budgets, {error key: (means, sds)})} over seeds."""
+Curves = dict[str, tuple[np.ndarray, dict[str, np.ndarray]]]
+"""{procedure: (budgets, {error key: (mean, sd) at each budget})}, as `_mean_curves` makes them."""
+
+
+def _mean_curves(rows: list[dict[str, Any]]) -> Curves:
+    """Each procedure's budgets and its errors' mean and sd over seeds at each."""
     curves = {}
     for (procedure,), proc_rows in group(rows, "procedure").items():
         by_budget = group(proc_rows, "movements")
@@ -88,6 +93,126 @@ def _mean_curves(rows):
         stats = {key: np.array([mean_sd(r, key) for r in by_budget.values()]) for key, _, _ in _ERRORS}
         curves[procedure] = (budgets, stats)
     return curves
+
+
+def _label(procedure: str) -> str:
+    return LABELS.get(procedure, procedure)
+
+
+def _error_figure(curves: Curves, title: str) -> Figure:
+    """Mean position and orientation errors against movements, an error bar of one sd over seeds."""
+    figure, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for ax, (key, label, unit) in zip(axes, _ERRORS, strict=True):
+        for procedure, (budgets, stats) in curves.items():
+            mean, sd = stats[key][:, 0], stats[key][:, 1]
+            ax.errorbar(budgets, mean, yerr=sd, marker="o", ms=3, capsize=2, label=_label(procedure))
+        log_axes(ax, "movements", f"mean {label} error ({unit})")
+    axes[0].legend()
+    figure.suptitle(title)
+    return figure
+
+
+def _error_table(curves: Curves, budgets_all: list[int]) -> str:
+    """Mean +- sd of both errors for each procedure at each budget; blank where a procedure did not run it."""
+    header = ["movements"] + [f"{_label(p)} {label} ({unit})" for p in curves for _, label, unit in _ERRORS]
+    table_rows = []
+    for m in budgets_all:
+        cells = [m]
+        for budgets, stats in curves.values():
+            for key, _, unit in _ERRORS:
+                where = np.flatnonzero(budgets == m)
+                if not len(where):
+                    cells.append("")
+                    continue
+                mean, sd = stats[key][where[0]]
+                cells.append(f"{mean:.2f} +- {sd:.2f}" if unit == "mm" else f"{mean:.4f} +- {sd:.4f}")
+        table_rows.append(cells)
+    return markdown_table(header, table_rows)
+
+
+def _needs_table(
+    curves: Curves,
+    targets: dict[str, tuple[float, ...]],
+    paper: dict[tuple[str, float], tuple[str, str]] | None,
+    ratio_of: tuple[str, str] | None,
+) -> str:
+    """Movements each procedure needs for each target, with the ratio and the paper's figures if asked for."""
+    header = ["precision"] + [_label(p) for p in curves]
+    if ratio_of:
+        header.append(f"ratio {_label(ratio_of[0])} / {_label(ratio_of[1])}")
+    if paper:
+        header.append("paper (decomposed / standard)")
+    need_rows = []
+    for key, label, unit in _ERRORS:
+        for target in targets.get(label, ()):
+            needs = {p: movements_for(b, s[key][:, 0], target) for p, (b, s) in curves.items()}
+            cells = [f"{target:g} {unit}"] + [f"{v:.0f}" for v in needs.values()]
+            if ratio_of:
+                cells.append(f"{needs[ratio_of[0]] / needs[ratio_of[1]]:.1f}")
+            if paper:
+                cells.append(" / ".join(paper[(label, target)]) if (label, target) in paper else "")
+            need_rows.append(cells)
+    return markdown_table(header, need_rows)
+
+
+def _needed_figure(
+    levels: np.ndarray,
+    needed: dict[str, np.ndarray],
+    label: str,
+    unit: str,
+    paper: dict[tuple[str, float], tuple[str, str]] | None,
+) -> Figure:
+    """Movements each procedure needs against the precision of error ``label``, the paper's as crosses."""
+    figure, ax = plt.subplots(figsize=(5.5, 4.2))
+    for procedure, values in needed.items():
+        ax.plot(levels, values, marker=".", label=_label(procedure))
+    if paper:
+        points = [(p, float(v)) for (kind, p), pair in paper.items() if kind == label for v in pair]
+        if points:
+            ax.plot(*zip(*points, strict=True), "kx", ms=8, label="paper (decomposed, standard)")
+    log_axes(ax, f"{label} precision ({unit})", "movements needed")
+    ax.set_title(f"Movements needed for a {label} precision", fontsize=10)
+    ax.invert_xaxis()
+    ax.legend()
+    return figure
+
+
+def _ratio_figure(
+    levels: np.ndarray, needed: dict[str, np.ndarray], label: str, unit: str, ratio_of: tuple[str, str]
+) -> Figure:
+    """The ratio of the movements two procedures need against the precision of error ``label``."""
+    figure, ax = plt.subplots(figsize=(5.5, 4.2))
+    ax.plot(levels, needed[ratio_of[0]] / needed[ratio_of[1]], marker=".")
+    log_axes(ax, f"{label} precision ({unit})", f"movements {LABELS[ratio_of[0]]} / {LABELS[ratio_of[1]]}")
+    ax.invert_xaxis()
+    return figure
+
+
+def _precision_figures(
+    curves: Curves,
+    names: dict[str, str],
+    paper: dict[tuple[str, float], tuple[str, str]] | None,
+    ratio_of: tuple[str, str] | None,
+) -> tuple[list[str], dict[str, Figure]]:
+    """For each error, the movements-needed figure and the ratio figure, and the lines that link them.
+
+    Only where every procedure ran the same budgets: the curves are compared budget by budget.
+    """
+    lines, figures = [], {}
+    for key, label, unit in _ERRORS:
+        curve_means = {p: s[key][:, 0] for p, (_, s) in curves.items()}
+        budgets = next(iter(curves.values()))[0]
+        if any(len(b) != len(budgets) for b, _ in curves.values()):
+            continue
+        levels, needed = precision_curves(budgets, curve_means)
+        name = names.get(f"needed_{label}", f"movements_for_{label}")
+        figures[name] = _needed_figure(levels, needed, label, unit, paper)
+        lines += [f"![movements needed for each {label} precision]({name}.png)", ""]
+        if ratio_of:
+            name = names.get(f"ratio_{label}", f"ratio_{label}")
+            figures[name] = _ratio_figure(levels, needed, label, unit, ratio_of)
+            lines += [f"![ratio of movements, {label}]({name}.png)", ""]
+    return lines, figures
 
 
 def report_curves(
@@ -101,93 +226,52 @@ def report_curves(
 ) -> Report:
     """The Markdown report of learning curves and its plots.
 
-    ``targets`` lists, per error ("position", "orientation"), the precisions to tabulate;
-    ``paper`` maps (error, precision) to the paper's movements for (decomposed, standard);
-    ``ratio_of`` names the (numerator, denominator) procedures of the ratio plots.
+    Parameters
+    ----------
+    rows : list of dict
+        One per run: ``procedure``, ``movements``, ``seed``, ``queries``, ``position_mean_mm``
+        and ``orientation_mean_rad``.
+    title : str
+        The report's title, also the error figure's.
+    targets : dict of str to tuple of float
+        Per error (``"position"`` in mm, ``"orientation"`` in rad), the precisions whose
+        movements are tabulated.
+    paper : dict, optional
+        (error, precision) to the paper's movements for (decomposed, standard), as text.
+    figure_names : dict of str to str, optional
+        File names (without ``.png``) instead of the defaults, by figure: ``errors``,
+        ``needed_position``, ``needed_orientation``, ``ratio_position``, ``ratio_orientation``.
+    ratio_of : tuple of str, optional
+        The (numerator, denominator) procedures of the ratio column and plots.
+
+    Returns
+    -------
+    Report
+        The text and the figures.
     """
     names = {"errors": "error_vs_movements", **(figure_names or {})}
     curves = _mean_curves(rows)
     seeds = sorted({r["seed"] for r in rows})
     queries = rows[0]["queries"]
-    lines = [f"# {title}", "", f"{len(seeds)} seed(s), {queries} queries each; mean +- sd over seeds.", ""]
-    figures = {}
-
-    figure, axes = plt.subplots(1, 2, figsize=(11, 4.2))
-    for ax, (key, label, unit) in zip(axes, _ERRORS, strict=True):
-        for procedure, (budgets, stats) in curves.items():
-            mean, sd = stats[key][:, 0], stats[key][:, 1]
-            ax.errorbar(budgets, mean, yerr=sd, marker="o", ms=3, capsize=2, label=LABELS.get(procedure, procedure))
-        log_axes(ax, "movements", f"mean {label} error ({unit})")
-    axes[0].legend()
-    figure.suptitle(title)
-    figures[names["errors"]] = figure
-    lines += [f"![error against movements]({names['errors']}.png)", ""]
-
-    header = ["movements"] + [f"{LABELS.get(p, p)} {label} ({unit})" for p in curves for _, label, unit in _ERRORS]
-    budgets_all = sorted({r["movements"] for r in rows})
-    table_rows = []
-    for m in budgets_all:
-        cells = [m]
-        for budgets, stats in curves.values():
-            for key, _, unit in _ERRORS:
-                where = np.flatnonzero(budgets == m)
-                if not len(where):
-                    cells.append("")
-                    continue
-                mean, sd = stats[key][where[0]]
-                cells.append(f"{mean:.2f} +- {sd:.2f}" if unit == "mm" else f"{mean:.4f} +- {sd:.4f}")
-        table_rows.append(cells)
-    lines += ["## Error against movements", "", markdown_table(header, table_rows), ""]
-
-    lines += [
+    figures = {names["errors"]: _error_figure(curves, title)}
+    lines = [
+        f"# {title}",
+        "",
+        f"{len(seeds)} seed(s), {queries} queries each; mean +- sd over seeds.",
+        "",
+        f"![error against movements]({names['errors']}.png)",
+        "",
+        "## Error against movements",
+        "",
+        _error_table(curves, sorted({r["movements"] for r in rows})),
+        "",
         "## Movements needed for a precision",
         "",
         "Interpolated in log-log between budgets; `inf`: not reached.",
         "",
+        _needs_table(curves, targets, paper, ratio_of),
+        "",
     ]
-    header = ["precision"] + [LABELS.get(p, p) for p in curves]
-    if ratio_of:
-        header.append(f"ratio {LABELS.get(ratio_of[0], ratio_of[0])} / {LABELS.get(ratio_of[1], ratio_of[1])}")
-    if paper:
-        header.append("paper (decomposed / standard)")
-    need_rows = []
-    for key, label, unit in _ERRORS:
-        for target in targets.get(label, ()):
-            needs = {p: movements_for(b, s[key][:, 0], target) for p, (b, s) in curves.items()}
-            cells = [f"{target:g} {unit}"] + [f"{v:.0f}" for v in needs.values()]
-            if ratio_of:
-                cells.append(f"{needs[ratio_of[0]] / needs[ratio_of[1]]:.1f}")
-            if paper:
-                cells.append(" / ".join(paper[(label, target)]) if (label, target) in paper else "")
-            need_rows.append(cells)
-    lines += [markdown_table(header, need_rows), ""]
-
-    for key, label, unit in _ERRORS:
-        curve_means = {p: s[key][:, 0] for p, (_, s) in curves.items()}
-        budgets = next(iter(curves.values()))[0]
-        if any(len(b) != len(budgets) for b, _ in curves.values()):
-            continue
-        levels, needed = precision_curves(budgets, curve_means)
-        figure, ax = plt.subplots(figsize=(5.5, 4.2))
-        for procedure, values in needed.items():
-            ax.plot(levels, values, marker=".", label=LABELS.get(procedure, procedure))
-        if paper:
-            points = [(p, float(v)) for (kind, p), pair in paper.items() if kind == label for v in pair]
-            if points:
-                ax.plot(*zip(*points, strict=True), "kx", ms=8, label="paper (decomposed, standard)")
-        log_axes(ax, f"{label} precision ({unit})", "movements needed")
-        ax.set_title(f"Movements needed for a {label} precision", fontsize=10)
-        ax.invert_xaxis()
-        ax.legend()
-        name = names.get(f"needed_{label}", f"movements_for_{label}")
-        figures[name] = figure
-        lines += [f"![movements needed for each {label} precision]({name}.png)", ""]
-        if ratio_of:
-            figure, ax = plt.subplots(figsize=(5.5, 4.2))
-            ax.plot(levels, needed[ratio_of[0]] / needed[ratio_of[1]], marker=".")
-            log_axes(ax, f"{label} precision ({unit})", f"movements {LABELS[ratio_of[0]]} / {LABELS[ratio_of[1]]}")
-            ax.invert_xaxis()
-            name = names.get(f"ratio_{label}", f"ratio_{label}")
-            figures[name] = figure
-            lines += [f"![ratio of movements, {label}]({name}.png)", ""]
-    return Report("\n".join(lines), figures)
+    precision_lines, precision_figures = _precision_figures(curves, names, paper, ratio_of)
+    figures.update(precision_figures)
+    return Report("\n".join(lines + precision_lines), figures)

@@ -293,28 +293,12 @@ def _wrist_note(by: dict[tuple, list[dict[str, Any]]]) -> str:
     )
 
 
-def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
-    """The Markdown report: summary tables across arms, then each arm's curves and tables.
-
-    Parameters
-    ----------
-    rows : list of dict
-        Each spec with what `run` returned.
-    options : argparse.Namespace
-        The experiment's options (unused: everything is in the rows).
-
-    Returns
-    -------
-    Report
-        ``results.md``'s text and the figures ``summary_errors``, ``summary_ratio`` and
-        ``errors_<arm>`` for each arm.
-    """
-    by_arm = {robot: group(arm_rows, "procedure") for (robot,), arm_rows in group(rows, "robot").items()}
+def _introduction(by_arm: dict[str, dict[tuple, list[dict[str, Any]]]], rows: list[dict[str, Any]]) -> list[str]:
+    """The title and the paragraph saying what ran: arms, seeds, queries, learners and budgets."""
     seeds = sorted({r["seed"] for r in rows})
     nn_budgets = sorted({r["movements"] for r in rows if r["procedure"] != "exact"})
     exact_budgets = sorted({r["movements"] for r in rows if r["procedure"] == "exact"})
-    largest = float(nn_budgets[-1])
-    lines = [
+    return [
         "# Every arm of the catalogue, on its reference box",
         "",
         f"{len(by_arm)} arm(s), {len(seeds)} seed(s), {rows[0]['queries']} queries each (query seeds "
@@ -324,10 +308,19 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
         f"partially overlapped, at {', '.join(map(str, exact_budgets))} movements. Errors are the mean over the "
         "queries; curves and tables take the mean of that over seeds.",
         "",
+    ]
+
+
+def _nn_summary(by_arm: dict[str, dict[tuple, list[dict[str, Any]]]], largest: int) -> list[str]:
+    """Across arms, the movements 1-NN decomposed and standard need for each precision and their errors at the end.
+
+    ``largest`` is the largest 1-NN budget: a precision not reached within it makes a ratio a bound.
+    """
+    lines = [
         "## Summary: 1-NN, movements needed",
         "",
         "Decomposed / standard movements and the ratio standard / decomposed, interpolated in log-log between "
-        f"budgets; `inf`: not reached within {nn_budgets[-1]} (a ratio is then a bound, `n/a` when neither "
+        f"budgets; `inf`: not reached within {largest} (a ratio is then a bound, `n/a` when neither "
         "reaches it). Then each procedure's mean errors at the largest budget, position as a share of the "
         "arm's reach, and at the standard's error there (the finest precision both reach) the movements each "
         "needs and their ratio.",
@@ -339,8 +332,8 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
         "0.5% of reach",
         "0.05 rad",
         "0.02 rad",
-        f"position at {nn_budgets[-1]}: decomposed / standard",
-        f"orientation at {nn_budgets[-1]} (rad): decomposed / standard",
+        f"position at {largest}: decomposed / standard",
+        f"orientation at {largest} (rad): decomposed / standard",
         "at the standard's position error",
         "at the standard's orientation error",
     ]
@@ -359,9 +352,12 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
             _, decomposed, standard = _finest_common(by, key)
             cells.append(f"{_count(decomposed)} / {_count(standard)} ({_ratio(standard, decomposed, largest)})")
         table.append(cells)
-    lines += [markdown_table(header, table), ""]
+    return [*lines, markdown_table(header, table), ""]
 
-    lines += [
+
+def _exact_summary(by_arm: dict[str, dict[tuple, list[dict[str, Any]]]]) -> list[str]:
+    """Across arms, when the exact decomposition is exact and its errors at `EXACT_AT` movements."""
+    lines = [
         "## Summary: the exact decomposition",
         "",
         f"Movements: the smallest budget at which both seed means are within {EXACT_TARGET[0]:g} mm and "
@@ -392,8 +388,110 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
                 f"{max(r['outside_limits_pct'] for r in exact):.1f}",
             ]
         )
-    lines += [markdown_table(header, table), ""]
+    return [*lines, markdown_table(header, table), ""]
 
+
+def _arm_needs(by: dict[tuple, list[dict[str, Any]]], reach_m: float, largest: int) -> str:
+    """One arm's table of the movements 1-NN decomposed and standard need for each precision."""
+    table = []
+    for key, label, target in _targets(reach_m):
+        decomposed, standard = _needs(by, key, target)
+        table.append([label, _count(decomposed), _count(standard), _ratio(standard, decomposed, largest)])
+    return markdown_table(["precision", "decomposed", "standard", "ratio standard / decomposed"], table)
+
+
+def _arm_nn_errors(by: dict[tuple, list[dict[str, Any]]], nn_budgets: list[int]) -> str:
+    """One arm's table of the 1-NN mean errors at each budget, decomposed and standard."""
+    table = []
+    for m in nn_budgets:
+        cells = [m]
+        for procedure in ("decomposed", "standard"):
+            cell = [r for r in by[(procedure,)] if r["movements"] == m]
+            cells += [f"{_mean(cell, 'position_mean_mm'):.1f}", f"{_mean(cell, 'orientation_mean_rad'):.3f}"]
+        table.append(cells)
+    header = [
+        "movements",
+        "decomposed position (mm)",
+        "decomposed orientation (rad)",
+        "standard position (mm)",
+        "standard orientation (rad)",
+    ]
+    return markdown_table(header, table)
+
+
+def _arm_exact_errors(by: dict[tuple, list[dict[str, Any]]]) -> str:
+    """One arm's table of the exact decomposition's error statistics at each budget."""
+    table = [
+        [
+            m,
+            f"{_mean(cell, 'position_mean_mm'):.3g}",
+            f"{_mean(cell, 'position_median_mm'):.3g}",
+            f"{max(r['position_max_mm'] for r in cell):.3g}",
+            f"{_mean(cell, 'orientation_mean_rad'):.3g}",
+            f"{_mean(cell, 'orientation_median_rad'):.3g}",
+            f"{max(r['orientation_max_rad'] for r in cell):.3g}",
+            f"{_mean(cell, 'exact_pct'):.1f}",
+            f"{_mean(cell, 'outside_limits_pct'):.1f}",
+        ]
+        for (m,), cell in group(by[("exact",)], "movements").items()
+    ]
+    header = [
+        "exact: movements",
+        "position mean (mm)",
+        "median",
+        "max",
+        "orientation mean (rad)",
+        "median",
+        "max",
+        "exact answers (%)",
+        "outside the joint limits (%)",
+    ]
+    return markdown_table(header, table)
+
+
+def _arm_section(
+    robot: str, by: dict[tuple, list[dict[str, Any]]], nn_budgets: list[int], largest: int
+) -> tuple[list[str], Figure]:
+    """One arm's section of the report (its wrist, figure and three tables) and its figure."""
+    reach_m = by[("decomposed",)][0]["reach_m"]
+    name = f"errors_{robot}"
+    lines = [
+        f"## `{robot}`",
+        "",
+        f"Reach {reach_m:.3f} m. {_wrist_note(by)}",
+        "",
+        f"![error against movements, {robot}]({name}.png)",
+        "",
+        _arm_needs(by, reach_m, largest),
+        "",
+        _arm_nn_errors(by, nn_budgets),
+        "",
+        _arm_exact_errors(by),
+        "",
+    ]
+    return lines, _arm_figure(robot, by, reach_m)
+
+
+def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
+    """The Markdown report: summary tables across arms, then each arm's curves and tables.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Each spec with what `run` returned.
+    options : argparse.Namespace
+        The experiment's options (unused: everything is in the rows).
+
+    Returns
+    -------
+    Report
+        ``results.md``'s text and the figures ``summary_errors``, ``summary_ratio`` and
+        ``errors_<arm>`` for each arm.
+    """
+    by_arm = {robot: group(arm_rows, "procedure") for (robot,), arm_rows in group(rows, "robot").items()}
+    nn_budgets = sorted({r["movements"] for r in rows if r["procedure"] != "exact"})
+    largest = nn_budgets[-1]
+    lines = [*_introduction(by_arm, rows), *_nn_summary(by_arm, largest), *_exact_summary(by_arm)]
     figures = _summary_figures(by_arm)
     lines += [
         "![1-NN error against movements, every arm](summary_errors.png)",
@@ -401,63 +499,7 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
         "![ratio of movements, every arm](summary_ratio.png)",
         "",
     ]
-
     for robot, by in by_arm.items():
-        reach_m = by[("decomposed",)][0]["reach_m"]
-        name = f"errors_{robot}"
-        figures[name] = _arm_figure(robot, by, reach_m)
-        lines += [
-            f"## `{robot}`",
-            "",
-            f"Reach {reach_m:.3f} m. {_wrist_note(by)}",
-            "",
-            f"![error against movements, {robot}]({name}.png)",
-            "",
-        ]
-        table = []
-        for key, label, target in _targets(reach_m):
-            decomposed, standard = _needs(by, key, target)
-            table.append([label, _count(decomposed), _count(standard), _ratio(standard, decomposed, largest)])
-        lines += [markdown_table(["precision", "decomposed", "standard", "ratio standard / decomposed"], table), ""]
-        table = []
-        for m in nn_budgets:
-            cells = [m]
-            for procedure in ("decomposed", "standard"):
-                cell = [r for r in by[(procedure,)] if r["movements"] == m]
-                cells += [f"{_mean(cell, 'position_mean_mm'):.1f}", f"{_mean(cell, 'orientation_mean_rad'):.3f}"]
-            table.append(cells)
-        header = [
-            "movements",
-            "decomposed position (mm)",
-            "decomposed orientation (rad)",
-            "standard position (mm)",
-            "standard orientation (rad)",
-        ]
-        lines += [markdown_table(header, table), ""]
-        table = [
-            [
-                m,
-                f"{_mean(cell, 'position_mean_mm'):.3g}",
-                f"{_mean(cell, 'position_median_mm'):.3g}",
-                f"{max(r['position_max_mm'] for r in cell):.3g}",
-                f"{_mean(cell, 'orientation_mean_rad'):.3g}",
-                f"{_mean(cell, 'orientation_median_rad'):.3g}",
-                f"{max(r['orientation_max_rad'] for r in cell):.3g}",
-                f"{_mean(cell, 'exact_pct'):.1f}",
-                f"{_mean(cell, 'outside_limits_pct'):.1f}",
-            ]
-            for (m,), cell in group(by[("exact",)], "movements").items()
-        ]
-        header = [
-            "exact: movements",
-            "position mean (mm)",
-            "median",
-            "max",
-            "orientation mean (rad)",
-            "median",
-            "max",
-            "exact answers (%)",
-            "outside the joint limits (%)",
-        ]
-        lines += [markdown_table(header, table), ""]
+        section, figures[f"errors_{robot}"] = _arm_section(robot, by, nn_budgets, largest)
+        lines += section
     return Report("\n".join(lines), figures)

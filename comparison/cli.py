@@ -3,7 +3,9 @@
 Every option is checked before any folder is made or any run starts: a user error is one line
 ``ik-compare EXPERIMENT: <message>`` on stderr and exit status 2. Then the output folder is made
 and checked by writing to it, each run is saved in ``rows.jsonl`` as it finishes (``--resume``
-skips those already there) and the final files replace the previous ones only once written whole.
+skips those already there, and runs again those whose saved line it cannot trust) and the final
+files replace the previous ones only once written whole. A file that cannot be read or written
+is one line naming it, exit status 1; Ctrl-C is one line saying how to resume, exit status 130.
 """
 
 from __future__ import annotations
@@ -17,13 +19,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NoReturn
 
+from comparison import __version__
 from comparison.experiment import Experiment
 from comparison.experiments import EXPERIMENTS
 from comparison.reporting import RowJournal, package_versions, prepare_folder, write_raw, write_report
 from comparison.runner import BACKENDS, execute, require_backend
 from ik_env import WORKSPACE_NAMES
 
-__all__ = ["main", "run_experiment"]
+__all__ = ["build_parser", "main", "run_experiment"]
+
+INTERRUPTED = 130
+"""The exit status after Ctrl-C, as a shell reports a process ended by SIGINT (128 + 2)."""
 
 # Options that say how and where runs execute and are saved. The others shape the runs: with
 # the package versions they are a saved run's identity for --resume.
@@ -62,12 +68,21 @@ def _common(parser: argparse.ArgumentParser, default_seeds: int | None) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``ik-compare`` parser: a sub-command per experiment of `EXPERIMENTS`, and ``all``.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        Its sub-commands take the common options (``--quick``, ``--seeds``, ``--out``,
+        ``--jobs``, ``--backend``, ``--resume``, ``--no-progress``) and the experiment's own.
+    """
     parser = argparse.ArgumentParser(
         prog="ik-compare",
         description="Reproduce the paper's figures and tables and compare learners. Each experiment writes "
         "results.json, results.csv, PNG plots and results.md into OUT/EXPERIMENT, and each run as it finishes "
         "into rows.jsonl there.",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="experiment", required=True, metavar="EXPERIMENT")
     for name, module in EXPERIMENTS.items():
         experiment = sub.add_parser(name, help=module.HELP, description=module.HELP)
@@ -113,8 +128,13 @@ def _plan(name: str, options: argparse.Namespace) -> _Plan:
 
 
 def _fail(name: str, message: str, status: int = 2) -> NoReturn:
-    print(f"ik-compare {name}: {message}", file=sys.stderr)
+    """Print ``ik-compare NAME: MESSAGE`` on stderr, on one line whatever the message holds, and exit."""
+    print(f"ik-compare {name}: {' '.join(message.split())}", file=sys.stderr)
     raise SystemExit(status)
+
+
+def _resume_hint(journal: Path) -> str:
+    return f"every run finished so far is saved in {journal}: the same command with --resume runs only the others"
 
 
 @contextmanager
@@ -125,7 +145,7 @@ def _saving(name: str, out: Path) -> Iterator[None]:
     except OSError as error:
         _fail(
             name,
-            f"cannot write the results in {out} ({error.strerror or error}); every run is saved in "
+            f"cannot write {error.filename or out} ({error.strerror or error}); every run is saved in "
             f"{out / 'rows.jsonl'}: the same command with --resume writes the results without running them again",
             status=1,
         )
@@ -141,11 +161,30 @@ def _run(plan: _Plan) -> Path:
         _fail(name, f"--out {options.out}: cannot create and write {out} ({error.strerror or error})")
     start = time.perf_counter()
     shaping = {k: v for k, v in vars(options).items() if k not in _NOT_SHAPING}
-    with RowJournal(out / "rows.jsonl", shaping, package_versions(), resume=options.resume) as journal:
+    path = out / "rows.jsonl"
+    check = getattr(module, "check_result", None)
+    try:
+        journal = RowJournal(path, shaping, package_versions(), resume=options.resume, check=check)
+    except OSError as error:
+        _fail(name, f"cannot read and rewrite {error.filename} ({error.strerror or error})", status=1)
+    with journal:
         saved = {index: result for index, spec in enumerate(specs) if (result := journal.result(spec)) is not None}
+        if journal.rejected:
+            more = f" and {len(journal.rejected) - 1} more" if len(journal.rejected) > 1 else ""
+            print(f"{name}: dropped from {path} ({journal.rejected[0]}{more}); their runs run again", file=sys.stderr)
         if options.resume:
-            print(f"{name}: {len(saved)} of {len(specs)} runs already in {out / 'rows.jsonl'}", file=sys.stderr)
+            print(f"{name}: {len(saved)} of {len(specs)} runs already in {path}", file=sys.stderr)
         pending = [index for index in range(len(specs)) if index not in saved]
+
+        def save(position: int, result: dict[str, Any]) -> None:
+            spec = specs[pending[position]]
+            try:
+                journal.append(spec, result)
+            except OSError as error:
+                _fail(name, f"cannot write {path} ({error.strerror or error}); {_resume_hint(path)}", status=1)
+            except (ValueError, TypeError) as error:
+                _fail(name, f"run {spec} returned a result this experiment does not report ({error})", status=1)
+
         fresh = execute(
             module.run,
             [specs[index] for index in pending],
@@ -153,7 +192,7 @@ def _run(plan: _Plan) -> Path:
             backend_name=options.backend,
             description=name,
             progress=not options.no_progress,
-            on_result=lambda position, result: journal.append(specs[pending[position]], result),
+            on_result=save,
         )
     by_index = {index: {**specs[index], **result} for index, result in saved.items()}
     by_index.update(zip(pending, fresh, strict=True))
@@ -189,6 +228,21 @@ def run_experiment(name: str, options: argparse.Namespace) -> Path:
 
 
 def main(argv: list[str] | None = None) -> None:
+    """The ``ik-compare`` command (also ``python -m comparison``): check every option, then run and save.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after the program's name; ``sys.argv[1:]`` when None.
+
+    Raises
+    ------
+    SystemExit
+        0 after ``--help`` or ``--version``; 2 on a user error (one line on stderr, before any
+        folder is made or any run starts); 1 when a file cannot be read or written (one line
+        naming it); 130 after Ctrl-C (one line: the finished runs are saved, ``--resume``
+        runs the others).
+    """
     options = build_parser().parse_args(argv)
     # The learners experiment needs a user's learner; the others cover the default 1-NN.
     names = [n for n in EXPERIMENTS if n != "learners"] if options.experiment == "all" else [options.experiment]
@@ -198,5 +252,10 @@ def main(argv: list[str] | None = None) -> None:
             plans.append(_plan(name, options))
         except ValueError as error:
             _fail(name, str(error))
+        except KeyboardInterrupt:
+            _fail(name, "interrupted while checking the options; nothing was run", status=INTERRUPTED)
     for plan in plans:
-        _run(plan)
+        try:
+            _run(plan)
+        except KeyboardInterrupt:
+            _fail(plan.name, f"interrupted; {_resume_hint(plan.options.out / plan.name / 'rows.jsonl')}", INTERRUPTED)

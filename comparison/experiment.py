@@ -12,19 +12,24 @@ from __future__ import annotations
 import argparse
 import inspect
 import typing
+from collections.abc import Callable, Collection, Mapping
+from dataclasses import dataclass
 from types import ModuleType
 from typing import Any, Protocol
 
 from comparison.reporting import Report
 
-__all__ = ["OPTIONAL", "Experiment", "check_experiment"]
+__all__ = ["COUNT", "OPTIONAL", "REAL", "REALS", "Experiment", "Field", "check_experiment", "check_fields", "nullable"]
 
 
 class Experiment(Protocol):
     """An experiment module: the names it must define.
 
-    It may also define ``add_arguments(parser)``, which adds the experiment's own options to
-    its ``argparse`` sub-parser (see `OPTIONAL`); a protocol member cannot be optional.
+    It may also define (see `OPTIONAL`; a protocol member cannot be optional)
+    ``add_arguments(parser)``, which adds the experiment's own options to its ``argparse``
+    sub-parser, and ``check_result(spec, result)``, which raises ``ValueError`` or ``TypeError``
+    when ``result`` is not what ``run(spec)`` returns (`check_fields` writes one): a run saved
+    with such a result is run again by ``--resume``, and a run returning one stops the CLI.
 
     Attributes
     ----------
@@ -53,7 +58,7 @@ class Experiment(Protocol):
         """The Markdown report and its figures from the rows (each a spec with what ``run`` returned)."""
 
 
-OPTIONAL = {"add_arguments": ("parser",)}
+OPTIONAL = {"add_arguments": ("parser",), "check_result": ("spec", "result")}
 """Functions an experiment may define, with the arguments they are called with."""
 
 
@@ -100,3 +105,65 @@ def check_experiment(module: ModuleType) -> Experiment:
     if problems:
         raise TypeError(f"experiment module {module.__name__} is not an Experiment: {'; '.join(problems)}")
     return typing.cast(Experiment, module)
+
+
+@dataclass(frozen=True)
+class Field:
+    """What one entry of a run's result must be, for `check_fields`.
+
+    Attributes
+    ----------
+    expected : str
+        What it must be, for the error message: ``"a real number"``.
+    accepts : callable
+        ``accepts(value) -> bool``, for a value read back from JSON.
+    """
+
+    expected: str
+    accepts: Callable[[Any], bool]
+
+
+def _real(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+REAL = Field("a real number", _real)
+"""An int or float (not a bool); NaN and infinities included, as JSON reads them back."""
+COUNT = Field("an integer", lambda value: isinstance(value, int) and not isinstance(value, bool))
+"""An int (not a bool)."""
+REALS = Field("a list of real numbers", lambda value: isinstance(value, list) and all(map(_real, value)))
+"""A list of `REAL` values, perhaps empty."""
+
+
+def nullable(field: Field) -> Field:
+    """``field`` or None (JSON's null)."""
+    return Field(f"{field.expected} or null", lambda value: value is None or field.accepts(value))
+
+
+def check_fields(result: Mapping[str, Any], fields: Mapping[str, Field], *, may_lack: Collection[str] = ()) -> None:
+    """Check that ``result`` has each of ``fields``, of its kind; the check an experiment's ``check_result`` makes.
+
+    Parameters
+    ----------
+    result : mapping
+        What a run returned, or that read back from ``rows.jsonl``.
+    fields : mapping of str to Field
+        The entries ``result`` must have, and what each must be. Other entries are not checked.
+    may_lack : collection of str, default ()
+        Entries of ``fields`` that results saved by earlier versions lack; checked where present.
+
+    Raises
+    ------
+    ValueError
+        Naming the first entry missing or of the wrong kind, its value and what was expected.
+    """
+    for name, field in fields.items():
+        if name not in result:
+            if name in may_lack:
+                continue
+            raise ValueError(f"result lacks {name!r} ({field.expected})")
+        value = result[name]
+        if not field.accepts(value):
+            shown = repr(value)
+            shown = shown if len(shown) <= 60 else shown[:57] + "..."
+            raise ValueError(f"result {name!r} must be {field.expected}, got {shown}")

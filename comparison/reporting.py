@@ -15,8 +15,9 @@ import csv
 import json
 import os
 import platform
-from collections.abc import Iterable, Iterator, Sequence
-from contextlib import contextmanager
+import secrets
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from contextlib import contextmanager, suppress
 from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
@@ -46,6 +47,7 @@ __all__ = [
     "plt",
     "precision_curves",
     "prepare_folder",
+    "success_cell",
     "write_raw",
     "write_report",
 ]
@@ -84,8 +86,23 @@ def _canonical(*values: Any) -> str:
     return json.dumps(values, sort_keys=True, default=_json_default)
 
 
+def _exclusive(folder: Path, name: str) -> tuple[int, Path]:
+    """A new file in ``folder`` under an unpredictable name starting ``.NAME.``: its descriptor and path.
+
+    Created with ``O_EXCL``, so nothing planted at a guessed name (a symlink to another file) is
+    written through; the mode is a new file's (0o666 less the umask), as ``open`` would make it.
+    """
+    path = folder / f".{name}.{secrets.token_hex(8)}.tmp"
+    return os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666), path
+
+
 def prepare_folder(out: Path) -> None:
     """Create ``out`` and check that files can be written in it, by writing and removing a probe.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The folder; its parents are created too.
 
     Raises
     ------
@@ -93,9 +110,10 @@ def prepare_folder(out: Path) -> None:
         When ``out`` cannot be created (a regular file on its path, no permission) or written.
     """
     out.mkdir(parents=True, exist_ok=True)
-    probe = out / f".probe.{os.getpid()}"
+    descriptor, probe = _exclusive(out, "probe")
     try:
-        probe.write_bytes(b"probe")
+        with os.fdopen(descriptor, "wb") as file:
+            file.write(b"probe")
     finally:
         probe.unlink(missing_ok=True)
 
@@ -106,17 +124,32 @@ def _replacing(path: Path, *, binary: bool = False) -> Iterator[IO]:
 
     It is written beside ``path`` (``os.replace`` is atomic within a folder) and synced first,
     so a failure or a kill mid-write leaves the previous ``path`` as it was.
+
+    Raises
+    ------
+    OSError
+        Of the same kind as the failure, its ``filename`` being ``path`` (not the temporary file's).
     """
-    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        descriptor, temporary = _exclusive(path.parent, path.name)
+    except OSError as error:
+        raise _naming(error, path) from error
     try:
         # newline="": the csv module writes its own line endings.
-        with open(temporary, "wb") if binary else open(temporary, "w", encoding="utf-8", newline="") as file:
+        with os.fdopen(descriptor, "wb") if binary else open(descriptor, "w", encoding="utf-8", newline="") as file:
             yield file
             file.flush()
             os.fsync(file.fileno())
         os.replace(temporary, path)
+    except OSError as error:
+        raise _naming(error, path) from error
     finally:
         temporary.unlink(missing_ok=True)
+
+
+def _naming(error: OSError, path: Path) -> OSError:
+    """``error`` again, of the same kind, naming ``path``."""
+    return type(error)(error.errno, error.strerror or str(error), str(path))
 
 
 def write_raw(out: Path, experiment: str, options: dict[str, Any], rows: list[dict[str, Any]]) -> list[Path]:
@@ -142,6 +175,10 @@ def write_raw(out: Path, experiment: str, options: dict[str, Any], rows: list[di
     return [json_path, csv_path]
 
 
+ResultCheck = Callable[[dict[str, Any], dict[str, Any]], None]
+"""``check(spec, result)``: raises ``ValueError`` or ``TypeError`` when ``result`` is not what a run returns."""
+
+
 class RowJournal:
     """``rows.jsonl``: each finished run on a line of its own, written and synced as it finishes.
 
@@ -160,51 +197,155 @@ class RowJournal:
         The package versions, as `package_versions` returns them.
     resume : bool
         Keep the lines of an existing file whose options and versions are these (the
-        others, and a last line cut short by a kill, are dropped); otherwise start afresh.
+        others are dropped); otherwise start afresh.
+    check : callable, optional
+        ``check(spec, result)``, raising ``ValueError`` or ``TypeError`` when ``result`` is not
+        what the experiment's run returns for ``spec``; applied to every result read back and
+        appended. Every result must also be a JSON object with at least one entry.
+
+    Attributes
+    ----------
+    rejected : list of str
+        Why each line read back that could not be trusted was dropped (its number and the
+        reason): a line cut short by a kill, bytes that are not UTF-8 or not JSON, JSON nested
+        too deep to read, or a result that fails ``check``. Its run is not in the journal, so it
+        runs again.
+
+    Raises
+    ------
+    OSError
+        When the file cannot be read or written; its ``filename`` is ``path``.
     """
 
-    def __init__(self, path: Path, options: dict[str, Any], versions: dict[str, str], *, resume: bool) -> None:
+    def __init__(
+        self,
+        path: Path,
+        options: dict[str, Any],
+        versions: dict[str, str],
+        *,
+        resume: bool,
+        check: ResultCheck | None = None,
+    ) -> None:
         self._context = {"options": options, "versions": versions}
+        self._check = check
         self._done: dict[str, dict[str, Any]] = {}
+        self.rejected: list[str] = []
         kept = []
-        if resume and path.exists():
-            context = _canonical(options, versions)
-            for text in path.read_text(encoding="utf-8").splitlines():
-                try:
-                    line = json.loads(text)
-                    same = _canonical(line["options"], line["versions"]) == context
-                    spec, result = line["spec"], line["result"]
-                except (ValueError, KeyError, TypeError):
-                    continue  # a line cut short when a run was killed mid-write
-                if same:
-                    self._done[_canonical(spec)] = result
-                    kept.append(text)
-        # Rewritten whole, so that new lines never follow a line cut short.
-        with _replacing(path) as file:
-            file.writelines(text + "\n" for text in kept)
-        self._file = path.open("a", encoding="utf-8")
+        try:
+            if resume and path.exists():
+                context = _canonical(options, versions)
+                for number, data in enumerate(path.read_bytes().split(b"\n"), start=1):
+                    if not data.strip():
+                        continue
+                    try:
+                        spec, result, same = self._read(data, context)
+                    except (ValueError, TypeError, KeyError, RecursionError) as error:
+                        self.rejected.append(f"line {number}: {_reason(error)}")
+                        continue
+                    if same:
+                        self._done[_canonical(spec)] = result
+                        kept.append(data)
+            # Rewritten whole, so that new lines never follow a line cut short.
+            with _replacing(path, binary=True) as file:
+                file.writelines(data + b"\n" for data in kept)
+            # Unbuffered: a failed write leaves nothing queued to be written later.
+            self._descriptor = os.open(path, os.O_WRONLY | os.O_APPEND)
+        except OSError as error:
+            raise _naming(error, path) from error
+        self._path = path
+
+    def _read(self, data: bytes, context: str) -> tuple[Any, dict[str, Any], bool]:
+        """A line's spec and result, and whether its options and versions are ``context``; raises if unusable."""
+        line = json.loads(data.decode("utf-8"))
+        if not isinstance(line, dict):
+            raise TypeError(f"a line must be a JSON object, got {type(line).__name__}")
+        same = _canonical(line["options"], line["versions"]) == context
+        spec, result = line["spec"], line["result"]
+        if same:
+            key = _canonical(spec)  # may itself be too deep to write back
+            if not isinstance(spec, dict):
+                raise TypeError(f"spec must be a JSON object, got {key[:80]}")
+            self._checked(spec, result)
+        return spec, result, same
+
+    def _checked(self, spec: dict[str, Any], result: Any) -> None:
+        if not isinstance(result, dict) or not result:
+            raise TypeError(f"result must be a JSON object with at least one entry, got {_canonical(result)[:80]}")
+        if self._check is not None:
+            self._check(spec, result)
 
     def result(self, spec: dict[str, Any]) -> dict[str, Any] | None:
-        """What the run of ``spec`` returned, if the file holds it for these options and versions."""
+        """What the run of ``spec`` returned, if the file holds it for these options and versions.
+
+        Parameters
+        ----------
+        spec : dict
+            The run's parameters.
+
+        Returns
+        -------
+        dict or None
+            The run's result, or None when the run is not in the file.
+        """
         return self._done.get(_canonical(spec))
 
     def append(self, spec: dict[str, Any], result: dict[str, Any]) -> None:
-        """Add a finished run, flushed and synced before this returns."""
+        """Add a finished run, flushed and synced before this returns.
+
+        Parameters
+        ----------
+        spec : dict
+            The run's parameters.
+        result : dict
+            What the run returned.
+
+        Raises
+        ------
+        ValueError, TypeError
+            When ``result`` fails the check; nothing is written.
+        OSError
+            When the line cannot be written whole; its ``filename`` is the journal's path.
+        """
         line = {"spec": spec, **self._context, "result": result}
-        self._file.write(json.dumps(line, default=_json_default) + "\n")
-        self._file.flush()
-        os.fsync(self._file.fileno())
+        text = json.dumps(line, default=_json_default)
+        # Checked as it will be read back: NumPy values become plain numbers and lists.
+        self._checked(spec, json.loads(text)["result"])
+        data = (text + "\n").encode("utf-8")
+        size = os.fstat(self._descriptor).st_size
+        try:
+            view = memoryview(data)
+            while view:
+                view = view[os.write(self._descriptor, view) :]
+            os.fsync(self._descriptor)
+        except OSError as error:
+            # All or nothing: the part of the line written goes, where the file allows it.
+            with suppress(OSError):
+                os.ftruncate(self._descriptor, size)
+            raise _naming(error, self._path) from error
         self._done[_canonical(spec)] = result
 
     def close(self) -> None:
         """Close the file."""
-        self._file.close()
+        os.close(self._descriptor)
 
     def __enter__(self) -> RowJournal:
         return self
 
     def __exit__(self, *exc_info: object) -> None:
         self.close()
+
+
+def _reason(error: BaseException) -> str:
+    """Why a line was dropped, in a few words on one line."""
+    if isinstance(error, RecursionError):
+        return "JSON nested too deep to read"
+    if isinstance(error, UnicodeDecodeError):
+        return f"not UTF-8 text (byte {error.start})"
+    if isinstance(error, json.JSONDecodeError):
+        return f"not JSON, or cut short ({error.msg})"
+    if isinstance(error, KeyError):
+        return f"no {error.args[0]!r} entry"
+    return " ".join(str(error).split())
 
 
 @dataclass(frozen=True)
@@ -287,6 +428,25 @@ def mean_sd(rows: list[dict[str, Any]], key: str) -> tuple[float, float]:
     """Mean and standard deviation of ``key`` over rows (over seeds)."""
     values = np.array([row[key] for row in rows], dtype=float)
     return float(values.mean()), float(values.std())
+
+
+def success_cell(rows: list[dict[str, Any]]) -> str:
+    """The mean over rows (over seeds) of ``success_rate`` as a percentage, for a table's cell.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of one table cell; each has ``success_rate`` (a fraction), unless saved before
+        ``evaluate`` counted successes.
+
+    Returns
+    -------
+    str
+        ``"87.5"``, or ``""`` when a row lacks the rate (a mean over the others would mislead).
+    """
+    if not rows or any(row.get("success_rate") is None for row in rows):
+        return ""
+    return f"{100.0 * float(np.mean([row['success_rate'] for row in rows])):.1f}"
 
 
 def movements_for(movements: Sequence[float], errors: Sequence[float], target: float) -> float:

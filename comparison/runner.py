@@ -12,6 +12,8 @@ from __future__ import annotations
 import importlib.util
 import os
 import sys
+import threading
+import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -70,8 +72,29 @@ def backend(name: str) -> Iterator[None]:
             yield
 
 
-def _indexed(function: Callable[[dict[str, Any]], dict[str, Any]], index: int, spec: dict[str, Any]) -> tuple:
-    """``(index, function(spec))``: results arrive in the order runs finish, tagged with their spec."""
+_PARENT_POLL_SECONDS = 0.5
+_watching: list[int] = []  # the parent this worker process watches, once it does
+
+
+def _exit_with(parent: int) -> None:
+    """End this process once ``parent`` is no longer its parent (killed: the process is adopted)."""
+    while os.getppid() == parent:
+        time.sleep(_PARENT_POLL_SECONDS)
+    os._exit(1)
+
+
+def _indexed(
+    function: Callable[[dict[str, Any]], dict[str, Any]], index: int, spec: dict[str, Any], parent: int | None
+) -> tuple:
+    """``(index, function(spec))``: results arrive in the order runs finish, tagged with their spec.
+
+    In a worker process started by ``parent`` (loky's), a thread first ties the worker's life to
+    it: loky's workers otherwise finish their run, maybe hours long, after a kill of the process
+    that started them, which no ``finally`` of that process can prevent.
+    """
+    if parent is not None and os.getppid() == parent and not _watching:
+        _watching.append(parent)
+        threading.Thread(target=_exit_with, args=(parent,), name="exit-with-parent", daemon=True).start()
     return index, function(spec)
 
 
@@ -128,7 +151,9 @@ def execute(
                 f"({len(specs)} runs, {cores} core(s) on backend {backend_name!r})",
                 file=sys.stderr,
             )
-        tasks = [delayed(_indexed)(function, index, spec) for index, spec in enumerate(specs)]
+        # Only loky's workers are this process's children; Ray's and Dask's have their own lives.
+        parent = os.getpid() if backend_name == "loky" else None
+        tasks = [delayed(_indexed)(function, index, spec, parent) for index, spec in enumerate(specs)]
         try:
             parallel = Parallel(n_jobs=workers, return_as="generator_unordered")
             batches = [tasks]

@@ -13,6 +13,8 @@
 hands the observed ``Records`` to the estimator's ``fit_records`` / ``partial_fit_records``.
 """
 
+from importlib.metadata import version as _version
+
 from decomposition._base import orientation_features
 from decomposition._component import clone_regressor
 from decomposition.cross_point import (
@@ -32,6 +34,8 @@ from decomposition.self_check import SelfCheckError, SelfCheckWarning, pose_misf
 from decomposition.strategies import SAMPLINGS, STRATEGIES, Stage, Strategy
 from decomposition.training import minimum_movements, train
 from decomposition.wrist import WristOffsetWarning, wrist_residual, wrist_warning
+
+__version__ = _version("puma-ik-decomposition")
 
 __all__ = [
     "SAMPLINGS",

@@ -16,6 +16,8 @@ registers the envs listed in ``ENV_IDS``::
     pose = robot.move(robot.workspace.center)
 """
 
+from importlib.metadata import version as _version
+
 from gymnasium.envs.registration import register, registry
 
 from ik_env.arms import OPW_PARAMETERS, ChainGeometry, ModifiedDHGeometry, OPWGeometry
@@ -44,6 +46,8 @@ from ik_env.robot import SimulatedRobot, as_generator
 from ik_env.task import IKTask
 from ik_env.urdf_loader import load_urdf
 from ik_env.workspace import WORKSPACE_NAMES, Workspace, make_workspace
+
+__version__ = _version("puma-ik-decomposition")
 
 __all__ = [
     "ENV_IDS",

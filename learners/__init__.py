@@ -18,11 +18,15 @@ All plug into ``decomposition.DecomposedIK`` and ``DirectIK``::
 The stable-baselines3 agents live in ``learners.rl`` (imported on demand: it needs torch).
 """
 
+from importlib.metadata import version as _version
+
 from learners.calibration import PARAMETER_NAMES, CalibratedIK
 from learners.kinematic import InverseByForward, KinematicBasis, forward_jacobian
 from learners.policy import PolicyIK
 from learners.psom import PSOM, LocalPSOM, grid_layout, lagrange_basis
 from learners.recommended import exact_decomposition, exact_direct, residual_decomposition
+
+__version__ = _version("puma-ik-decomposition")
 
 __all__ = [
     "PARAMETER_NAMES",

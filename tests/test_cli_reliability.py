@@ -3,15 +3,19 @@ files replaced whole, and ``--resume`` after an interrupted run."""
 
 import json
 import resource
+import tempfile
 import types
 from contextlib import contextmanager
+from pathlib import Path
 
 import joblib
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import comparison.cli as cli
 import comparison.runner as runner
-from comparison.experiment import check_experiment
+from comparison.experiment import REAL, check_experiment, check_fields
 from comparison.experiments import EXPERIMENTS
 from comparison.reporting import Report, plt
 
@@ -233,3 +237,117 @@ def test_jobs_are_capped_at_the_runs_and_the_cores(tmp_path, capsys, monkeypatch
     workers = min(RUNS, joblib.cpu_count())
     assert started == [workers] and len(executed) == RUNS
     assert f"fake: jobs=8 capped at {workers} worker(s) ({RUNS} runs" in capsys.readouterr().err
+
+
+# A journal that parses but cannot be trusted, and one that does not parse.
+
+
+def _checked_register(monkeypatch, executed):
+    """The fake experiment, with a ``check_result`` that wants ``y`` a real number."""
+    _register(monkeypatch, _counting(executed))
+    fake = EXPERIMENTS["fake"]
+    fake.check_result = lambda spec, result: check_fields(result, {"y": REAL})
+    monkeypatch.setitem(EXPERIMENTS, "fake", check_experiment(fake))
+
+
+def _rewrite_result(rows_file, number, result):
+    """Line ``number`` (from 0) of ``rows_file`` with its result replaced by ``result``."""
+    lines = rows_file.read_text().splitlines()
+    line = json.loads(lines[number])
+    lines[number] = json.dumps({**line, "result": result})
+    rows_file.write_text("\n".join(lines) + "\n")
+
+
+@pytest.mark.parametrize("bad", [{}, [], {"y": "0.5"}, {"y": None}, {"z": 1.0}, "y", 3])
+def test_resume_runs_again_a_run_whose_saved_result_is_not_a_result(tmp_path, capsys, monkeypatch, bad):
+    executed = []
+    _checked_register(monkeypatch, executed)
+    _main(tmp_path)
+    rows_file = tmp_path / "fake" / "rows.jsonl"
+    good = _rows(tmp_path)
+    _rewrite_result(rows_file, 2, bad)
+    executed.clear()
+    capsys.readouterr()
+    _main(tmp_path, "--resume")
+    assert executed == [{"seed": 0, "x": 2}]  # the run of the bad line, and only it
+    assert _rows(tmp_path) == good
+    assert "dropped from" in capsys.readouterr().err
+    assert len(rows_file.read_text().splitlines()) == RUNS
+
+
+def test_a_run_that_returns_what_the_check_refuses_stops_with_one_line(tmp_path, capsys, monkeypatch):
+    _register(monkeypatch, lambda spec: {"y": "not a number"})
+    fake = EXPERIMENTS["fake"]
+    fake.check_result = lambda spec, result: check_fields(result, {"y": REAL})
+    with pytest.raises(SystemExit) as excinfo:
+        _main(tmp_path)
+    assert "'y' must be a real number, got 'not a number'" in _one_line_error(capsys, "fake", 1, excinfo)
+    assert (tmp_path / "fake" / "rows.jsonl").read_text() == ""  # nothing it would not trust
+
+
+def _resume_after(tmp_path, monkeypatch, garbage: bytes):
+    """A whole run, ``garbage`` inserted as line 3 of rows.jsonl, then --resume: the rows, and the runs redone."""
+    executed = []
+    _checked_register(monkeypatch, executed)
+    _main(tmp_path)
+    good = _rows(tmp_path)
+    rows_file = tmp_path / "fake" / "rows.jsonl"
+    lines = rows_file.read_bytes().split(b"\n")
+    rows_file.write_bytes(b"\n".join([*lines[:3], garbage, *lines[3:]]))
+    executed.clear()
+    _main(tmp_path, "--resume")
+    return good, _rows(tmp_path), executed
+
+
+@pytest.mark.parametrize(
+    "garbage",
+    [b"\xff\xfe", b'{"spec": {"seed": 0, "x": 9}, "result": {"y": 1}}\xff', b"[" * 100_000, b'{"a":' * 50_000],
+    ids=["bad-bytes", "bad-byte-in-json", "deep-list", "deep-object"],
+)
+def test_resume_drops_a_line_that_cannot_be_read(tmp_path, monkeypatch, capsys, garbage):
+    good, rows, executed = _resume_after(tmp_path, monkeypatch, garbage)
+    assert rows == good and executed == []
+    assert "dropped from" in capsys.readouterr().err
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(garbage=st.binary(max_size=200).filter(lambda data: b"\n" not in data))
+def test_resume_survives_any_bytes_on_a_line(monkeypatch, garbage):
+    with tempfile.TemporaryDirectory() as folder:
+        good, rows, executed = _resume_after(Path(folder), monkeypatch, garbage)
+    assert rows == good and executed == []
+
+
+_JSON = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False) | st.text(max_size=5),
+    lambda children: st.lists(children, max_size=3) | st.dictionaries(st.text(max_size=5), children, max_size=3),
+    max_leaves=12,
+)
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(result=_JSON, x=st.sampled_from([0, 3, 99]))
+def test_resume_trusts_a_saved_result_only_if_it_passes_the_check(monkeypatch, result, x):
+    """A line with this run's identity (options, versions, a spec) and any JSON as its result."""
+    with tempfile.TemporaryDirectory() as folder:
+        out = Path(folder)
+        executed = []
+        _checked_register(monkeypatch, executed)
+        _main(out)
+        good = _rows(out)
+        rows_file = out / "fake" / "rows.jsonl"
+        identity = json.loads(rows_file.read_text().splitlines()[0])
+        lines = rows_file.read_text().splitlines()
+        lines = [text for text in lines if json.loads(text)["spec"]["x"] != x]
+        lines.append(json.dumps({**identity, "spec": {"seed": 0, "x": x}, "result": result}))
+        rows_file.write_text("\n".join(lines) + "\n")
+        executed.clear()
+        _main(out, "--resume")
+        rows = _rows(out)
+    trusted = isinstance(result, dict) and REAL.accepts(result.get("y")) and x < RUNS
+    if x >= RUNS:  # not a run of this experiment: ignored
+        assert rows == good and executed == []
+    elif trusted:
+        assert rows[x] == {"seed": 0, "x": x, **result} and executed == []
+    else:
+        assert rows == good and executed == [{"seed": 0, "x": x}]

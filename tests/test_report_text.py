@@ -51,13 +51,18 @@ def robots_rows():
                             "wrist_offset_mm": offset_mm,
                             "wrist_warnings": int(warned and procedure != "standard"),
                             "wrist_residual_mm": None if procedure == "standard" else 0.3 + offset_mm / 10,
+                            # beta's rows stand for a journal saved before evaluate counted successes
+                            **({"success_rate": min(1.0, 20 / position)} if arm == "alpha" else {}),
                         }
                     )
     return rows
 
 
-def curve_rows(procedures, budgets, seeds=(0, 1), skip=()):
-    """Rows as ``_curves.run`` returns them; ``skip`` lists (procedure, movements) not run."""
+def curve_rows(procedures, budgets, seeds=(0, 1), skip=(), success=True):
+    """Rows as ``_curves.run`` returns them; ``skip`` lists (procedure, movements) not run.
+
+    Without ``success``, as saved before ``evaluate`` counted successes.
+    """
     return [
         {
             "procedure": procedure,
@@ -68,6 +73,11 @@ def curve_rows(procedures, budgets, seeds=(0, 1), skip=()):
             "position_sd_mm": 1e3 / m,
             "orientation_mean_rad": 10 / m ** (0.5 + 0.1 * i) * (1 + 0.1 * seed),
             "orientation_sd_rad": 1 / m,
+            **(
+                {"success_rate": m / (m + 500.0 * (1 + i)), "tolerance_mm": 1.0, "tolerance_rad": 0.01}
+                if success
+                else {}
+            ),
         }
         for i, procedure in enumerate(procedures)
         for m in budgets
@@ -86,7 +96,9 @@ CURVES = {
         ratio_of=("standard", "partially-overlapped"),
     ),
     "uneven": dict(
-        rows=curve_rows(("independent", "fully-overlapped", "sac"), (40, 280, 1000), seeds=(0,), skip={("sac", 280)}),
+        rows=curve_rows(
+            ("independent", "fully-overlapped", "sac"), (40, 280, 1000), seeds=(0,), skip={("sac", 280)}, success=False
+        ),
         title="uneven budgets",
         targets={"position": (100.0, 10.0), "orientation": (0.5,)},
     ),

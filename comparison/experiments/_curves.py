@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
+from comparison.experiment import COUNT, REAL, check_fields
 from comparison.learner_spec import make_regressor
 from comparison.reporting import (
     Report,
@@ -22,11 +23,12 @@ from comparison.reporting import (
     movements_for,
     plt,
     precision_curves,
+    success_cell,
 )
 from decomposition import DecomposedIK, DirectIK, evaluate, train
 from ik_env import PumaIKEnv
 
-__all__ = ["LABELS", "curve_specs", "report_curves", "run"]
+__all__ = ["LABELS", "RESULT", "check_result", "curve_specs", "report_curves", "run"]
 
 LABELS = {
     "standard": "standard (direct)",
@@ -80,19 +82,63 @@ def run(spec: dict[str, Any]) -> dict[str, Any]:
     return {"spent": result.pop("movements"), **result}
 
 
-Curves = dict[str, tuple[np.ndarray, dict[str, np.ndarray]]]
-"""{procedure: (budgets, {error key: (mean, sd) at each budget})}, as `_mean_curves` makes them."""
+Curves = dict[str, tuple[np.ndarray, dict[str, Any]]]
+"""{procedure: (budgets, {error key: (mean, sd) at each budget, "success": a cell at each budget})}."""
+
+
+RESULT = {
+    "spent": COUNT,
+    "position_mean_mm": REAL,
+    "position_sd_mm": REAL,
+    "orientation_mean_rad": REAL,
+    "orientation_sd_rad": REAL,
+    "outside_limits": COUNT,
+    "success_rate": REAL,
+    "tolerance_mm": REAL,
+    "tolerance_rad": REAL,
+}
+"""What `run` returns: ``evaluate``'s ``as_dict`` with ``movements`` as ``spent``."""
+SUCCESS_KEYS = ("success_rate", "tolerance_mm", "tolerance_rad")
+"""Results saved before ``evaluate`` counted successes lack these."""
+
+
+def check_result(spec: dict[str, Any], result: dict[str, Any]) -> None:
+    """Check that ``result`` is what `run` returns (`RESULT`; the success rate may be missing).
+
+    Parameters
+    ----------
+    spec : dict
+        The run's parameters (every run returns the same entries).
+    result : dict
+        What the run returned, or that read back from ``rows.jsonl``.
+
+    Raises
+    ------
+    ValueError
+        Naming the entry missing or of the wrong kind.
+    """
+    check_fields(result, RESULT, may_lack=SUCCESS_KEYS)
 
 
 def _mean_curves(rows: list[dict[str, Any]]) -> Curves:
-    """Each procedure's budgets and its errors' mean and sd over seeds at each."""
+    """Each procedure's budgets, its errors' mean and sd over seeds at each, and its success rate's cell."""
     curves = {}
     for (procedure,), proc_rows in group(rows, "procedure").items():
         by_budget = group(proc_rows, "movements")
         budgets = np.array([m for (m,) in by_budget])
-        stats = {key: np.array([mean_sd(r, key) for r in by_budget.values()]) for key, _, _ in _ERRORS}
+        stats: dict[str, Any] = {key: np.array([mean_sd(r, key) for r in by_budget.values()]) for key, _, _ in _ERRORS}
+        stats["success"] = [success_cell(r) for r in by_budget.values()]
         curves[procedure] = (budgets, stats)
     return curves
+
+
+def _success_note(rows: list[dict[str, Any]]) -> str:
+    """What the success column counts, with the tolerances the rows were evaluated at; none saved, nothing."""
+    tolerances = sorted({(r["tolerance_mm"], r["tolerance_rad"]) for r in rows if "tolerance_mm" in r})
+    if not tolerances:
+        return ""
+    within = " or ".join(f"{mm:g} mm and {rad:g} rad" for mm, rad in tolerances)
+    return f" Success: the share of answers within {within} of their query and inside the joint limits."
 
 
 def _label(procedure: str) -> str:
@@ -113,19 +159,25 @@ def _error_figure(curves: Curves, title: str) -> Figure:
 
 
 def _error_table(curves: Curves, budgets_all: list[int]) -> str:
-    """Mean +- sd of both errors for each procedure at each budget; blank where a procedure did not run it."""
-    header = ["movements"] + [f"{_label(p)} {label} ({unit})" for p in curves for _, label, unit in _ERRORS]
+    """Mean +- sd of both errors and the success rate for each procedure at each budget.
+
+    Blank where a procedure did not run a budget, and the success rate where rows lack it.
+    """
+    header = ["movements"]
+    for p in curves:
+        header += [f"{_label(p)} {label} ({unit})" for _, label, unit in _ERRORS] + [f"{_label(p)} success (%)"]
     table_rows = []
     for m in budgets_all:
         cells = [m]
         for budgets, stats in curves.values():
+            where = np.flatnonzero(budgets == m)
+            if not len(where):
+                cells += [""] * (len(_ERRORS) + 1)
+                continue
             for key, _, unit in _ERRORS:
-                where = np.flatnonzero(budgets == m)
-                if not len(where):
-                    cells.append("")
-                    continue
                 mean, sd = stats[key][where[0]]
                 cells.append(f"{mean:.2f} +- {sd:.2f}" if unit == "mm" else f"{mean:.4f} +- {sd:.4f}")
+            cells.append(stats["success"][where[0]])
         table_rows.append(cells)
     return markdown_table(header, table_rows)
 
@@ -257,7 +309,7 @@ def report_curves(
     lines = [
         f"# {title}",
         "",
-        f"{len(seeds)} seed(s), {queries} queries each; mean +- sd over seeds.",
+        f"{len(seeds)} seed(s), {queries} queries each; mean +- sd over seeds.{_success_note(rows)}",
         "",
         f"![error against movements]({names['errors']}.png)",
         "",

@@ -7,8 +7,18 @@ from typing import Any
 
 import numpy as np
 
+from comparison.experiment import REAL, check_fields
 from comparison.perturbations import PERTURBATIONS
-from comparison.reporting import Report, error_statistics, group, log_axes, markdown_table, movements_for, plt
+from comparison.reporting import (
+    Report,
+    error_statistics,
+    group,
+    log_axes,
+    markdown_table,
+    movements_for,
+    plt,
+    success_cell,
+)
 from decomposition import DecomposedIK, DirectIK, evaluate, minimum_movements, train
 from ik_env import PUMA560, Perturbation, PumaIKEnv
 from learners import CalibratedIK, exact_decomposition, residual_decomposition
@@ -110,7 +120,36 @@ def run(spec: dict[str, Any]) -> dict[str, Any]:
     # Fresh queries: a seed no run trains with.
     result = evaluate(ik, env, n_queries=200, random_state=100_000 + spec["seed"])
     env.close()
-    return error_statistics(result, ("mean", "p95", "max"))
+    return {**error_statistics(result, ("mean", "p95", "max")), "success_rate": result.success_rate}
+
+
+RESULT = {
+    **{
+        f"{quantity}_{statistic}_{unit}": REAL
+        for quantity, unit in (("position", "mm"), ("orientation", "rad"))
+        for statistic in ("mean", "p95", "max")
+    },
+    "success_rate": REAL,
+}
+"""What `run` returns; results saved before ``evaluate`` counted successes lack ``success_rate``."""
+
+
+def check_result(spec: dict[str, Any], result: dict[str, Any]) -> None:
+    """Check that ``result`` is what `run` returns (`RESULT`).
+
+    Parameters
+    ----------
+    spec : dict
+        The run's parameters, as `specs` makes them.
+    result : dict
+        What the run returned, or that read back from ``rows.jsonl``.
+
+    Raises
+    ------
+    ValueError
+        Naming the entry missing or of the wrong kind.
+    """
+    check_fields(result, RESULT, may_lack=("success_rate",))
 
 
 def _mean(rows: list[dict[str, Any]], key: str) -> float:
@@ -121,6 +160,12 @@ def _reached(curve: dict[int, float], target: float) -> str:
     movements = sorted(curve)
     needed = movements_for(movements, [curve[m] for m in movements], target)
     return "not within the budgets" if not np.isfinite(needed) else f"{needed:.0f}"
+
+
+def _success_part(rows: list[dict[str, Any]]) -> str:
+    """``"; 87.5% succeed"`` for a cell's text, or nothing where the rows lack the success rate."""
+    cell = success_cell(rows)
+    return f"; {cell}% succeed" if cell else ""
 
 
 def _summary(rows: list[dict[str, Any]], noise: str) -> list[list[Any]]:
@@ -135,6 +180,7 @@ def _summary(rows: list[dict[str, Any]], noise: str) -> list[list[Any]]:
                 row.append(
                     f"{_mean(c, 'position_mean_mm'):.3g} / {_mean(c, 'position_p95_mm'):.3g} / "
                     f"{_mean(c, 'position_max_mm'):.3g} mm; {_mean(c, 'orientation_mean_rad'):.2g} rad"
+                    + _success_part(c)
                 )
             else:
                 row.append("-")
@@ -160,7 +206,10 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
         "",
     ]
     header = ["perturbation", "learner", "movements to 0.1 mm", "to 0.01 mm", "16 movements", "400 movements"]
-    note = "cells: mean / 95% / max position error, mean orientation error"
+    note = (
+        "cells: mean / 95% / max position error, mean orientation error, and the share of answers that succeed: "
+        "within 1 mm and 0.01 rad of their query and inside the joint limits"
+    )
     for noise in [n for n in NOISE if any(r["noise"] == n for r in rows)]:
         lines += [f"## {noise}", "", f"Summary ({note}):", "", markdown_table(header, _summary(rows, noise)), ""]
     lines += ["## Mean errors at every budget", ""]
@@ -173,6 +222,7 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
                 [learner]
                 + [
                     f"{_mean(by[m], 'position_mean_mm'):.3g} mm / {_mean(by[m], 'orientation_mean_rad'):.2g} rad"
+                    + _success_part(by[m])
                     if m in by
                     else "-"
                     for m in budgets

@@ -7,8 +7,9 @@ from typing import Any
 
 import numpy as np
 
+from comparison.experiment import REAL, check_fields
 from comparison.perturbations import PERTURBATIONS
-from comparison.reporting import Report, error_statistics, group, log_axes, markdown_table, plt
+from comparison.reporting import Report, error_statistics, group, log_axes, markdown_table, plt, success_cell
 from decomposition import DecomposedIK, DirectIK, evaluate, train
 from ik_env import PUMA560, PumaIKEnv
 from learners import exact_decomposition, exact_direct
@@ -78,7 +79,38 @@ def run(spec: dict[str, Any]) -> dict[str, Any]:
     return {
         **error_statistics(result),
         "outside_limits_pct": 100.0 * result.n_outside_limits / len(result.position_mm),
+        "success_rate": result.success_rate,
     }
+
+
+RESULT = {
+    **{
+        f"{quantity}_{statistic}_{unit}": REAL
+        for quantity, unit in (("position", "mm"), ("orientation", "rad"))
+        for statistic in ("mean", "median", "p95", "max")
+    },
+    "outside_limits_pct": REAL,
+    "success_rate": REAL,
+}
+"""What `run` returns; results saved before ``evaluate`` counted successes lack ``success_rate``."""
+
+
+def check_result(spec: dict[str, Any], result: dict[str, Any]) -> None:
+    """Check that ``result`` is what `run` returns (`RESULT`).
+
+    Parameters
+    ----------
+    spec : dict
+        The run's parameters, as `specs` makes them.
+    result : dict
+        What the run returned, or that read back from ``rows.jsonl``.
+
+    Raises
+    ------
+    ValueError
+        Naming the entry missing or of the wrong kind.
+    """
+    check_fields(result, RESULT, may_lack=("success_rate",))
 
 
 def _cell(rows: list[dict[str, Any]], key: str) -> str:
@@ -95,7 +127,8 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
         "movements.",
         "Direct (`learners.exact_direct`): the same over all six joints (729 terms). 400 queries; the mean over "
         f"{len({r['seed'] for r in rows})} seed(s) of each statistic. Noisy: sensor noise of sd 0.1 mm per",
-        "coordinate and 0.001 rad per rotation-vector component.",
+        "coordinate and 0.001 rad per rotation-vector component. Success: the share of answers within 1 mm and",
+        "0.01 rad of their query and inside the joint limits (blank where the rows lack it).",
         "",
     ]
     precision = [r for r in rows if r["part"] == "precision"]
@@ -107,7 +140,7 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
                 [procedure, movements]
                 + [_cell(cell, f"position_{s}_mm") for s in ("mean", "median", "p95", "max")]
                 + [_cell(cell, f"orientation_{s}_rad") for s in ("mean", "median", "p95", "max")]
-                + [_cell(cell, "outside_limits_pct")]
+                + [success_cell(cell), _cell(cell, "outside_limits_pct")]
             )
         header = [
             "procedure",
@@ -120,6 +153,7 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
             "median",
             "95%",
             "max",
+            "success (%)",
             "outside the joint limits (%)",
         ]
         lines += [f"## {noise}", "", markdown_table(header, table), ""]

@@ -5,6 +5,7 @@ from __future__ import annotations
 from argparse import Namespace
 from typing import Any
 
+from comparison.experiments._curves import check_result as check_result  # the experiment's result check
 from comparison.experiments._curves import curve_specs, report_curves
 from comparison.experiments._curves import run as run  # the experiment's run function
 from comparison.learner_spec import DEFAULT_LEARNER

@@ -8,7 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from comparison.reporting import Report, group, log_axes, markdown_table, plt
+from comparison.experiment import COUNT, REAL, check_fields
+from comparison.reporting import Report, group, log_axes, markdown_table, plt, success_cell
 from decomposition import DecomposedIK, DirectIK, evaluate, train
 from ik_env import PumaIKEnv
 from learners import LocalPSOM
@@ -72,7 +73,38 @@ def run(spec: dict[str, Any]) -> dict[str, Any]:
         "orientation_mean_rad": result.orientation_mean,
         "orientation_sd_rad": result.orientation_sd,
         "seconds_per_query": seconds / spec["queries"],
+        "success_rate": result.success_rate,
     }
+
+
+RESULT = {
+    "spent": COUNT,
+    "position_mean_mm": REAL,
+    "position_sd_mm": REAL,
+    "orientation_mean_rad": REAL,
+    "orientation_sd_rad": REAL,
+    "seconds_per_query": REAL,
+    "success_rate": REAL,
+}
+"""What `run` returns; results saved before ``evaluate`` counted successes lack ``success_rate``."""
+
+
+def check_result(spec: dict[str, Any], result: dict[str, Any]) -> None:
+    """Check that ``result`` is what `run` returns (`RESULT`).
+
+    Parameters
+    ----------
+    spec : dict
+        The run's parameters, as `specs` makes them.
+    result : dict
+        What the run returned, or that read back from ``rows.jsonl``.
+
+    Raises
+    ------
+    ValueError
+        Naming the entry missing or of the wrong kind.
+    """
+    check_fields(result, RESULT, may_lack=("success_rate",))
 
 
 def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
@@ -81,7 +113,8 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
     lines += [
         f"Grid sampling (deterministic); {len(seeds)} query set(s) of {rows[0]['queries']} random queries. Our",
         "columns: mean and sd over all queries of all sets, and the spread of the per-set means; the paper's",
-        "from one run of 400 queries.",
+        "from one run of 400 queries. Success: the share of answers within 1 mm and 0.01 rad of their query and",
+        "inside the joint limits, mean over the sets (blank where the rows lack it).",
         "",
     ]
     figure, axes = plt.subplots(1, 2, figsize=(11, 4.2))
@@ -103,6 +136,7 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
                     f"{paper[0]:g} / {paper[1]:g}",
                     f"{o_means.mean():.3g} / {o_sd:.3g} (+- {o_means.std():.2g})",
                     f"{paper[2]:g} / {paper[3]:g}",
+                    success_cell(cell),
                     verdict if procedure == "decomposed" else "",
                     f"{ms:.2f}",
                 ]
@@ -125,6 +159,7 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
             "paper",
             "orientation mean / sd (rad)",
             "paper",
+            "success (%)",
             "at or below the paper",
             "ms per query",
         ]

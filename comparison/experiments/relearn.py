@@ -13,8 +13,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from comparison.experiment import COUNT, REAL, REALS, Field, check_fields, nullable
 from comparison.perturbations import PERTURBATIONS
-from comparison.reporting import Report, group, markdown_table, plt
+from comparison.reporting import Report, group, markdown_table, plt, success_cell
 from decomposition import DecomposedIK, DirectIK, evaluate, train
 from ik_env import PumaIKEnv
 from learners import exact_decomposition
@@ -93,13 +94,14 @@ def run(spec: dict[str, Any]) -> dict[str, Any]:
         env.close()
         return {"false_alarms": _changes(ik), **result.as_dict()}
     end = spec["before"] + spec["after"]
-    movements, position, orientation, change_row, learned_at_change = [], [], [], 0, 0
+    movements, position, orientation, success, change_row, learned_at_change = [], [], [], [], 0, 0
 
     def measure() -> None:
         result = evaluate(ik, env, n_queries=200, random_state=10_000 + spec["seed"])
         movements.append(env.movements)
         position.append(result.position_mean)
         orientation.append(result.orientation_mean)
+        success.append(result.success_rate)
 
     while env.movements < end:
         budget = min(spec["every"] - env.movements % spec["every"], end - env.movements)
@@ -117,12 +119,69 @@ def run(spec: dict[str, Any]) -> dict[str, Any]:
         "checkpoints": movements,
         "position_mm": position,
         "orientation_rad": orientation,
+        "success_rate": success,
         "change_row": change_row,
         "detections": None if changes is None else [c - learned_at_change for c in changes],
         "omega0_events": [
             {"movement": int(e["movement"]), "state": e["state"]} for e in getattr(ik, "omega0_events_", [])
         ],
     }
+
+
+def _events(value: Any) -> bool:
+    return isinstance(value, list) and all(
+        isinstance(e, dict) and COUNT.accepts(e.get("movement")) and isinstance(e.get("state"), str) for e in value
+    )
+
+
+STATIC_RESULT = {
+    "false_alarms": nullable(REALS),
+    "position_mean_mm": REAL,
+    "orientation_mean_rad": REAL,
+    "success_rate": REAL,
+}
+"""What `run` returns on a robot that never changes (and ``evaluate``'s other entries)."""
+CHANGED_RESULT = {
+    "checkpoints": REALS,
+    "position_mm": REALS,
+    "orientation_rad": REALS,
+    "success_rate": REALS,
+    "change_row": COUNT,
+    "detections": nullable(REALS),
+    "omega0_events": Field("a list of objects with an integer movement and a string state", _events),
+}
+"""What `run` returns on a robot that changes: the error curves, one entry per evaluation."""
+
+
+def check_result(spec: dict[str, Any], result: dict[str, Any]) -> None:
+    """Check that ``result`` is what `run` returns for ``spec`` (`STATIC_RESULT` or `CHANGED_RESULT`).
+
+    Results saved before ``evaluate`` counted successes lack ``success_rate``; the curves of a
+    changed robot's run must have one entry per checkpoint and the change within them.
+
+    Parameters
+    ----------
+    spec : dict
+        The run's parameters, as `specs` makes them.
+    result : dict
+        What the run returned, or that read back from ``rows.jsonl``.
+
+    Raises
+    ------
+    ValueError
+        Naming the entry missing or of the wrong kind.
+    """
+    if spec.get("kind") == "none":
+        check_fields(result, STATIC_RESULT, may_lack=("success_rate",))
+        return
+    check_fields(result, CHANGED_RESULT, may_lack=("success_rate",))
+    curves = ("checkpoints", "position_mm", "orientation_rad", "success_rate")
+    lengths = sorted({len(result[key]) for key in curves if key in result})
+    if len(lengths) != 1 or not 0 < result["change_row"] < lengths[0]:
+        raise ValueError(
+            f"result curves must have one entry per checkpoint and change_row within them, got lengths {lengths} "
+            f"and change_row {result['change_row']}"
+        )
 
 
 def _recovery(movements: ArrayLike, errors: ArrayLike, change_row: int) -> tuple[float, float, float]:
@@ -191,6 +250,11 @@ def _plot(rows: list[dict[str, Any]], kinds: list[str], learners: tuple[str, ...
     return figure
 
 
+def _end_success(cell: list[dict[str, Any]]) -> str:
+    """The success rate at the runs' last evaluation, as `success_cell` writes it."""
+    return success_cell([{"success_rate": r["success_rate"][-1]} if "success_rate" in r else {} for r in cell])
+
+
 def _movements(value: float) -> str:
     return "inf" if not np.isfinite(value) else f"{value:.0f}"
 
@@ -227,6 +291,9 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
                     _movements(p[2]),
                     f"{o[0]:.3g} -> {o[1]:.3g} -> {ori[-1]:.3g}",
                     _movements(o[2]),
+                    success_cell(
+                        [{"success_rate": r["success_rate"][-1]} if "success_rate" in r else {} for r in cell]
+                    ),
                     *(_movements(_reached(checkpoints, pos, row, target)) for target in TARGETS_MM),
                     _detection_cell(cell),
                     _omega0_cell(cell),
@@ -239,6 +306,7 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
         "movements to recover position",
         "orientation rad: before -> after -> end",
         "movements to recover orientation",
+        "success at the end (%)",
         *(f"movements to {target} mm" for target in TARGETS_MM),
         "change detector (movements after the change)",
         "Omega_0 auto",
@@ -252,7 +320,9 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
     lines += ["![the exact decomposition, perturbation at the dotted line](relearn_exact.png)", ""]
     lines += [
         "'movements to recover': after the change, until the mean error is back at its value just before; "
-        "'movements to 0.1 mm' and '0.01 mm': until the mean position error is there (inf: not within the run).",
+        "'movements to 0.1 mm' and '0.01 mm': until the mean position error is there (inf: not within the run). "
+        "Success: the share of answers within 1 mm and 0.01 rad of their query and inside the joint limits "
+        "(blank where the rows lack it).",
         "",
     ]
     alarms = []
@@ -266,6 +336,7 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
                 "no detector" if any(c is None for c in counts) else f"{np.mean([len(c) for c in counts]):.2f}",
                 f"{np.mean([r['position_mean_mm'] for r in cell]):.3g}",
                 f"{np.mean([r['orientation_mean_rad'] for r in cell]):.3g}",
+                success_cell(cell),
             ]
         )
     lines += [
@@ -279,6 +350,7 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
                 "false alarms (mean per run)",
                 "position mm at the end",
                 "orientation rad",
+                "success (%)",
             ],
             alarms,
         ),

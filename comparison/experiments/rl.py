@@ -8,6 +8,7 @@ from typing import Any
 import gymnasium as gym
 
 import ik_env
+from comparison.experiment import REALS, Field, check_fields
 from comparison.experiments import _curves
 from comparison.reporting import Report
 from decomposition import evaluate
@@ -56,7 +57,7 @@ def run(spec: dict[str, Any]) -> dict[str, Any]:
     if spec["quick"]:  # a few hundred movements: PPO updates more often, the off-policy agents learn sooner
         overrides = {"n_steps": 256} if spec["procedure"] == "ppo" else {"learning_starts": 100}
     model = make_agent(spec["procedure"], env, seed=spec["seed"], hyperparams=overrides)
-    results: dict[str, list] = {"movements": [], "position_mean_mm": [], "orientation_mean_rad": []}
+    results: dict[str, list] = {"movements": [], "position_mean_mm": [], "orientation_mean_rad": [], "success_rate": []}
 
     class Checkpoints(BaseCallback):
         def _on_step(self) -> bool:
@@ -67,12 +68,48 @@ def run(spec: dict[str, Any]) -> dict[str, Any]:
                 results["movements"].append(env.unwrapped.movements)
                 results["position_mean_mm"].append(result.position_mean)
                 results["orientation_mean_rad"].append(result.orientation_mean)
+                results["success_rate"].append(result.success_rate)
             return self.num_timesteps < max(spec["checkpoints"])
 
     model.learn(total_timesteps=max(spec["checkpoints"]), callback=Checkpoints())
     env.close()
     probe.close()
     return {"curve": results}
+
+
+CURVE = {"movements": REALS, "position_mean_mm": REALS, "orientation_mean_rad": REALS, "success_rate": REALS}
+"""An agent's curve: at each checkpoint, the movements and ``evaluate``'s means and success rate."""
+
+
+def _is_curve(value: Any) -> bool:
+    try:
+        check_fields(value, CURVE, may_lack=("success_rate",))
+    except (ValueError, TypeError):
+        return False
+    return len({len(value[key]) for key in CURVE if key in value}) == 1
+
+
+def check_result(spec: dict[str, Any], result: dict[str, Any]) -> None:
+    """Check that ``result`` is what `run` returns for ``spec``: an agent's ``curve``, or ``_curves.run``'s.
+
+    Curves saved before ``evaluate`` counted successes lack ``success_rate``.
+
+    Parameters
+    ----------
+    spec : dict
+        The run's parameters, as `specs` makes them.
+    result : dict
+        What the run returned, or that read back from ``rows.jsonl``.
+
+    Raises
+    ------
+    ValueError
+        Naming the entry missing or of the wrong kind.
+    """
+    if spec.get("procedure") not in ALGORITHMS:
+        _curves.check_result(spec, result)
+        return
+    check_fields(result, {"curve": Field("an object of lists of equal length: " + ", ".join(CURVE), _is_curve)})
 
 
 def _as_curve_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -92,6 +129,7 @@ def _as_curve_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
                     "queries": row["queries"],
                     "position_mean_mm": curve["position_mean_mm"][i],
                     "orientation_mean_rad": curve["orientation_mean_rad"][i],
+                    **({"success_rate": curve["success_rate"][i]} if "success_rate" in curve else {}),
                 }
             )
     return flat

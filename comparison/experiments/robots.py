@@ -21,12 +21,22 @@ from matplotlib.figure import Figure
 from sklearn.base import BaseEstimator
 from sklearn.neighbors import KNeighborsRegressor
 
-from comparison.reporting import Report, group, log_axes, markdown_table, movements_for, plt, precision_curves
+from comparison.experiment import COUNT, REAL, check_fields, nullable
+from comparison.reporting import (
+    Report,
+    group,
+    log_axes,
+    markdown_table,
+    movements_for,
+    plt,
+    precision_curves,
+    success_cell,
+)
 from decomposition import DecomposedIK, DirectIK, WristOffsetWarning, evaluate, train
 from ik_env import ROBOTS, ArmGeometry
 from learners import exact_decomposition
 
-__all__ = ["DEFAULT_SEEDS", "HELP", "NAME", "report", "run", "specs"]
+__all__ = ["DEFAULT_SEEDS", "HELP", "NAME", "RESULT", "check_result", "report", "run", "specs"]
 
 NAME = "robots"
 HELP = (
@@ -113,7 +123,8 @@ def run(spec: dict[str, Any]) -> dict[str, Any]:
         Movements spent; mean, median and largest position (mm) and orientation (rad) errors;
         the share of answers within `EXACT_TARGET` and outside the joint limits (%); the arm's
         reach (m) and nominal wrist offset (mm); how many ``WristOffsetWarning`` the run raised
-        and the wrist misfit the decomposition measured (mm, None for the standard procedure).
+        and the wrist misfit the decomposition measured (mm, None for the standard procedure);
+        ``evaluate``'s success rate (within 1 mm and 0.01 rad, inside the joint limits).
     """
     arm = ROBOTS[spec["robot"]]
     env = gym.make("ArmIK-v0", robot=spec["robot"], workspace=spec["workspace"])
@@ -142,11 +153,48 @@ def run(spec: dict[str, Any]) -> dict[str, Any]:
         "orientation_max_rad": float(o.max()),
         "exact_pct": 100.0 * float(np.mean((p <= EXACT_TARGET[0]) & (o <= EXACT_TARGET[1]))),
         "outside_limits_pct": 100.0 * result.n_outside_limits / len(p),
+        "success_rate": result.success_rate,
         "reach_m": float(arm.reach),
         "wrist_offset_mm": 1000.0 * float(arm.wrist_offset),
         "wrist_warnings": len(wrist),
         "wrist_residual_mm": None if residual is None else 1000.0 * float(residual),
     }
+
+
+RESULT = {
+    "spent": COUNT,
+    **{
+        f"{quantity}_{statistic}_{unit}": REAL
+        for quantity, unit in (("position", "mm"), ("orientation", "rad"))
+        for statistic in ("mean", "median", "max")
+    },
+    "exact_pct": REAL,
+    "outside_limits_pct": REAL,
+    "success_rate": REAL,
+    "reach_m": REAL,
+    "wrist_offset_mm": REAL,
+    "wrist_warnings": COUNT,
+    "wrist_residual_mm": nullable(REAL),
+}
+"""What `run` returns; results saved before ``evaluate`` counted successes lack ``success_rate``."""
+
+
+def check_result(spec: dict[str, Any], result: dict[str, Any]) -> None:
+    """Check that ``result`` is what `run` returns (`RESULT`).
+
+    Parameters
+    ----------
+    spec : dict
+        The run's parameters, as `specs` makes them.
+    result : dict
+        What the run returned, or that read back from ``rows.jsonl``.
+
+    Raises
+    ------
+    ValueError
+        Naming the entry missing or of the wrong kind.
+    """
+    check_fields(result, RESULT, may_lack=("success_rate",))
 
 
 def _curve(rows: list[dict[str, Any]], key: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -306,7 +354,8 @@ def _introduction(by_arm: dict[str, dict[tuple, list[dict[str, Any]]]], rows: li
         "partially overlapped strategy, against `DirectIK` 1-NN, standard strategy, at "
         f"{', '.join(map(str, nn_budgets))} movements. Exact: `learners.exact_decomposition(arm.joint_limits)`, "
         f"partially overlapped, at {', '.join(map(str, exact_budgets))} movements. Errors are the mean over the "
-        "queries; curves and tables take the mean of that over seeds.",
+        "queries; curves and tables take the mean of that over seeds. Success: the share of answers within 1 mm "
+        "and 0.01 rad of their query and inside the joint limits (blank where the rows lack it).",
         "",
     ]
 
@@ -371,6 +420,7 @@ def _exact_summary(by_arm: dict[str, dict[tuple, list[dict[str, Any]]]]) -> list
         f"position mean at {EXACT_AT} (mm)",
         f"orientation mean at {EXACT_AT} (rad)",
         f"exact answers at {EXACT_AT} (%)",
+        f"success at {EXACT_AT} (%)",
         "outside the joint limits, largest (%)",
     ]
     table = []
@@ -385,6 +435,7 @@ def _exact_summary(by_arm: dict[str, dict[tuple, list[dict[str, Any]]]]) -> list
                 f"{_mean(at, 'position_mean_mm'):.3g}" if at else "",
                 f"{_mean(at, 'orientation_mean_rad'):.3g}" if at else "",
                 f"{_mean(at, 'exact_pct'):.1f}" if at else "",
+                success_cell(at),
                 f"{max(r['outside_limits_pct'] for r in exact):.1f}",
             ]
         )
@@ -401,20 +452,26 @@ def _arm_needs(by: dict[tuple, list[dict[str, Any]]], reach_m: float, largest: i
 
 
 def _arm_nn_errors(by: dict[tuple, list[dict[str, Any]]], nn_budgets: list[int]) -> str:
-    """One arm's table of the 1-NN mean errors at each budget, decomposed and standard."""
+    """One arm's table of the 1-NN mean errors and success rates at each budget, decomposed and standard."""
     table = []
     for m in nn_budgets:
         cells = [m]
         for procedure in ("decomposed", "standard"):
             cell = [r for r in by[(procedure,)] if r["movements"] == m]
-            cells += [f"{_mean(cell, 'position_mean_mm'):.1f}", f"{_mean(cell, 'orientation_mean_rad'):.3f}"]
+            cells += [
+                f"{_mean(cell, 'position_mean_mm'):.1f}",
+                f"{_mean(cell, 'orientation_mean_rad'):.3f}",
+                success_cell(cell),
+            ]
         table.append(cells)
     header = [
         "movements",
         "decomposed position (mm)",
         "decomposed orientation (rad)",
+        "decomposed success (%)",
         "standard position (mm)",
         "standard orientation (rad)",
+        "standard success (%)",
     ]
     return markdown_table(header, table)
 
@@ -431,6 +488,7 @@ def _arm_exact_errors(by: dict[tuple, list[dict[str, Any]]]) -> str:
             f"{_mean(cell, 'orientation_median_rad'):.3g}",
             f"{max(r['orientation_max_rad'] for r in cell):.3g}",
             f"{_mean(cell, 'exact_pct'):.1f}",
+            success_cell(cell),
             f"{_mean(cell, 'outside_limits_pct'):.1f}",
         ]
         for (m,), cell in group(by[("exact",)], "movements").items()
@@ -444,6 +502,7 @@ def _arm_exact_errors(by: dict[tuple, list[dict[str, Any]]]) -> str:
         "median",
         "max",
         "exact answers (%)",
+        "success (%)",
         "outside the joint limits (%)",
     ]
     return markdown_table(header, table)

@@ -21,12 +21,22 @@ from matplotlib.figure import Figure
 from sklearn.base import BaseEstimator
 from sklearn.neighbors import KNeighborsRegressor
 
-from comparison.reporting import Report, group, log_axes, markdown_table, movements_for, plt, precision_curves
+from comparison.experiment import COUNT, REAL, check_fields, nullable
+from comparison.reporting import (
+    Report,
+    group,
+    log_axes,
+    markdown_table,
+    movements_for,
+    plt,
+    precision_curves,
+    success_cell,
+)
 from decomposition import DecomposedIK, DirectIK, WristOffsetWarning, evaluate, train
 from ik_env import ROBOTS, ArmGeometry
 from learners import exact_decomposition
 
-__all__ = ["DEFAULT_SEEDS", "HELP", "NAME", "report", "run", "specs"]
+__all__ = ["DEFAULT_SEEDS", "HELP", "NAME", "RESULT", "check_result", "report", "run", "specs"]
 
 NAME = "robots"
 HELP = (
@@ -113,7 +123,8 @@ def run(spec: dict[str, Any]) -> dict[str, Any]:
         Movements spent; mean, median and largest position (mm) and orientation (rad) errors;
         the share of answers within `EXACT_TARGET` and outside the joint limits (%); the arm's
         reach (m) and nominal wrist offset (mm); how many ``WristOffsetWarning`` the run raised
-        and the wrist misfit the decomposition measured (mm, None for the standard procedure).
+        and the wrist misfit the decomposition measured (mm, None for the standard procedure);
+        ``evaluate``'s success rate (within 1 mm and 0.01 rad, inside the joint limits).
     """
     arm = ROBOTS[spec["robot"]]
     env = gym.make("ArmIK-v0", robot=spec["robot"], workspace=spec["workspace"])
@@ -142,11 +153,48 @@ def run(spec: dict[str, Any]) -> dict[str, Any]:
         "orientation_max_rad": float(o.max()),
         "exact_pct": 100.0 * float(np.mean((p <= EXACT_TARGET[0]) & (o <= EXACT_TARGET[1]))),
         "outside_limits_pct": 100.0 * result.n_outside_limits / len(p),
+        "success_rate": result.success_rate,
         "reach_m": float(arm.reach),
         "wrist_offset_mm": 1000.0 * float(arm.wrist_offset),
         "wrist_warnings": len(wrist),
         "wrist_residual_mm": None if residual is None else 1000.0 * float(residual),
     }
+
+
+RESULT = {
+    "spent": COUNT,
+    **{
+        f"{quantity}_{statistic}_{unit}": REAL
+        for quantity, unit in (("position", "mm"), ("orientation", "rad"))
+        for statistic in ("mean", "median", "max")
+    },
+    "exact_pct": REAL,
+    "outside_limits_pct": REAL,
+    "success_rate": REAL,
+    "reach_m": REAL,
+    "wrist_offset_mm": REAL,
+    "wrist_warnings": COUNT,
+    "wrist_residual_mm": nullable(REAL),
+}
+"""What `run` returns; results saved before ``evaluate`` counted successes lack ``success_rate``."""
+
+
+def check_result(spec: dict[str, Any], result: dict[str, Any]) -> None:
+    """Check that ``result`` is what `run` returns (`RESULT`).
+
+    Parameters
+    ----------
+    spec : dict
+        The run's parameters, as `specs` makes them.
+    result : dict
+        What the run returned, or that read back from ``rows.jsonl``.
+
+    Raises
+    ------
+    ValueError
+        Naming the entry missing or of the wrong kind.
+    """
+    check_fields(result, RESULT, may_lack=("success_rate",))
 
 
 def _curve(rows: list[dict[str, Any]], key: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -293,28 +341,12 @@ def _wrist_note(by: dict[tuple, list[dict[str, Any]]]) -> str:
     )
 
 
-def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
-    """The Markdown report: summary tables across arms, then each arm's curves and tables.
-
-    Parameters
-    ----------
-    rows : list of dict
-        Each spec with what `run` returned.
-    options : argparse.Namespace
-        The experiment's options (unused: everything is in the rows).
-
-    Returns
-    -------
-    Report
-        ``results.md``'s text and the figures ``summary_errors``, ``summary_ratio`` and
-        ``errors_<arm>`` for each arm.
-    """
-    by_arm = {robot: group(arm_rows, "procedure") for (robot,), arm_rows in group(rows, "robot").items()}
+def _introduction(by_arm: dict[str, dict[tuple, list[dict[str, Any]]]], rows: list[dict[str, Any]]) -> list[str]:
+    """The title and the paragraph saying what ran: arms, seeds, queries, learners and budgets."""
     seeds = sorted({r["seed"] for r in rows})
     nn_budgets = sorted({r["movements"] for r in rows if r["procedure"] != "exact"})
     exact_budgets = sorted({r["movements"] for r in rows if r["procedure"] == "exact"})
-    largest = float(nn_budgets[-1])
-    lines = [
+    return [
         "# Every arm of the catalogue, on its reference box",
         "",
         f"{len(by_arm)} arm(s), {len(seeds)} seed(s), {rows[0]['queries']} queries each (query seeds "
@@ -322,12 +354,22 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
         "partially overlapped strategy, against `DirectIK` 1-NN, standard strategy, at "
         f"{', '.join(map(str, nn_budgets))} movements. Exact: `learners.exact_decomposition(arm.joint_limits)`, "
         f"partially overlapped, at {', '.join(map(str, exact_budgets))} movements. Errors are the mean over the "
-        "queries; curves and tables take the mean of that over seeds.",
+        "queries; curves and tables take the mean of that over seeds. Success: the share of answers within 1 mm "
+        "and 0.01 rad of their query and inside the joint limits (blank where the rows lack it).",
         "",
+    ]
+
+
+def _nn_summary(by_arm: dict[str, dict[tuple, list[dict[str, Any]]]], largest: int) -> list[str]:
+    """Across arms, the movements 1-NN decomposed and standard need for each precision and their errors at the end.
+
+    ``largest`` is the largest 1-NN budget: a precision not reached within it makes a ratio a bound.
+    """
+    lines = [
         "## Summary: 1-NN, movements needed",
         "",
         "Decomposed / standard movements and the ratio standard / decomposed, interpolated in log-log between "
-        f"budgets; `inf`: not reached within {nn_budgets[-1]} (a ratio is then a bound, `n/a` when neither "
+        f"budgets; `inf`: not reached within {largest} (a ratio is then a bound, `n/a` when neither "
         "reaches it). Then each procedure's mean errors at the largest budget, position as a share of the "
         "arm's reach, and at the standard's error there (the finest precision both reach) the movements each "
         "needs and their ratio.",
@@ -339,8 +381,8 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
         "0.5% of reach",
         "0.05 rad",
         "0.02 rad",
-        f"position at {nn_budgets[-1]}: decomposed / standard",
-        f"orientation at {nn_budgets[-1]} (rad): decomposed / standard",
+        f"position at {largest}: decomposed / standard",
+        f"orientation at {largest} (rad): decomposed / standard",
         "at the standard's position error",
         "at the standard's orientation error",
     ]
@@ -359,9 +401,12 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
             _, decomposed, standard = _finest_common(by, key)
             cells.append(f"{_count(decomposed)} / {_count(standard)} ({_ratio(standard, decomposed, largest)})")
         table.append(cells)
-    lines += [markdown_table(header, table), ""]
+    return [*lines, markdown_table(header, table), ""]
 
-    lines += [
+
+def _exact_summary(by_arm: dict[str, dict[tuple, list[dict[str, Any]]]]) -> list[str]:
+    """Across arms, when the exact decomposition is exact and its errors at `EXACT_AT` movements."""
+    lines = [
         "## Summary: the exact decomposition",
         "",
         f"Movements: the smallest budget at which both seed means are within {EXACT_TARGET[0]:g} mm and "
@@ -375,6 +420,7 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
         f"position mean at {EXACT_AT} (mm)",
         f"orientation mean at {EXACT_AT} (rad)",
         f"exact answers at {EXACT_AT} (%)",
+        f"success at {EXACT_AT} (%)",
         "outside the joint limits, largest (%)",
     ]
     table = []
@@ -389,11 +435,122 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
                 f"{_mean(at, 'position_mean_mm'):.3g}" if at else "",
                 f"{_mean(at, 'orientation_mean_rad'):.3g}" if at else "",
                 f"{_mean(at, 'exact_pct'):.1f}" if at else "",
+                success_cell(at),
                 f"{max(r['outside_limits_pct'] for r in exact):.1f}",
             ]
         )
-    lines += [markdown_table(header, table), ""]
+    return [*lines, markdown_table(header, table), ""]
 
+
+def _arm_needs(by: dict[tuple, list[dict[str, Any]]], reach_m: float, largest: int) -> str:
+    """One arm's table of the movements 1-NN decomposed and standard need for each precision."""
+    table = []
+    for key, label, target in _targets(reach_m):
+        decomposed, standard = _needs(by, key, target)
+        table.append([label, _count(decomposed), _count(standard), _ratio(standard, decomposed, largest)])
+    return markdown_table(["precision", "decomposed", "standard", "ratio standard / decomposed"], table)
+
+
+def _arm_nn_errors(by: dict[tuple, list[dict[str, Any]]], nn_budgets: list[int]) -> str:
+    """One arm's table of the 1-NN mean errors and success rates at each budget, decomposed and standard."""
+    table = []
+    for m in nn_budgets:
+        cells = [m]
+        for procedure in ("decomposed", "standard"):
+            cell = [r for r in by[(procedure,)] if r["movements"] == m]
+            cells += [
+                f"{_mean(cell, 'position_mean_mm'):.1f}",
+                f"{_mean(cell, 'orientation_mean_rad'):.3f}",
+                success_cell(cell),
+            ]
+        table.append(cells)
+    header = [
+        "movements",
+        "decomposed position (mm)",
+        "decomposed orientation (rad)",
+        "decomposed success (%)",
+        "standard position (mm)",
+        "standard orientation (rad)",
+        "standard success (%)",
+    ]
+    return markdown_table(header, table)
+
+
+def _arm_exact_errors(by: dict[tuple, list[dict[str, Any]]]) -> str:
+    """One arm's table of the exact decomposition's error statistics at each budget."""
+    table = [
+        [
+            m,
+            f"{_mean(cell, 'position_mean_mm'):.3g}",
+            f"{_mean(cell, 'position_median_mm'):.3g}",
+            f"{max(r['position_max_mm'] for r in cell):.3g}",
+            f"{_mean(cell, 'orientation_mean_rad'):.3g}",
+            f"{_mean(cell, 'orientation_median_rad'):.3g}",
+            f"{max(r['orientation_max_rad'] for r in cell):.3g}",
+            f"{_mean(cell, 'exact_pct'):.1f}",
+            success_cell(cell),
+            f"{_mean(cell, 'outside_limits_pct'):.1f}",
+        ]
+        for (m,), cell in group(by[("exact",)], "movements").items()
+    ]
+    header = [
+        "exact: movements",
+        "position mean (mm)",
+        "median",
+        "max",
+        "orientation mean (rad)",
+        "median",
+        "max",
+        "exact answers (%)",
+        "success (%)",
+        "outside the joint limits (%)",
+    ]
+    return markdown_table(header, table)
+
+
+def _arm_section(
+    robot: str, by: dict[tuple, list[dict[str, Any]]], nn_budgets: list[int], largest: int
+) -> tuple[list[str], Figure]:
+    """One arm's section of the report (its wrist, figure and three tables) and its figure."""
+    reach_m = by[("decomposed",)][0]["reach_m"]
+    name = f"errors_{robot}"
+    lines = [
+        f"## `{robot}`",
+        "",
+        f"Reach {reach_m:.3f} m. {_wrist_note(by)}",
+        "",
+        f"![error against movements, {robot}]({name}.png)",
+        "",
+        _arm_needs(by, reach_m, largest),
+        "",
+        _arm_nn_errors(by, nn_budgets),
+        "",
+        _arm_exact_errors(by),
+        "",
+    ]
+    return lines, _arm_figure(robot, by, reach_m)
+
+
+def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
+    """The Markdown report: summary tables across arms, then each arm's curves and tables.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Each spec with what `run` returned.
+    options : argparse.Namespace
+        The experiment's options (unused: everything is in the rows).
+
+    Returns
+    -------
+    Report
+        ``results.md``'s text and the figures ``summary_errors``, ``summary_ratio`` and
+        ``errors_<arm>`` for each arm.
+    """
+    by_arm = {robot: group(arm_rows, "procedure") for (robot,), arm_rows in group(rows, "robot").items()}
+    nn_budgets = sorted({r["movements"] for r in rows if r["procedure"] != "exact"})
+    largest = nn_budgets[-1]
+    lines = [*_introduction(by_arm, rows), *_nn_summary(by_arm, largest), *_exact_summary(by_arm)]
     figures = _summary_figures(by_arm)
     lines += [
         "![1-NN error against movements, every arm](summary_errors.png)",
@@ -401,63 +558,7 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
         "![ratio of movements, every arm](summary_ratio.png)",
         "",
     ]
-
     for robot, by in by_arm.items():
-        reach_m = by[("decomposed",)][0]["reach_m"]
-        name = f"errors_{robot}"
-        figures[name] = _arm_figure(robot, by, reach_m)
-        lines += [
-            f"## `{robot}`",
-            "",
-            f"Reach {reach_m:.3f} m. {_wrist_note(by)}",
-            "",
-            f"![error against movements, {robot}]({name}.png)",
-            "",
-        ]
-        table = []
-        for key, label, target in _targets(reach_m):
-            decomposed, standard = _needs(by, key, target)
-            table.append([label, _count(decomposed), _count(standard), _ratio(standard, decomposed, largest)])
-        lines += [markdown_table(["precision", "decomposed", "standard", "ratio standard / decomposed"], table), ""]
-        table = []
-        for m in nn_budgets:
-            cells = [m]
-            for procedure in ("decomposed", "standard"):
-                cell = [r for r in by[(procedure,)] if r["movements"] == m]
-                cells += [f"{_mean(cell, 'position_mean_mm'):.1f}", f"{_mean(cell, 'orientation_mean_rad'):.3f}"]
-            table.append(cells)
-        header = [
-            "movements",
-            "decomposed position (mm)",
-            "decomposed orientation (rad)",
-            "standard position (mm)",
-            "standard orientation (rad)",
-        ]
-        lines += [markdown_table(header, table), ""]
-        table = [
-            [
-                m,
-                f"{_mean(cell, 'position_mean_mm'):.3g}",
-                f"{_mean(cell, 'position_median_mm'):.3g}",
-                f"{max(r['position_max_mm'] for r in cell):.3g}",
-                f"{_mean(cell, 'orientation_mean_rad'):.3g}",
-                f"{_mean(cell, 'orientation_median_rad'):.3g}",
-                f"{max(r['orientation_max_rad'] for r in cell):.3g}",
-                f"{_mean(cell, 'exact_pct'):.1f}",
-                f"{_mean(cell, 'outside_limits_pct'):.1f}",
-            ]
-            for (m,), cell in group(by[("exact",)], "movements").items()
-        ]
-        header = [
-            "exact: movements",
-            "position mean (mm)",
-            "median",
-            "max",
-            "orientation mean (rad)",
-            "median",
-            "max",
-            "exact answers (%)",
-            "outside the joint limits (%)",
-        ]
-        lines += [markdown_table(header, table), ""]
+        section, figures[f"errors_{robot}"] = _arm_section(robot, by, nn_budgets, largest)
+        lines += section
     return Report("\n".join(lines), figures)

@@ -90,10 +90,11 @@ __all__ = [
 ]
 
 # id -> (entry point, constructor arguments, time limit). One IK query per episode, or reaching until success.
+# A query episode terminates itself after its step: a time limit of 1 would truncate that same step too.
 _ENVS = {
-    "PumaIK-v0": ("ik_env.env:PumaIKEnv", {}, 1),
+    "PumaIK-v0": ("ik_env.env:PumaIKEnv", {}, None),
     "PumaIKReach-v0": ("ik_env.env:PumaIKEnv", {"mode": "reach"}, 50),
-    "ArmIK-v0": ("ik_env.env:ArmIKEnv", {}, 1),
+    "ArmIK-v0": ("ik_env.env:ArmIKEnv", {}, None),
     "ArmIKReach-v0": ("ik_env.env:ArmIKEnv", {"mode": "reach"}, 50),
 }
 ENV_IDS = tuple(_ENVS)

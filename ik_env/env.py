@@ -9,7 +9,7 @@ arm (``robot=``); ``PumaIK-v0`` (:class:`PumaIKEnv`) is the PUMA 560 of the pape
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 import gymnasium as gym
@@ -18,7 +18,8 @@ from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
 from ik_env.catalogue import resolve_robot
-from ik_env.geometry import PUMA560, ArmGeometry, DHGeometry, Perturbation
+from ik_env.errors import MAX_THERMAL_GROWTH
+from ik_env.geometry import MAX_LENGTH, MAX_REACH, PUMA560, ArmGeometry, DHGeometry, Perturbation, real_array
 from ik_env.kinematics import Pose
 from ik_env.robot import SimulatedRobot
 from ik_env.task import IKTask
@@ -27,6 +28,10 @@ from ik_env.workspace import Workspace
 __all__ = ["ArmIKEnv", "PumaIKEnv"]
 
 _MODES = ("query", "reach")
+
+# numpy's normal sampler (a ziggurat whose tail draws from 53-bit uniforms) never goes beyond 13.7
+# standard deviations, so noisy positions stay within this many of the true ones.
+_NOISE_REACH = 14.0
 
 
 class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
@@ -50,7 +55,8 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
 
     ## Checkers, vector envs, stable-baselines3
 
-    Check ``env.unwrapped``: Gymnasium's and stable-baselines3's ``check_env`` pass on it. SB3's
+    Gymnasium's ``check_env`` passes on ``gym.make(id)`` for every id in ``ik_env.ENV_IDS`` (it
+    warns that the env is wrapped) and on ``env.unwrapped``; SB3's passes on ``env.unwrapped``. SB3's
     ``check_env(gym.make("PumaIK-v0"))`` raises ``AttributeError: 'TimeLimit' object has no
     attribute 'compute_reward'``: its checker asks the outermost wrapper for ``compute_reward``,
     which Gymnasium 1.x wrappers do not forward. SB3's training reaches it through its own
@@ -81,7 +87,9 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
     | ``desired_goal`` | (12,) | target pose, same layout |
 
     The cross-point (the measured wrist centre, :func:`ik_env.cross_point`) is there with
-    ``cross_point_sensor``. Positions are bounded by ``ceil(2 reach + 1)`` m.
+    ``cross_point_sensor``. Positions are bounded by ``ceil(1.01 MAX_REACH + 14 position_noise)``
+    m (:data:`ik_env.geometry.MAX_REACH`, about 2425 m): wherever the largest legal perturbation
+    and thermal growth take the arm, and whatever the noise draws, observations stay in the space.
 
     ## Rewards
 
@@ -107,8 +115,9 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
 
     ## Episode End
 
-    ``"query"``: terminated after the one step. ``"reach"``: terminated on success; truncated
-    by the registered time limit (``ArmIKReach-v0``, ``PumaIKReach-v0``: 50 steps).
+    ``"query"``: terminated after the one step; its ids (``ArmIK-v0``, ``PumaIK-v0``) register
+    no time limit. ``"reach"``: terminated on success; truncated by the registered time limit
+    (``ArmIKReach-v0``, ``PumaIKReach-v0``: 50 steps). The env never truncates by itself.
 
     ## Arguments
 
@@ -153,11 +162,13 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
         perturbations : sequence of (int, Perturbation), optional
             Applied when the movement counter reaches each index.
         position_noise : float, m
-            Standard deviation of the observed position (and cross-point) noise per axis.
+            Standard deviation of the observed position (and cross-point) noise per axis, at most
+            :data:`ik_env.geometry.MAX_LENGTH` (100 m).
         orientation_noise : float, rad
             Standard deviation of each rotation-vector component of the orientation noise.
         cross_point_sensor : bool
-            Report the measured cross-point in observations and in ``move``.
+            Report the measured cross-point in observations and in ``move``; anything but a bool
+            raises ``TypeError``.
         reward_type : {"dense", "sparse"}
         position_weight : float, 1/m, optional
             Dense weight of the position error; None: scaled with the arm's reach (10 on the PUMA).
@@ -173,6 +184,14 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
             raise ValueError(f"mode must be one of {list(_MODES)}, got {mode!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        if not isinstance(cross_point_sensor, bool | np.bool_):
+            raise TypeError(f"cross_point_sensor must be a bool (True or False), got {cross_point_sensor!r}")
+        # The observation space must hold every noisy position: a noise beyond any length of an arm is no sensor.
+        if isinstance(position_noise, int | float | np.integer | np.floating) and position_noise > MAX_LENGTH:
+            raise ValueError(
+                f"position_noise must be at most {MAX_LENGTH:g} m (the bound on every length of an arm), "
+                f"got {position_noise!r} m"
+            )
         geometry = resolve_robot(robot)
         if workspace is None:
             workspace = "small" if geometry.reference is not None else "full"
@@ -200,8 +219,9 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
             self.robot.close()  # a half-built env is never closed by its caller
             raise
         self.action_space: spaces.Box = spaces.Box(-1.0, 1.0, shape=(6,), dtype=np.float32)
-        # Positions cannot leave the reach sphere; the margin absorbs perturbations and noise.
-        bound = np.ceil(2.0 * geometry.reach + 1.0)
+        # Positions cannot leave the reach of the largest legal arm, grown by the largest legal thermal
+        # growth, plus the farthest noise draw: the space holds whatever perturbations the robot is given.
+        bound = np.ceil((1.0 + MAX_THERMAL_GROWTH) * MAX_REACH + _NOISE_REACH * float(position_noise))
         joint_low = np.floor(self.workspace.to_action(geometry.joint_limits[:, 0]))
         joint_high = np.ceil(self.workspace.to_action(geometry.joint_limits[:, 1]))
         pose_high = np.concatenate([np.full(3, bound), np.ones(9)])
@@ -294,6 +314,11 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
         self.robot.np_random = self.np_random
         if seed is not None:
             self.robot.restart()
+        if options is not None and not isinstance(options, Mapping):
+            raise TypeError(
+                "options must be None or a dict with 'target_joints' (6,) rad or 'target_pose' (12,), "
+                f"got {type(options).__name__}: {options!r}"
+            )
         options = dict(options or {})
         target_joints = options.pop("target_joints", None)
         target_pose = options.pop("target_pose", None)
@@ -305,9 +330,12 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
         return observation, self._info(self.robot.last_pose, bool(success))
 
     def step(self, action: ArrayLike) -> tuple[dict[str, NDArray[np.float32]], float, bool, bool, dict[str, Any]]:
-        a = np.asarray(action, dtype=np.float64)
+        a = real_array(action, "action", "a (6,) array of normalised joint actions")
         if a.shape != (6,) or not np.all(np.isfinite(a)):
-            raise ValueError(f"action must be a finite array of shape (6,), got {np.asarray(action).tolist()!r}")
+            raise ValueError(
+                f"action must be a finite array of shape (6,), in [-1, 1] for the workspace box (beyond it only "
+                f"where the joints stay inside the joint limits), got shape {a.shape}: {a.tolist()!r}"
+            )
         pose = self.robot.move(self.workspace.to_joints(a), self.np_random, name="joints of action")
         observation = self._observation()
         # The reward HER recomputes from stored goals, so it is judged on the float32 observation.

@@ -15,7 +15,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field, fields
 from functools import cached_property
-from typing import ClassVar
+from typing import Any, ClassVar, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -24,7 +24,10 @@ from ik_env.chain import JointChain, rotation_about, transform
 
 __all__ = [
     "MAX_ANGLE",
+    "MAX_JOINT_COMPLIANCE",
     "MAX_LENGTH",
+    "MAX_PAYLOAD",
+    "MAX_REACH",
     "PUMA560",
     "ArmGeometry",
     "DHGeometry",
@@ -33,23 +36,6 @@ __all__ = [
     "real_array",
 ]
 
-_PERTURBATION_SHAPES = {
-    "joint_offset": (6,),
-    "a": (6,),
-    "d": (6,),
-    "alpha": (6,),
-    "opw": (7,),
-    "origin_translation": (6, 3),
-    "origin_rotation": (6, 3),
-    "tool_translation": (3,),
-    "tool_rotation": (3,),
-    "joint_compliance": (6,),
-    "payload": (),
-    "periodic_amplitude": (6, 2),
-    "periodic_phase": (6, 2),
-    "thermal_growth": (),
-    "thermal_time_constant": (),
-}
 # Perturbation fields that change one kind of table; each description names those it has.
 _TABLE_FIELDS = ("a", "d", "alpha", "opw")
 
@@ -70,6 +56,26 @@ origin rotations, OPW zero offsets and joint limits.
 PyBullet turns its joints in float32, which resolves 1e-5 rad only up to about 100 rad; a
 joint limit of 16 turns is far beyond any arm's.
 """
+
+
+MAX_REACH = 14 * np.sqrt(3.0) * MAX_LENGTH
+"""Bound (m) on the reach of any geometry whose lengths respect :data:`MAX_LENGTH`: about 2425 m.
+
+An arm's seven fixed transforms (six joint origins and the flange), its six origin deviations and
+its tool each translate by at most ``sqrt(3) MAX_LENGTH``; no frame or gripper point is farther
+from the base than their sum, whatever the joint angles.
+"""
+
+
+MAX_PAYLOAD = 1.0e4
+"""Bound (kg) on ``|Perturbation.payload|``: ten tonnes, four times the heaviest payload an
+industrial arm is rated for (2.3 t); a larger value is a units mistake (grams given as kg)."""
+
+
+MAX_JOINT_COMPLIANCE = 1.0e-3
+"""Bound (rad/(N m)) on every ``|Perturbation.joint_compliance|`` entry: a joint stiffness of
+1000 N m/rad, a hundred times softer than industrial joints (1e5 to 1e7 N m/rad); a larger value
+is a units mistake (a stiffness given as a compliance, micro-radians as radians)."""
 
 
 def is_real_number(value: object) -> bool:
@@ -150,6 +156,45 @@ def _joint_box(value: ArrayLike, name: str) -> NDArray[np.float64]:
     return box
 
 
+def _zeros_default(shape: tuple[int, ...]) -> Any:
+    """Zeros of ``shape`` as nested tuples (a float for shape ()): a default dataclasses accepts as immutable."""
+
+    def nested(array: NDArray[np.float64]) -> Any:
+        return tuple(nested(row) for row in array) if array.ndim else float(array)
+
+    return nested(np.zeros(shape))
+
+
+class _FrozenArrayField:
+    """A dataclass field that takes any array-like of a fixed shape and holds it as a read-only float64 array.
+
+    Type checkers read the constructor's parameter type from :meth:`__set__` (``ArrayLike``) and the
+    attribute's from :meth:`__get__` (``NDArray[np.float64]``), so ``Perturbation(joint_offset=[0, 0.05, 0,
+    0, 0, 0])`` type-checks and ``p.joint_offset`` is an array.
+    """
+
+    def __init__(self, shape: tuple[int, ...]) -> None:
+        self.shape = shape
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+        self.label = f"{owner.__name__}.{name}"
+
+    @overload
+    def __get__(self, instance: None, owner: type | None = None) -> Any: ...
+
+    @overload
+    def __get__(self, instance: object, owner: type | None = None) -> NDArray[np.float64]: ...
+
+    def __get__(self, instance: object | None, owner: type | None = None) -> Any:
+        if instance is None:  # dataclasses asks the class for the field's default
+            return _zeros_default(self.shape)
+        return instance.__dict__[self.name]
+
+    def __set__(self, instance: object, value: ArrayLike) -> None:
+        instance.__dict__[self.name] = _frozen_array(value, self.label, self.shape)
+
+
 @dataclass(frozen=True, eq=False)
 class Perturbation:
     """A change of the robot: its geometry, and its non-geometric errors, as deltas added to it.
@@ -190,10 +235,11 @@ class Perturbation:
         vectors add as vectors, which is composition to first order.
     joint_compliance : array-like, shape (6,), rad/(N m)
         Added joint compliance (the inverse of stiffness): each joint deflects by this times
-        the gravity torque it holds, in the direction gravity pulls. The total must be >= 0.
+        the gravity torque it holds, in the direction gravity pulls. Each entry's magnitude is
+        at most :data:`MAX_JOINT_COMPLIANCE` (1e-3), and the total must be >= 0.
     payload : float, kg
-        Added point mass at the tool point (the gripper point); negative removes one. The
-        total must be >= 0.
+        Added point mass at the tool point (the gripper point); negative removes one. Its
+        magnitude is at most :data:`MAX_PAYLOAD` (1e4 kg), and the total must be >= 0.
     periodic_amplitude, periodic_phase : array-like, shape (6, 2), rad
         Periodic joint error: joint ``i+1``'s true angle gains
         ``A[i, 0] sin(q_i + phi[i, 0]) + A[i, 1] sin(2 q_i + phi[i, 1])``. Amplitudes are
@@ -207,26 +253,24 @@ class Perturbation:
         perturbations with different non-zero time constants do not add (``ValueError``).
     """
 
-    joint_offset: NDArray[np.float64] = field(default_factory=lambda: np.zeros(6))
-    a: NDArray[np.float64] = field(default_factory=lambda: np.zeros(6))
-    d: NDArray[np.float64] = field(default_factory=lambda: np.zeros(6))
-    alpha: NDArray[np.float64] = field(default_factory=lambda: np.zeros(6))
-    tool_translation: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
-    tool_rotation: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
-    opw: NDArray[np.float64] = field(default_factory=lambda: np.zeros(7))
-    origin_translation: NDArray[np.float64] = field(default_factory=lambda: np.zeros((6, 3)))
-    origin_rotation: NDArray[np.float64] = field(default_factory=lambda: np.zeros((6, 3)))
-    joint_compliance: NDArray[np.float64] = field(default_factory=lambda: np.zeros(6))
-    payload: NDArray[np.float64] = field(default_factory=lambda: np.zeros(()))
-    periodic_amplitude: NDArray[np.float64] = field(default_factory=lambda: np.zeros((6, 2)))
-    periodic_phase: NDArray[np.float64] = field(default_factory=lambda: np.zeros((6, 2)))
-    thermal_growth: NDArray[np.float64] = field(default_factory=lambda: np.zeros(()))
-    thermal_time_constant: NDArray[np.float64] = field(default_factory=lambda: np.zeros(()))
+    joint_offset: _FrozenArrayField = _FrozenArrayField((6,))
+    a: _FrozenArrayField = _FrozenArrayField((6,))
+    d: _FrozenArrayField = _FrozenArrayField((6,))
+    alpha: _FrozenArrayField = _FrozenArrayField((6,))
+    tool_translation: _FrozenArrayField = _FrozenArrayField((3,))
+    tool_rotation: _FrozenArrayField = _FrozenArrayField((3,))
+    opw: _FrozenArrayField = _FrozenArrayField((7,))
+    origin_translation: _FrozenArrayField = _FrozenArrayField((6, 3))
+    origin_rotation: _FrozenArrayField = _FrozenArrayField((6, 3))
+    joint_compliance: _FrozenArrayField = _FrozenArrayField((6,))
+    payload: _FrozenArrayField = _FrozenArrayField(())
+    periodic_amplitude: _FrozenArrayField = _FrozenArrayField((6, 2))
+    periodic_phase: _FrozenArrayField = _FrozenArrayField((6, 2))
+    thermal_growth: _FrozenArrayField = _FrozenArrayField(())
+    thermal_time_constant: _FrozenArrayField = _FrozenArrayField(())
 
     def __post_init__(self) -> None:
-        for name, shape in _PERTURBATION_SHAPES.items():
-            object.__setattr__(self, name, _frozen_array(getattr(self, name), f"Perturbation.{name}", shape))
-        # Lengths are bounded where they are added to a geometry; no angle change this large makes sense.
+        # Each field is converted and checked by its _FrozenArrayField as the constructor sets it. Lengths are bounded where they are added to a geometry; no angle change this large makes sense.
         angles = ("joint_offset", "alpha", "tool_rotation", "origin_rotation", "periodic_amplitude", "periodic_phase")
         for name in angles:
             _check_angles(getattr(self, name), f"Perturbation.{name}")
@@ -239,6 +283,19 @@ class Perturbation:
             raise ValueError(
                 "Perturbation.periodic_phase is set where periodic_amplitude is 0 (a phase without an amplitude), "
                 f"got amplitude {self.periodic_amplitude.tolist()} and phase {self.periodic_phase.tolist()}"
+            )
+        if abs(self.payload) > MAX_PAYLOAD:
+            raise ValueError(
+                f"Perturbation.payload = {float(self.payload):.6g} kg is beyond the {MAX_PAYLOAD:g} kg bound "
+                f"(a units mistake? the payload is in kg); expected |payload| <= {MAX_PAYLOAD:g}"
+            )
+        too_soft = np.abs(self.joint_compliance) > MAX_JOINT_COMPLIANCE
+        if too_soft.any():
+            joint = int(np.argmax(too_soft))
+            raise ValueError(
+                f"Perturbation.joint_compliance[{joint}] = {self.joint_compliance[joint]:.6g} rad/(N m) is beyond the "
+                f"{MAX_JOINT_COMPLIANCE:g} rad/(N m) bound (a units mistake? compliance is rad per N m, the inverse "
+                f"of a stiffness); expected |joint_compliance[{joint}]| <= {MAX_JOINT_COMPLIANCE:g}"
             )
         if self.thermal_time_constant < 0:
             raise ValueError(

@@ -13,7 +13,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ik_env.geometry import PUMA560, is_real_number, real_array
+from ik_env.errors import MAX_THERMAL_GROWTH
+from ik_env.geometry import MAX_REACH, PUMA560, is_real_number, real_array
 from ik_env.kinematics import as_joints, geodesic_angle
 from ik_env.protocol import Robot
 
@@ -24,6 +25,9 @@ _REWARD_TYPES = ("dense", "sparse")
 
 # A target orientation must be a rotation to this accuracy (|R^T R - I| entries, |det R - 1|).
 _ROTATION_TOL = 1e-6
+
+# No legal arm, perturbed and warmed as far as allowed, reaches farther; the env's goal space ends there too.
+_MAX_TARGET_DISTANCE = (1.0 + MAX_THERMAL_GROWTH) * MAX_REACH
 
 # The PUMA 560's defaults, which other arms scale by their reach (see IKTask).
 _POSITION_TOLERANCE, _POSITION_WEIGHT = 0.01, 10.0
@@ -39,6 +43,13 @@ def _target_pose(value: ArrayLike) -> NDArray[np.float64]:
     pose = real_array(value, "target_pose", "a (12,) pose array: position (m), then rotation row-major")
     if pose.shape != (12,) or not np.all(np.isfinite(pose)):
         raise ValueError(f"target_pose must be a finite (12,) pose array, got shape {pose.shape}")
+    distance = float(np.linalg.norm(pose[:3]))
+    if distance > _MAX_TARGET_DISTANCE:
+        raise ValueError(
+            f"target_pose[:3] is {distance:.6g} m from the base, beyond the reach of any arm "
+            f"({_MAX_TARGET_DISTANCE:.6g} m: ik_env.geometry.MAX_REACH grown by the largest thermal growth); "
+            f"expected a position in m within it, got {pose[:3].tolist()}"
+        )
     R = pose[3:].reshape(3, 3)
     drift = np.max(np.abs(R.T @ R - np.eye(3)))
     det = np.linalg.det(R)
@@ -133,7 +144,8 @@ class IKTask:
         target_joints : array-like, shape (6,), rad, optional
             The goal is the true pose of these joints, which must lie inside the joint limits.
         target_pose : array-like, shape (12,), optional
-            The goal itself; its rotation must be proper (orthonormal within 1e-6, det +1).
+            The goal itself; its rotation must be proper (orthonormal within 1e-6, det +1) and its
+        position within ``1.01 MAX_REACH`` m of the base (:data:`ik_env.geometry.MAX_REACH`).
 
         Returns
         -------

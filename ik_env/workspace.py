@@ -69,17 +69,37 @@ class Workspace:
         return np.all((q >= self.low) & (q <= self.high), axis=1)
 
     def to_joints(self, action: ArrayLike) -> NDArray[np.float64]:
-        """Map normalised actions in [-1, 1]^6 onto the box (affinely, -1 -> low, 1 -> high)."""
-        return self.center + np.asarray(action, dtype=np.float64) * self.half_width
+        """Map normalised actions onto the box, affinely: -1 -> low, 1 -> high.
+
+        Parameters
+        ----------
+        action : array-like, shape (6,) or (n, 6)
+            Normalised actions, [-1, 1] inside the box (beyond it outside).
+
+        Returns
+        -------
+        ndarray, shape of ``action``, rad
+        """
+        return self.center + _rows_of_six(action, "action", "normalised joint actions") * self.half_width
 
     def to_action(self, joints: ArrayLike) -> NDArray[np.float64]:
-        """Inverse of :meth:`to_joints`."""
-        return (np.asarray(joints, dtype=np.float64) - self.center) / self.half_width
+        """Inverse of :meth:`to_joints`: joints (6,) or (n, 6) rad as normalised actions of the same shape."""
+        return (_rows_of_six(joints, "joints", "joint angles in rad") - self.center) / self.half_width
 
     def __repr__(self) -> str:
         low = np.round(np.degrees(self.low), 2).tolist()
         high = np.round(np.degrees(self.high), 2).tolist()
         return f"Workspace(name={self.name!r}, low_deg={low}, high_deg={high})"
+
+
+def _rows_of_six(value: ArrayLike, name: str, what: str) -> NDArray[np.float64]:
+    array = real_array(value, name, f"{what} of shape (6,) or (n, 6)")
+    if array.ndim not in (1, 2) or array.shape[-1] != 6 or not np.all(np.isfinite(array)):
+        raise ValueError(
+            f"{name} must be finite {what} of shape (6,) or (n, 6), one entry per joint, got shape {array.shape}: "
+            f"{array.tolist()!r}"
+        )
+    return array
 
 
 def make_workspace(workspace: str | tuple[ArrayLike, ArrayLike] | Workspace, geometry: ArmGeometry) -> Workspace:

@@ -35,6 +35,45 @@ def test_checkers_pass_without_warnings(env_id, workspace, cross_point_sensor):
     env.close()
 
 
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_gymnasiums_checker_passes_through_gym_make(env_id):
+    # A query id once registered a time limit of 1, which truncated the step that terminated.
+    env = gym.make(env_id)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", message=".*is different from the unwrapped version")
+        check_env(env)
+    env.close()
+
+
+def test_observations_stay_in_the_space_after_the_largest_legal_perturbation():
+    # Every length of the PUMA at the 100 m bound, the largest thermal growth, payload, compliance and noise.
+    largest = Perturbation(
+        a=ik_env.geometry.MAX_LENGTH - PUMA560.a,
+        d=ik_env.geometry.MAX_LENGTH - PUMA560.d,
+        tool_translation=np.full(3, ik_env.geometry.MAX_LENGTH),
+        origin_translation=np.full((6, 3), ik_env.geometry.MAX_LENGTH),
+        thermal_growth=ik_env.errors.MAX_THERMAL_GROWTH,
+        payload=ik_env.geometry.MAX_PAYLOAD,
+        joint_compliance=np.full(6, ik_env.geometry.MAX_JOINT_COMPLIANCE),
+    )
+    env = gym.make(
+        "PumaIKReach-v0",
+        workspace="full",
+        perturbations=[(0, largest)],
+        cross_point_sensor=True,
+        position_noise=ik_env.geometry.MAX_LENGTH,
+    )
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    env.action_space.seed(0)
+    for _ in range(20):
+        obs, *_ = env.step(env.action_space.sample())
+        assert env.observation_space.contains(obs), obs
+    assert np.abs(obs["achieved_goal"][:3]).max() > 100.0  # the perturbation took the gripper far out
+    env.close()
+
+
 def test_sb3_checker_needs_the_unwrapped_env():
     # The limitation the env's docstring and docs/env.md warn of: when this passes, update them.
     env = gym.make("PumaIK-v0")
@@ -67,7 +106,7 @@ def test_vector_envs_move_every_step_under_same_step_autoreset(autoreset_mode, m
 
 def test_registration_through_module_prefix_and_time_limits():
     env = gym.make("ik_env:PumaIK-v0")
-    assert env.spec.max_episode_steps == 1
+    assert env.spec.max_episode_steps is None  # the env terminates the query itself
     assert gym.spec("PumaIKReach-v0").max_episode_steps == 50
     assert isinstance(env.unwrapped, PumaIKEnv)
     gym.register_envs(ik_env)
@@ -292,6 +331,9 @@ def test_render_gives_an_rgb_picture():
         ({"orientation_weight": True}, ValueError, "orientation_weight"),
         ({"render_mode": "human"}, ValueError, "render_mode"),
         ({"geometry": "puma"}, TypeError, "DHGeometry"),
+        ({"cross_point_sensor": "no"}, TypeError, "cross_point_sensor must be a bool.*'no'"),
+        ({"cross_point_sensor": 1}, TypeError, "cross_point_sensor must be a bool"),
+        ({"position_noise": 1e3}, ValueError, "position_noise must be at most 100 m"),
     ],
 )
 def test_bad_constructor_arguments(kwargs, error, match):
@@ -305,12 +347,17 @@ def test_bad_constructor_arguments(kwargs, error, match):
         (np.full(6, np.nan, dtype=np.float32), r"action must be a finite array of shape \(6,\)"),
         (np.zeros(5, dtype=np.float32), r"action must be a finite array of shape \(6,\)"),
         (np.full(6, 50.0, dtype=np.float32), "joints of action.*outside the joint limits"),
+        ([0.1] * 4, r"action must be a finite array of shape \(6,\).*in \[-1, 1\].*got shape \(4,\): \[0.1"),
+        ("abc", "action must be a .6,. array of normalised joint actions.*'abc'"),
+        (np.full(6, 0.1 + 0.2j), "action must be .*complex128"),
+        ([0.0, 0.0, True, 0.0, 0.0, 0.0], "action must be .*bool"),
     ],
 )
 def test_bad_actions_are_rejected_and_the_env_stays_usable(action, match):
+    # A complex action was once executed with its imaginary part dropped.
     env = PumaIKEnv("paper-nn")
     env.reset(seed=0)
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises((TypeError, ValueError), match=match):
         env.step(action)
     assert env.movements == 0
     env.step(np.zeros(6, dtype=np.float32))
@@ -333,6 +380,37 @@ def test_bad_reset_options(options, match):
     with pytest.raises(ValueError, match=match):
         env.reset(seed=0, options=options)
     env.close()
+
+
+def test_reset_options_must_be_a_mapping_and_target_poses_reachable():
+    env = PumaIKEnv("paper-nn")
+    with pytest.raises(TypeError, match=r"options must be None or a dict.*got list: \[1, 2\]"):
+        env.reset(seed=0, options=[1, 2])
+    far = np.r_[1e4, 0.0, 0.0, np.eye(3).ravel()]
+    with pytest.raises(ValueError, match="target_pose.*beyond the reach of any arm"):
+        env.reset(seed=0, options={"target_pose": far})
+    env.close()
+
+
+@pytest.mark.parametrize(
+    ("method", "value", "error", "match"),
+    [
+        (
+            "to_joints",
+            np.zeros(3),
+            ValueError,
+            r"action must be finite .* of shape \(6,\) or \(n, 6\).*got shape \(3,\)",
+        ),
+        ("to_joints", np.full(6, np.nan), ValueError, "action must be finite"),
+        ("to_joints", "abc", TypeError, "action must be"),
+        ("to_action", np.zeros((2, 3)), ValueError, r"joints must be finite .*got shape \(2, 3\)"),
+        ("to_action", np.zeros(6, dtype=complex), TypeError, "joints must be"),
+    ],
+)
+def test_workspace_maps_only_rows_of_six(method, value, error, match):
+    workspace = ik_env.make_workspace("paper-nn", PUMA560)
+    with pytest.raises(error, match=match):
+        getattr(workspace, method)(value)
 
 
 def test_her_trains_through_gym_make():

@@ -270,7 +270,8 @@ class Perturbation:
     thermal_time_constant: _FrozenArrayField = _FrozenArrayField(())
 
     def __post_init__(self) -> None:
-        # Each field is converted and checked by its _FrozenArrayField as the constructor sets it. Lengths are bounded where they are added to a geometry; no angle change this large makes sense.
+        # Each field is converted and checked by its _FrozenArrayField as the constructor sets it.
+        # Lengths are bounded where they are added to a geometry; no angle change this large makes sense.
         angles = ("joint_offset", "alpha", "tool_rotation", "origin_rotation", "periodic_amplitude", "periodic_phase")
         for name in angles:
             _check_angles(getattr(self, name), f"Perturbation.{name}")

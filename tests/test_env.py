@@ -387,7 +387,7 @@ def test_reset_options_must_be_a_mapping_and_target_poses_reachable():
     with pytest.raises(TypeError, match=r"options must be None or a dict.*got list: \[1, 2\]"):
         env.reset(seed=0, options=[1, 2])
     far = np.r_[1e4, 0.0, 0.0, np.eye(3).ravel()]
-    with pytest.raises(ValueError, match="target_pose.*beyond the reach of any arm"):
+    with pytest.raises(ValueError, match=r"target_pose.*beyond the reach of any arm"):
         env.reset(seed=0, options={"target_pose": far})
     env.close()
 

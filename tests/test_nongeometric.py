@@ -6,6 +6,7 @@ import pytest
 
 from ik_env import PUMA560, Perturbation, PumaIKEnv, SimulatedRobot, forward_kinematics, make_workspace
 from ik_env.errors import GRAVITY, PUMA560_MASSES, LinkMasses, default_masses, periodic_error, thermal_scale
+from ik_env.geometry import MAX_JOINT_COMPLIANCE, MAX_PAYLOAD
 from ik_env.kinematics import frames
 
 CENTRE = make_workspace("paper-psom", PUMA560).center
@@ -139,11 +140,24 @@ def test_thermal_growth_follows_its_curve_with_the_movement_count():
         ({"periodic_amplitude": np.full((6, 2), 1e3)}, ValueError, "periodic_amplitude"),
         ({"thermal_growth": "1e-4"}, TypeError, "thermal_growth"),
         ({"thermal_time_constant": -1.0}, ValueError, "thermal_time_constant must be >= 0"),
+        # Once unbounded: a 1e6 kg payload deflected the PUMA's joints by 60-80 rad.
+        ({"payload": 1e6}, ValueError, r"payload = 1e\+06 kg is beyond the 10000 kg bound"),
+        ({"payload": -2e4}, ValueError, "payload.*kg"),
+        ({"joint_compliance": [0, 0, 0, 0, 2e-3, 0]}, ValueError, r"joint_compliance\[4\] = 0.002 rad/\(N m\)"),
+        ({"joint_compliance": [1e5] * 6}, ValueError, "inverse of a stiffness"),
     ],
 )
 def test_bad_nongeometric_input_names_the_argument(kwargs, error, match):
     with pytest.raises(error, match=match):
         Perturbation(**kwargs)
+
+
+def test_the_largest_legal_payload_and_compliance_are_accepted_and_their_sums_bounded():
+    largest = Perturbation(payload=MAX_PAYLOAD, joint_compliance=np.full(6, MAX_JOINT_COMPLIANCE))
+    with pytest.raises(ValueError, match="payload"):
+        largest + Perturbation(payload=1.0)  # totals are sums: a schedule cannot pass the bound either
+    with pytest.raises(ValueError, match="joint_compliance"):
+        SimulatedRobot(perturbations=[(0, largest), (5, Perturbation(joint_compliance=[1e-5] * 6))])
 
 
 @pytest.mark.parametrize(

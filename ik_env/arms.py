@@ -14,16 +14,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ik_env.chain import rotation_about, transform
-from ik_env.geometry import (
-    MAX_LENGTH,
-    ArmGeometry,
-    Perturbation,
-    _check_angles,
-    _check_lengths,
-    _frozen_array,
-    check_table,
-    is_real_number,
-)
+from ik_env.geometry import ArmGeometry, check_table
+from ik_env.perturbation import Perturbation
+from ik_env.validators import MAX_LENGTH, check_angles, check_lengths, frozen_array, is_real_number
 
 __all__ = ["OPW_PARAMETERS", "ChainGeometry", "ModifiedDHGeometry", "OPWGeometry"]
 
@@ -57,13 +50,7 @@ class ModifiedDHGeometry(ArmGeometry):
     a: NDArray[np.float64]
     d: NDArray[np.float64]
     joint_limits: NDArray[np.float64]
-    theta_offset: NDArray[np.float64] = field(default_factory=lambda: np.zeros(6))
-    tool_translation: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
-    tool_rotation: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
-    origin_translation: NDArray[np.float64] = field(default_factory=lambda: np.zeros((6, 3)))
-    origin_rotation: NDArray[np.float64] = field(default_factory=lambda: np.zeros((6, 3)))
-    name: str = "mdh-arm"
-    reference: NDArray[np.float64] | None = None
+    name: str = field(default="mdh-arm", kw_only=True)
 
     def _check_table(self) -> None:
         check_table(self, ("a", "d"), ("alpha",))
@@ -119,13 +106,7 @@ class OPWGeometry(ArmGeometry):
     joint_limits: NDArray[np.float64]
     offsets: NDArray[np.float64] = field(default_factory=lambda: np.zeros(6))
     sign_corrections: NDArray[np.float64] = field(default_factory=lambda: np.ones(6))
-    theta_offset: NDArray[np.float64] = field(default_factory=lambda: np.zeros(6))
-    tool_translation: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
-    tool_rotation: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
-    origin_translation: NDArray[np.float64] = field(default_factory=lambda: np.zeros((6, 3)))
-    origin_rotation: NDArray[np.float64] = field(default_factory=lambda: np.zeros((6, 3)))
-    name: str = "opw-arm"
-    reference: NDArray[np.float64] | None = None
+    name: str = field(default="opw-arm", kw_only=True)
 
     def _check_table(self) -> None:
         for name in OPW_PARAMETERS:
@@ -138,9 +119,9 @@ class OPWGeometry(ArmGeometry):
                     f"expected |{name}| <= {MAX_LENGTH:g}"
                 )
             object.__setattr__(self, name, float(value))
-        object.__setattr__(self, "offsets", _frozen_array(self.offsets, "OPWGeometry.offsets", (6,)))
-        _check_angles(self.offsets, "OPWGeometry.offsets")
-        signs = _frozen_array(self.sign_corrections, "OPWGeometry.sign_corrections", (6,))
+        object.__setattr__(self, "offsets", frozen_array(self.offsets, "OPWGeometry.offsets", (6,)))
+        check_angles(self.offsets, "OPWGeometry.offsets")
+        signs = frozen_array(self.sign_corrections, "OPWGeometry.sign_corrections", (6,))
         if not np.all(np.abs(signs) == 1.0):
             raise ValueError(f"OPWGeometry.sign_corrections must all be -1 or 1, got {signs.tolist()}")
         object.__setattr__(self, "sign_corrections", signs)
@@ -175,7 +156,7 @@ class OPWGeometry(ArmGeometry):
 
 def _rigid(value: object, name: str, count: int | None) -> NDArray[np.float64]:
     shape = (4, 4) if count is None else (count, 4, 4)
-    T = _frozen_array(value, name, shape)
+    T = frozen_array(value, name, shape)
     stack = T.reshape(-1, 4, 4)
     R = stack[:, :3, :3]
     drift = np.abs(np.swapaxes(R, 1, 2) @ R - np.eye(3)).max(axis=(1, 2))
@@ -186,7 +167,7 @@ def _rigid(value: object, name: str, count: int | None) -> NDArray[np.float64]:
             f"{name}{where} must be a rigid transform: an orthonormal rotation with det +1 (within 1e-9) and a last "
             f"row [0, 0, 0, 1], got {stack[int(np.argmax(bad))].tolist()}"
         )
-    _check_lengths(stack[:, :3, 3], f"{name} translations")
+    check_lengths(stack[:, :3, 3], f"{name} translations")
     return T
 
 
@@ -217,19 +198,13 @@ class ChainGeometry(ArmGeometry):
     axes: NDArray[np.float64]
     flange: NDArray[np.float64]
     joint_limits: NDArray[np.float64]
-    theta_offset: NDArray[np.float64] = field(default_factory=lambda: np.zeros(6))
-    tool_translation: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
-    tool_rotation: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
-    origin_translation: NDArray[np.float64] = field(default_factory=lambda: np.zeros((6, 3)))
-    origin_rotation: NDArray[np.float64] = field(default_factory=lambda: np.zeros((6, 3)))
-    name: str = "chain-arm"
-    reference: NDArray[np.float64] | None = None
-    joint_names: tuple[str, ...] | None = None
+    name: str = field(default="chain-arm", kw_only=True)
+    joint_names: tuple[str, ...] | None = field(default=None, kw_only=True)
 
     def _check_table(self) -> None:
         object.__setattr__(self, "origins", _rigid(self.origins, "ChainGeometry.origins", 6))
         object.__setattr__(self, "flange", _rigid(self.flange, "ChainGeometry.flange", None))
-        axes = _frozen_array(self.axes, "ChainGeometry.axes", (6, 3))
+        axes = frozen_array(self.axes, "ChainGeometry.axes", (6, 3))
         norms = np.linalg.norm(axes, axis=1)
         if np.any(np.abs(norms - 1.0) > 1e-9):
             raise ValueError(f"ChainGeometry.axes must be unit vectors (within 1e-9), got norms {norms.tolist()}")

@@ -20,7 +20,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ik_env.geometry import ArmGeometry, real_array
+from ik_env.geometry import ArmGeometry
+from ik_env.validators import real_array
 
 __all__ = [
     "DEFAULT_LINK_DENSITY",

@@ -29,8 +29,9 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ik_env.geometry import ArmGeometry, Perturbation
+from ik_env.geometry import ArmGeometry
 from ik_env.kinematics import Pose
+from ik_env.perturbation import Perturbation
 from ik_env.workspace import Workspace
 
 __all__ = ["Robot", "as_robot"]

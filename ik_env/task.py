@@ -14,9 +14,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ik_env.errors import MAX_THERMAL_GROWTH
-from ik_env.geometry import MAX_REACH, PUMA560, is_real_number, real_array
+from ik_env.geometry import PUMA560
 from ik_env.kinematics import as_joints, geodesic_angle
 from ik_env.protocol import Robot
+from ik_env.validators import MAX_REACH, is_real_number, real_array
 
 __all__ = ["IKTask"]
 

@@ -7,7 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ik_env.geometry import _PSOM_DEG, ArmGeometry, is_real_number, real_array
+from ik_env.geometry import _PSOM_DEG, ArmGeometry
+from ik_env.validators import is_real_number, real_array
 
 __all__ = ["WORKSPACE_NAMES", "Workspace", "make_workspace"]
 

@@ -86,3 +86,35 @@ def test_a_fifth_link_length_breaks_the_cross_point_too():
     perturbation = Perturbation(a=[0, 0, 0, 0, 0.01, 0])
     assert perturbation.breaks_cross_point
     assert PUMA560.perturbed(perturbation).wrist_offset == pytest.approx(0.01)
+
+
+def test_every_description_shares_the_common_fields_of_one_base():
+    from dataclasses import fields
+
+    from ik_env import ArmGeometry, ChainGeometry, ModifiedDHGeometry, OPWGeometry
+
+    common = [f.name for f in fields(ArmGeometry)]
+    assert common == [
+        "theta_offset",
+        "tool_translation",
+        "tool_rotation",
+        "origin_translation",
+        "origin_rotation",
+        "name",
+        "reference",
+    ]
+    for kind, name in [(DHGeometry, "dh-arm"), (ModifiedDHGeometry, "mdh-arm"), (OPWGeometry, "opw-arm")]:
+        declared = {f.name: f for f in fields(kind)}
+        assert all(declared[field].kw_only for field in common) and declared["name"].default == name
+    positional = [f.name for f in fields(ChainGeometry) if not f.kw_only]
+    assert positional == ["origins", "axes", "flange", "joint_limits"]
+    with pytest.raises(TypeError):
+        DHGeometry(PUMA560.alpha, PUMA560.a, PUMA560.d, PUMA560.joint_limits, np.zeros(6))  # keyword-only now
+
+
+def test_the_split_keeps_every_public_name_where_it_was():
+    import ik_env.geometry
+
+    for name in ("MAX_ANGLE", "MAX_LENGTH", "PUMA560", "ArmGeometry", "DHGeometry", "Perturbation", "real_array"):
+        assert getattr(ik_env.geometry, name) is getattr(ik_env, name, getattr(ik_env.geometry, name))
+    assert ik_env.Perturbation is ik_env.perturbation.Perturbation and ik_env.real_array is ik_env.validators.real_array

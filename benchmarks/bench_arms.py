@@ -32,9 +32,9 @@ def main(argv: list[str] | None = None) -> None:
     for name, arm in arms.items():
         env = ArmIKEnv("full", robot=arm)
         env.reset(seed=0)
-        q = env.workspace.sample(n, np.random.default_rng(0))
-        single = best_seconds(lambda env=env, q=q: [env.move(row) for row in q], args.repeats)
-        batched = best_seconds(lambda env=env, q=q: env.move(q), args.repeats)
+        q = env.robot.workspace.sample(n, np.random.default_rng(0))
+        single = best_seconds(lambda env=env, q=q: [env.robot.move(row) for row in q], args.repeats)
+        batched = best_seconds(lambda env=env, q=q: env.robot.move(q), args.repeats)
         env.close()
         if baseline is None:
             baseline = (single, batched)

@@ -64,11 +64,11 @@ def main(argv: list[str] | None = None) -> None:
 
     env = PumaIKEnv("paper-psom")
     env.reset(seed=0)
-    q = env.workspace.sample(args.movements, np.random.default_rng(0))
+    q = env.robot.workspace.sample(args.movements, np.random.default_rng(0))
 
     bare = bare_loop_seconds(q, args.repeats)
-    single = best_seconds(lambda: [env.move(row) for row in q], args.repeats)
-    batched = best_seconds(lambda: env.move(q), args.repeats)
+    single = best_seconds(lambda: [env.robot.move(row) for row in q], args.repeats)
+    batched = best_seconds(lambda: env.robot.move(q), args.repeats)
     n = args.movements
     print(f"movements per run: {n}, best of {args.repeats}")
     print(f"bare PyBullet loop     {1e6 * bare / n:7.2f} us/movement")
@@ -77,13 +77,13 @@ def main(argv: list[str] | None = None) -> None:
 
     links = [Perturbation(a=[0, 1e-4, 0, 0, 0, 0]), Perturbation(a=[0, -1e-4, 0, 0, 0, 0])]
     for i in range(100):  # warm-up: allocator pools, PyBullet's first reloads
-        env.perturb(links[i % 2])
+        env.robot.perturb(links[i % 2])
     start_mb = _rss_mb()
     samples = []
     start = time.perf_counter()
     for i in range(args.perturbations):
-        env.perturb(links[i % 2])
-        env.move(q[i % n])
+        env.robot.perturb(links[i % 2])
+        env.robot.move(q[i % n])
         if (i + 1) % (args.perturbations // 4) == 0:
             samples.append(_rss_mb() - start_mb)
     seconds = time.perf_counter() - start

@@ -127,7 +127,7 @@ def _roboticstoolbox(workspace_joints: NDArray, rng: np.random.Generator) -> lis
 
 def _tracking(ik: Any, env: PumaIKEnv, steps: int, rng: np.random.Generator) -> tuple[NDArray, tuple]:
     """Follow a straight joint path (about 0.005 rad a step) with the previous answer as ``q_hint``."""
-    ends = env.workspace.sample(2, rng)
+    ends = env.robot.workspace.sample(2, rng)
     path = ends[0] + np.linspace(0.0, 1.0, steps)[:, None] * (ends[1] - ends[0])
     poses = forward_kinematics(PUMA560, path).to_array()
     answers = np.empty_like(path)
@@ -150,7 +150,7 @@ def _reach_loop(ik: Any, steps: int) -> tuple[float, float]:
     for _ in range(steps):
         goal = observation["desired_goal"].astype(np.float64)[None]
         previous = ik.predict(goal, q_hint=previous)
-        observation, _, terminated, truncated, info = env.step(env.workspace.to_action(previous[0]))
+        observation, _, terminated, truncated, info = env.step(env.robot.workspace.to_action(previous[0]))
         if terminated or truncated:
             successes += bool(info["is_success"])
             episodes += 1
@@ -169,7 +169,7 @@ def main(argv: list[str] | None = None) -> None:
     env = PumaIKEnv("paper-psom")
     learners = _learners(env)
     rng = np.random.default_rng(1)
-    joints = env.workspace.sample(args.queries, rng)
+    joints = env.robot.workspace.sample(args.queries, rng)
     poses = forward_kinematics(PUMA560, joints).to_array()
     env.close()
     print(f"{args.queries} queries on paper-psom, one process; times in ms (single) and us a query (batched)\n")

@@ -86,7 +86,7 @@ def relearning(seeds: int) -> list[dict]:
                 ik = exact_decomposition(env.unwrapped.robot.geometry.joint_limits)
                 rng = np.random.default_rng(seed)
                 (_, before_p, before_o), *_ = _learn_until(ik, env, rng, (CHANGE,), seed)
-                env.perturb(perturbation)  # the learner is not told
+                env.robot.perturb(perturbation)  # the learner is not told
                 curve = _learn_until(ik, env, rng, [CHANGE + a for a in AFTER], seed)
                 if noise:
                     back = [m for m, p, o in curve if p <= 1.5 * before_p and o <= 1.5 * before_o]

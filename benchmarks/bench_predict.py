@@ -22,7 +22,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--repeats", type=int, default=7)
     args = parser.parse_args(argv)
     env = PumaIKEnv("paper-nn")
-    queries = env.true_pose(env.workspace.sample(args.queries, np.random.default_rng(1))).to_array()
+    queries = env.robot.true_pose(env.robot.workspace.sample(args.queries, np.random.default_rng(1))).to_array()
     print(f"{args.queries} queries, best of {args.repeats}")
     for movements in (400, 4000, 45000):
         env.reset(seed=0)

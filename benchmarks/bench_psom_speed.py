@@ -23,7 +23,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args(argv)
     env = PumaIKEnv("paper-psom")
-    queries = env.true_pose(env.workspace.sample(args.queries, np.random.default_rng(1))).to_array()
+    queries = env.robot.true_pose(env.robot.workspace.sample(args.queries, np.random.default_rng(1))).to_array()
     print(f"{args.queries} queries in one batch, best of {args.repeats}")
     for orientation in ("five", "matrix"):
         for movements in (128, 432, 1024):

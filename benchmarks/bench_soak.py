@@ -34,7 +34,7 @@ def main(argv: list[str] | None = None) -> None:
     schedule = [(args.movements // 4, longer), (3 * args.movements // 4, Perturbation(a=[0.0, -0.02, 0, 0, 0, 0]))]
     scheduled, plain = PumaIKEnv("paper-nn", perturbations=schedule), PumaIKEnv("paper-nn")
     rng = np.random.default_rng(0)
-    joints = scheduled.workspace.sample(args.movements, rng)
+    joints = scheduled.robot.workspace.sample(args.movements, rng)
     start_memory, start = _rss_mb(), time.perf_counter()
     quarters = []
     total, rebuilds, wrong = 0, 0, 0
@@ -42,9 +42,9 @@ def main(argv: list[str] | None = None) -> None:
         env = scheduled if life % 5 == 0 else plain
         env.reset(seed=life)
         for chunk in np.array_split(joints, 4):
-            env.move(chunk)
-        wrong += env.movements != args.movements
-        total += env.movements
+            env.robot.move(chunk)
+        wrong += env.robot.movements != args.movements
+        total += env.robot.movements
         rebuilds += len(schedule) if env is scheduled else 0
         if (life + 1) % max(args.lives // 4, 1) == 0:
             quarters.append(_rss_mb() - start_memory)

@@ -26,12 +26,12 @@ def main(argv: list[str] | None = None) -> list[tuple[int, float, float]]:
     env.reset(seed=0)
     ik, rng = DecomposedIK(), np.random.default_rng(0)
     curve = []
-    while env.movements < args.before + args.after:
+    while env.robot.movements < args.before + args.after:
         train(ik, env, strategy="fully-overlapped", movements=args.every, random_state=rng)
         result = evaluate(ik, env, n_queries=100, random_state=1)
-        changed = "  (robot changed)" if env.movements >= args.before else ""
-        print(f"{env.movements:>6} movements: {result}{changed}")
-        curve.append((env.movements, result.position_mean, result.orientation_mean))
+        changed = "  (robot changed)" if env.robot.movements >= args.before else ""
+        print(f"{env.robot.movements:>6} movements: {result}{changed}")
+        curve.append((env.robot.movements, result.position_mean, result.orientation_mean))
     env.close()
     return curve
 

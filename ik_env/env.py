@@ -45,13 +45,14 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
     drawn uniformly in the workspace) and the single step executes the agent's answer. In
     ``"reach"`` mode the agent may move until it succeeds or the time limit ends the episode.
     The robot's geometry can be perturbed on a schedule of movement indices, also in the middle
-    of an episode. Every step is one movement of the robot, and ``env.unwrapped.robot.move`` (or
-    ``env.unwrapped.move``) lets supervised learners command joints directly; both count.
+    of an episode. Every step is one movement of the robot, and ``env.unwrapped.robot.move`` lets
+    supervised learners command joints directly; both count in the robot's one counter.
 
     The env joins ``robot`` (:class:`ik_env.SimulatedRobot`: moving, observing, counting,
     perturbations, noise) and ``task`` (:class:`ik_env.IKTask`: targets, errors, success,
-    reward). Its ``move``, ``true_pose``, ``perturb``, ``workspace``, ``movements`` and
-    ``geometry`` delegate to the robot, so the env itself is an :class:`ik_env.Robot` too.
+    reward), built from the arguments or given prebuilt (``ArmIKEnv(robot=SimulatedRobot(...),
+    task=IKTask(...))``). The robot has one door, ``env.unwrapped.robot`` (an :class:`ik_env.Robot`;
+    :func:`ik_env.as_robot` finds it behind any wrapper); the env re-exports none of its members.
 
     ## Checkers, vector envs, stable-baselines3
 
@@ -135,7 +136,8 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
         self,
         workspace: str | tuple[ArrayLike, ArrayLike] | Workspace | None = None,
         *,
-        robot: str | os.PathLike[str] | ArmGeometry = "puma560",
+        robot: str | os.PathLike[str] | ArmGeometry | SimulatedRobot = "puma560",
+        task: IKTask | None = None,
         mode: str = "query",
         perturbations: Iterable[tuple[int, Perturbation]] | None = None,
         position_noise: float = 0.0,
@@ -155,8 +157,16 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
             Joint box (rad) that targets are drawn from and actions map onto (see
             :func:`ik_env.make_workspace`). None: ``"small"`` for an arm with a reference box
             (every catalogue arm), ``"full"`` for one without (a URDF loaded without ``reference``).
-        robot : str, path-like or ArmGeometry
-            A catalogue name (``ik_env.ROBOTS``), an arm description, or a ``.urdf`` path.
+        robot : str, path-like, ArmGeometry or SimulatedRobot
+            A catalogue name (``ik_env.ROBOTS``), an arm description, or a ``.urdf`` path, from
+            which the env builds its robot with ``workspace``, ``perturbations``, the noise and
+            ``cross_point_sensor``; or a prebuilt :class:`ik_env.SimulatedRobot`, which then has
+            those already (giving them too raises ``ValueError``). The env owns it: ``close``
+            closes it, and ``reset`` shares the env's generator with it.
+        task : IKTask, optional
+            A prebuilt task on that same robot (``task.robot is robot``), with its reward and
+            tolerances (giving ``reward_type``, the weights or the tolerances too raises
+            ``ValueError``); None: the env builds one from those arguments.
         mode : {"query", "reach"}
             One movement per episode, or movements until success.
         perturbations : sequence of (int, Perturbation), optional
@@ -184,48 +194,38 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
             raise ValueError(f"mode must be one of {list(_MODES)}, got {mode!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
-        if not isinstance(cross_point_sensor, bool | np.bool_):
-            raise TypeError(f"cross_point_sensor must be a bool (True or False), got {cross_point_sensor!r}")
-        # The observation space must hold every noisy position: a noise beyond any length of an arm is no sensor.
-        if isinstance(position_noise, int | float | np.integer | np.floating) and position_noise > MAX_LENGTH:
-            raise ValueError(
-                f"position_noise must be at most {MAX_LENGTH:g} m (the bound on every length of an arm), "
-                f"got {position_noise!r} m"
-            )
-        geometry = resolve_robot(robot)
-        if workspace is None:
-            workspace = "small" if geometry.reference is not None else "full"
         self.mode: str = mode
         self.render_mode: str | None = render_mode
-        self.robot: SimulatedRobot = SimulatedRobot(
-            geometry,
+        self.robot: SimulatedRobot = self._robot(
+            robot,
             workspace=workspace,
             perturbations=perturbations,
             position_noise=position_noise,
             orientation_noise=orientation_noise,
             cross_point_sensor=cross_point_sensor,
-            rng=self.np_random,  # one noise stream, whether the env or the learner moves the robot
         )
+        geometry = self.robot.nominal_geometry
+        task_settings = {
+            "reward_type": reward_type,
+            "position_weight": position_weight,
+            "orientation_weight": orientation_weight,
+            "position_tolerance": position_tolerance,
+            "orientation_tolerance": orientation_tolerance,
+        }
         try:
-            self.task: IKTask = IKTask(
-                self.robot,
-                reward_type=reward_type,
-                position_weight=position_weight,
-                orientation_weight=orientation_weight,
-                position_tolerance=position_tolerance,
-                orientation_tolerance=orientation_tolerance,
-            )
+            self.task: IKTask = self._task(task, task_settings)
         except (TypeError, ValueError):
-            self.robot.close()  # a half-built env is never closed by its caller
+            if not isinstance(robot, SimulatedRobot):
+                self.robot.close()  # a half-built env is never closed by its caller
             raise
         self.action_space: spaces.Box = spaces.Box(-1.0, 1.0, shape=(6,), dtype=np.float32)
         # Positions cannot leave the reach of the largest legal arm, grown by the largest legal thermal
         # growth, plus the farthest noise draw: the space holds whatever perturbations the robot is given.
-        bound = np.ceil((1.0 + MAX_THERMAL_GROWTH) * MAX_REACH + _NOISE_REACH * float(position_noise))
-        joint_low = np.floor(self.workspace.to_action(geometry.joint_limits[:, 0]))
-        joint_high = np.ceil(self.workspace.to_action(geometry.joint_limits[:, 1]))
+        bound = np.ceil((1.0 + MAX_THERMAL_GROWTH) * MAX_REACH + _NOISE_REACH * self.robot.position_noise)
+        joint_low = np.floor(self.robot.workspace.to_action(geometry.joint_limits[:, 0]))
+        joint_high = np.ceil(self.robot.workspace.to_action(geometry.joint_limits[:, 1]))
         pose_high = np.concatenate([np.full(3, bound), np.ones(9)])
-        cross_high = [np.full(3, bound)] if cross_point_sensor else []
+        cross_high = [np.full(3, bound)] if self.robot.cross_point_sensor else []
         obs_low = np.concatenate([joint_low, -pose_high, *(-c for c in cross_high)])
         obs_high = np.concatenate([joint_high, pose_high, *cross_high])
         goal = spaces.Box(-pose_high.astype(np.float32), pose_high.astype(np.float32), dtype=np.float32)
@@ -237,7 +237,73 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
             }
         )
 
-    # --- the robot, for learners that command joints: thin delegations to ``self.robot`` ----------
+    def _robot(
+        self,
+        robot: str | os.PathLike[str] | ArmGeometry | SimulatedRobot,
+        *,
+        workspace: str | tuple[ArrayLike, ArrayLike] | Workspace | None,
+        perturbations: Iterable[tuple[int, Perturbation]] | None,
+        position_noise: float,
+        orientation_noise: float,
+        cross_point_sensor: bool,
+    ) -> SimulatedRobot:
+        """The prebuilt robot, checked, or one built from a description and the robot's arguments."""
+        if isinstance(robot, SimulatedRobot):
+            given = {
+                "workspace": workspace is not None,
+                "perturbations": perturbations is not None,
+                "position_noise": position_noise != 0.0,
+                "orientation_noise": orientation_noise != 0.0,
+                "cross_point_sensor": cross_point_sensor is not False,
+            }
+            if any(given.values()):
+                raise ValueError(
+                    f"robot is a prebuilt SimulatedRobot, which has its own {[n for n, g in given.items() if g]}: "
+                    "give them to SimulatedRobot(...), not to the env"
+                )
+            if robot.position_noise > MAX_LENGTH:
+                raise ValueError(
+                    f"robot.position_noise must be at most {MAX_LENGTH:g} m (the bound on every length of an arm), "
+                    f"got {robot.position_noise!r} m"
+                )
+            robot.np_random = self.np_random  # one noise stream, whether the env or the learner moves the robot
+            return robot
+        if not isinstance(cross_point_sensor, bool | np.bool_):
+            raise TypeError(f"cross_point_sensor must be a bool (True or False), got {cross_point_sensor!r}")
+        # The observation space must hold every noisy position: a noise beyond any length of an arm is no sensor.
+        if isinstance(position_noise, int | float | np.integer | np.floating) and position_noise > MAX_LENGTH:
+            raise ValueError(
+                f"position_noise must be at most {MAX_LENGTH:g} m (the bound on every length of an arm), "
+                f"got {position_noise!r} m"
+            )
+        geometry = resolve_robot(robot)
+        if workspace is None:
+            workspace = "small" if geometry.reference is not None else "full"
+        return SimulatedRobot(
+            geometry,
+            workspace=workspace,
+            perturbations=perturbations,
+            position_noise=position_noise,
+            orientation_noise=orientation_noise,
+            cross_point_sensor=cross_point_sensor,
+            rng=self.np_random,  # one noise stream, whether the env or the learner moves the robot
+        )
+
+    def _task(self, task: IKTask | None, settings: dict[str, Any]) -> IKTask:
+        """The prebuilt task, checked, or one built on the env's robot from the reward settings."""
+        if task is None:
+            return IKTask(self.robot, **settings)
+        if not isinstance(task, IKTask):
+            raise TypeError(f"task must be an ik_env.IKTask or None, got {type(task).__name__}")
+        if task.robot is not self.robot:
+            raise ValueError("task must be built on the env's robot (task.robot is robot), got a task on another")
+        defaults = {"reward_type": "dense", "orientation_weight": 1.0, "orientation_tolerance": 0.05}
+        given = [n for n, v in settings.items() if v != defaults.get(n)]
+        if given:
+            raise ValueError(f"task is prebuilt, which has its own {given}: give them to IKTask(...), not to the env")
+        return task
+
+    # --- the generator, shared with the robot ---------------------------------------------------
     @property
     def np_random(self) -> np.random.Generator:
         """The env's generator: targets and sensor noise; ``robot.np_random`` is the same object."""
@@ -248,62 +314,6 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
         # Gymnasium lets users (and wrappers) replace the generator; the robot must follow.
         self.robot.np_random = value
         gym.Env.np_random.fset(self, value)
-
-    def move(self, joints: ArrayLike, rng: np.random.Generator | None = None) -> Pose:
-        """Execute commanded joints (6,) or (n, 6) rad; each row is one counted movement.
-
-        Parameters
-        ----------
-        joints : array-like, shape (6,) or (n, 6), rad
-        rng : numpy.random.Generator, optional
-            Source of sensor noise; ``env.np_random`` when None.
-
-        Returns
-        -------
-        Pose
-            Observed poses, shape (n, ...): noisy where sensor noise is on, ``cross_point`` with
-            the cross-point sensor. Joints outside the joint limits raise ``ValueError`` and
-            nothing moves.
-        """
-        return self.robot.move(joints, self.np_random if rng is None else rng)
-
-    def perturb(self, perturbation: Perturbation) -> None:
-        """Add ``perturbation`` to the true geometry now."""
-        self.robot.perturb(perturbation)
-
-    def true_pose(self, joints: ArrayLike) -> Pose:
-        """Noise-free pose (n, ...) of joints (6,) or (n, 6) rad on the current robot; not counted."""
-        return self.robot.true_pose(joints)
-
-    @property
-    def workspace(self) -> Workspace:
-        """The joint box (rad) that targets are drawn from and actions map onto."""
-        return self.robot.workspace
-
-    @property
-    def cross_point_sensor(self) -> bool:
-        """Whether observations and ``move`` report the measured cross-point."""
-        return self.robot.cross_point_sensor
-
-    @property
-    def movements(self) -> int:
-        """Movements executed since the robot's life (re)started."""
-        return self.robot.movements
-
-    @property
-    def geometry(self) -> ArmGeometry:
-        """The true, current geometry (nominal plus the perturbation in force)."""
-        return self.robot.geometry
-
-    @property
-    def nominal_geometry(self) -> ArmGeometry:
-        """The geometry the robot was built with."""
-        return self.robot.nominal_geometry
-
-    @property
-    def perturbation(self) -> Perturbation:
-        """The total perturbation in force."""
-        return self.robot.perturbation
 
     # --- Gymnasium API ------------------------------------------------------------------------
     def reset(
@@ -336,7 +346,7 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
                 f"action must be a finite array of shape (6,), in [-1, 1] for the workspace box (beyond it only "
                 f"where the joints stay inside the joint limits), got shape {a.shape}: {a.tolist()!r}"
             )
-        pose = self.robot.move(self.workspace.to_joints(a), self.np_random, name="joints of action")
+        pose = self.robot.move(self.robot.workspace.to_joints(a), self.np_random, name="joints of action")
         observation = self._observation()
         # The reward HER recomputes from stored goals, so it is judged on the float32 observation.
         reward, success = self.task.score(observation["achieved_goal"], observation["desired_goal"])
@@ -396,7 +406,7 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
     def _observation(self) -> dict[str, NDArray[np.float32]]:
         pose = self.robot.last_pose
         achieved = pose.to_array()[0]
-        parts = [self.workspace.to_action(self.robot.joints), achieved]
+        parts = [self.robot.workspace.to_action(self.robot.joints), achieved]
         if pose.cross_point is not None:
             parts.append(pose.cross_point[0])
         return {

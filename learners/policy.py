@@ -45,8 +45,8 @@ class PolicyIK:
 
     def predict(self, X: ArrayLike) -> NDArray[np.float64]:
         """Joints (n, 6) rad for query poses X (n, 12)."""
-        robot = self.env.unwrapped
-        observations = robot.goal_observations(X)
+        env = self.env.unwrapped
+        observations = env.goal_observations(X)
         actions, _ = self.model.predict(observations, deterministic=True)
         actions = np.clip(np.asarray(actions, dtype=np.float64).reshape(len(observations["desired_goal"]), 6), -1, 1)
-        return robot.workspace.to_joints(actions)
+        return env.robot.workspace.to_joints(actions)

@@ -58,7 +58,7 @@ def make_agent(algorithm: str, env: Any, *, seed: int, hyperparams: dict[str, An
     from stable_baselines3.her.her_replay_buffer import HerReplayBuffer
 
     spec = getattr(env, "spec", None)
-    settings = hyperparameters(algorithm, spec.id if spec else "PumaIK-v0", env.unwrapped.workspace.name)
+    settings = hyperparameters(algorithm, spec.id if spec else "PumaIK-v0", env.unwrapped.robot.workspace.name)
     settings.update(hyperparams or {})
     kwargs: dict[str, Any] = {"policy_kwargs": {"net_arch": list(settings.pop("net_arch", [256, 256]))}}
     sigma = settings.pop("action_noise_sigma", None)

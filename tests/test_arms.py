@@ -292,7 +292,10 @@ def test_checkers_pass_on_every_arm(env_id, name):
 
 def test_the_arm_env_takes_names_descriptions_and_scales_its_tolerance():
     kuka = gym.make("ArmIK-v0", robot="kuka-kr6-r700")
-    assert kuka.unwrapped.workspace.name == "small" and kuka.unwrapped.nominal_geometry is ROBOTS["kuka-kr6-r700"]
+    assert (
+        kuka.unwrapped.robot.workspace.name == "small"
+        and kuka.unwrapped.robot.nominal_geometry is ROBOTS["kuka-kr6-r700"]
+    )
     scale = ROBOTS["kuka-kr6-r700"].reach / PUMA560.reach
     assert kuka.unwrapped.task.position_tolerance == pytest.approx(0.01 * scale)
     assert kuka.unwrapped.task.position_weight == pytest.approx(10.0 / scale)

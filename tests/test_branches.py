@@ -38,7 +38,7 @@ def test_an_answer_on_a_branch_the_wrist_cannot_complete_is_searched_again(exact
 
 def test_the_answers_kept_are_the_consistent_ones(exact):
     ik, env = exact
-    queries = env.unwrapped.robot.true_pose(env.unwrapped.workspace.sample(400, np.random.default_rng(3)))
+    queries = env.unwrapped.robot.true_pose(env.unwrapped.robot.workspace.sample(400, np.random.default_rng(3)))
     answers = ik.predict(queries.to_array())
     angle = ik._consistency(answers[:, :3], answers[:, 3:], queries.rotation)
     assert angle.max() < TOLERANCE
@@ -48,7 +48,7 @@ def test_a_learner_that_does_not_search_answers_as_before():
     env = PumaIKEnv("paper-psom")
     env.reset(seed=0)
     ik = train(DecomposedIK(), env, strategy="partially-overlapped", movements=200, random_state=0)
-    X = env.unwrapped.robot.true_pose(env.unwrapped.workspace.sample(50, np.random.default_rng(2))).to_array()
+    X = env.unwrapped.robot.true_pose(env.unwrapped.robot.workspace.sample(50, np.random.default_rng(2))).to_array()
     first = ik.predict(X)
     theta, nu = ik._other_branches(
         X[:, :3] - X[:, 3:].reshape(-1, 3, 3) @ ik.tool_offset_,

@@ -70,8 +70,8 @@ def test_sklearn_checks(estimator, check):
 def samples():
     env = PumaIKEnv("paper-nn")
     env.reset(seed=0)
-    q = env.workspace.sample(600, np.random.default_rng(0))
-    X = env.move(q).to_array()
+    q = env.robot.workspace.sample(600, np.random.default_rng(0))
+    X = env.robot.move(q).to_array()
     env.close()
     return X, q
 
@@ -96,7 +96,7 @@ def test_sklearn_contract_on_pose_data(make, samples):
 
 
 def _oracle_ik(env, orientation):
-    geometry, theta0 = env.geometry, env.workspace.center[:3]
+    geometry, theta0 = env.robot.geometry, env.robot.workspace.center[:3]
     return DecomposedIK(
         tau=OracleTau(geometry, theta0),
         omega0=OracleOmega0(geometry, theta0),
@@ -135,16 +135,16 @@ def test_budgets_are_never_exceeded_and_counted_exactly(strategy, sampling, move
     if movements < minimum_movements(strategy, "estimated", sampling):
         with pytest.raises(ValueError, match="needs at least"):
             train(ik, env, strategy=strategy, movements=movements, sampling=sampling)
-        assert env.movements == 0
+        assert env.robot.movements == 0
         return
     train(ik, env, strategy=strategy, movements=movements, sampling=sampling, random_state=0)
-    assert ik.movements_ == env.movements <= movements
+    assert ik.movements_ == env.robot.movements <= movements
     if sampling == "random":
-        assert env.movements == movements
+        assert env.robot.movements == movements
     elif strategy == "standard":
-        assert env.movements == int(np.floor(movements ** (1 / 6) + 1e-9)) ** 6
+        assert env.robot.movements == int(np.floor(movements ** (1 / 6) + 1e-9)) ** 6
     else:
-        assert env.movements == 2 * int(np.floor((movements / 2) ** (1 / 3) + 1e-9)) ** 3
+        assert env.robot.movements == 2 * int(np.floor((movements / 2) ** (1 / 3) + 1e-9)) ** 3
     env.close()
 
 
@@ -154,10 +154,10 @@ def test_fully_overlapped_continues_and_accumulates_movements():
     ik = DecomposedIK()
     train(ik, env, strategy="fully-overlapped", movements=120, random_state=0)
     train(ik, env, strategy="fully-overlapped", movements=80, random_state=1)
-    assert ik.movements_ == env.movements == 200
-    task = env.workspace.sample(30, np.random.default_rng(5))
+    assert ik.movements_ == env.robot.movements == 200
+    task = env.robot.workspace.sample(30, np.random.default_rng(5))
     train(ik, env, strategy="fully-overlapped", movements=100, joints=task)
-    assert ik.movements_ == env.movements == 230  # only the task's 30 configurations
+    assert ik.movements_ == env.robot.movements == 230  # only the task's 30 configurations
     env.close()
 
 
@@ -167,7 +167,7 @@ def test_standard_training_continues_online_when_called_again():
     ik = train(DirectIK(), env, strategy="standard", movements=100, random_state=0)
     first = ik.model_
     train(ik, env, strategy="standard", movements=60, random_state=1)
-    assert ik.movements_ == env.movements == 160
+    assert ik.movements_ == env.robot.movements == 160
     assert len(ik.memory_["y"]) == 160 and ik.model_ is not first  # refitted on the grown memory
     env.close()
 
@@ -196,12 +196,12 @@ def test_cross_point_estimate_from_three_movements(perturbation):
     env = PumaIKEnv("paper-psom", perturbations=[(0, perturbation)])
     env.reset(seed=0)
     ik = train(DecomposedIK(), env, strategy="partially-overlapped", movements=40, random_state=0)
-    expected = nominal_offset(env.geometry)
+    expected = nominal_offset(env.robot.geometry)
     assert np.linalg.norm(ik.tool_offset_ - expected) < 1e-6  # 1e-3 mm
-    q = env.workspace.sample(20, np.random.default_rng(1))
-    pose = env.true_pose(q)
+    q = env.robot.workspace.sample(20, np.random.default_rng(1))
+    pose = env.robot.true_pose(q)
     estimated_cross = pose.position - pose.rotation @ ik.tool_offset_
-    assert np.max(np.linalg.norm(estimated_cross - cross_point(env.geometry, q), axis=1)) < 1e-6
+    assert np.max(np.linalg.norm(estimated_cross - cross_point(env.robot.geometry, q), axis=1)) < 1e-6
     env.close()
 
 
@@ -257,7 +257,7 @@ def test_online_relearning_after_a_scheduled_perturbation():
     ik = DecomposedIK()
     train(ik, env, strategy="fully-overlapped", movements=1500, random_state=0)
     before = evaluate(ik, env, random_state=1)  # already on the shifted robot: the schedule fired
-    assert env.perturbation == shift
+    assert env.robot.perturbation == shift
     train(ik, env, strategy="fully-overlapped", movements=3000, random_state=1)
     after = evaluate(ik, env, random_state=1)
     assert after.position_mean < 0.5 * before.position_mean
@@ -268,7 +268,7 @@ def test_omega0_check_and_suspension_after_damage_to_the_last_links():
     env = PumaIKEnv("paper-nn")
     env.reset(seed=0)
     ik = train(DecomposedIK(), env, strategy="partially-overlapped", movements=1000, random_state=0)
-    env.perturb(Perturbation(tool_rotation=[0.0, 0.15, 0.0], tool_translation=[0.0, 0.0, 0.04]))
+    env.robot.perturb(Perturbation(tool_rotation=[0.0, 0.15, 0.0], tool_translation=[0.0, 0.0, 0.04]))
     assert check_omega0(ik, env, random_state=2) < 0.05  # the arm is intact: Omega_0 still holds
     ik.set_params(learn_omega0=False)
     omega0 = ik.omega0_
@@ -351,7 +351,7 @@ def test_bad_train_arguments():
         train(DirectIK(), env, strategy="standard", movements=100.0)
     with pytest.raises(ValueError, match="needs at least 4"):
         train(DecomposedIK(), env, strategy="partially-overlapped", movements=3)
-    assert env.movements == 0
+    assert env.robot.movements == 0
     with pytest.raises(ValueError, match="n_queries must be a positive int"):
         evaluate(DirectIK(), env, n_queries=0)
     env.close()

@@ -95,8 +95,8 @@ def test_vector_envs_move_every_step_under_same_step_autoreset(autoreset_mode, m
     envs.action_space.seed(1)
     for _ in range(10):
         _, rewards, _, _, infos = envs.step(envs.action_space.sample())
-    assert envs.get_attr("movements") == (movements,) * 4
-    assert [env.unwrapped.movements for env in envs.envs] == [movements] * 4
+    assert tuple(robot.movements for robot in envs.get_attr("robot")) == (movements,) * 4
+    assert [env.unwrapped.robot.movements for env in envs.envs] == [movements] * 4
     if autoreset_mode == gym.vector.AutoresetMode.SAME_STEP:
         # The answering step's info is final_info; its dense terms add up to the step's reward.
         answered = infos["final_info"]
@@ -117,15 +117,15 @@ def test_query_episode_is_one_movement_and_reports_errors():
     env = gym.make("PumaIK-v0", workspace="paper-nn")
     _, info = env.reset(seed=0)
     assert info["movements"] == 0
-    target_joints = env.unwrapped.workspace.sample(1, np.random.default_rng(4))[0]
+    target_joints = env.unwrapped.robot.workspace.sample(1, np.random.default_rng(4))[0]
     env.reset(options={"target_joints": target_joints})
-    action = env.unwrapped.workspace.to_action(target_joints).astype(np.float32)
+    action = env.unwrapped.robot.workspace.to_action(target_joints).astype(np.float32)
     _obs, reward, terminated, _truncated, info = env.step(action)
     assert terminated and info["movements"] == 1
     assert info["position_error"] < 1e-6 and info["orientation_error"] < 1e-5 and info["is_success"]
     assert reward == pytest.approx(0.0, abs=1e-4)
     assert set(info) >= {"pose", "joints", "movements", "position_error", "orientation_error", "perturbation"}
-    np.testing.assert_allclose(info["joints"], env.unwrapped.workspace.to_joints(action.astype(np.float64)))
+    np.testing.assert_allclose(info["joints"], env.unwrapped.robot.workspace.to_joints(action.astype(np.float64)))
     env.close()
 
 
@@ -150,12 +150,12 @@ def test_seeded_resets_and_steps_are_deterministic():
 def test_seeded_reset_restarts_the_robot_life():
     env = PumaIKEnv("paper-nn", perturbations=[(2, Perturbation(joint_offset=[0.1, 0, 0, 0, 0, 0]))])
     env.reset(seed=1)
-    env.move(env.workspace.sample(3, env.np_random))
-    assert env.movements == 3 and not env.perturbation.is_zero
+    env.robot.move(env.robot.workspace.sample(3, env.np_random))
+    assert env.robot.movements == 3 and not env.robot.perturbation.is_zero
     env.reset()  # a new query, same life
-    assert env.movements == 3 and not env.perturbation.is_zero
+    assert env.robot.movements == 3 and not env.robot.perturbation.is_zero
     env.reset(seed=1)
-    assert env.movements == 0 and env.perturbation.is_zero
+    assert env.robot.movements == 0 and env.robot.perturbation.is_zero
     env.close()
 
 
@@ -164,7 +164,7 @@ def test_scheduled_perturbation_lands_mid_episode():
     env = gym.make("PumaIKReach-v0", workspace="paper-nn", perturbations=[(3, shift)])
     env.reset(seed=0)
     action = np.zeros(6, dtype=np.float32)
-    q = env.unwrapped.workspace.center
+    q = env.unwrapped.robot.workspace.center
     for movement in range(1, 6):
         _, _, terminated, truncated, info = env.step(action)
         assert not (terminated or truncated)
@@ -178,8 +178,8 @@ def test_scheduled_perturbation_lands_mid_episode():
 
 def test_compute_reward_is_vectorised_for_her():
     env = PumaIKEnv("paper-nn", reward_type="dense", position_weight=10.0, orientation_weight=1.0)
-    a = env.true_pose(env.workspace.sample(4, np.random.default_rng(0))).to_array()
-    d = env.true_pose(env.workspace.sample(4, np.random.default_rng(1))).to_array()
+    a = env.robot.true_pose(env.robot.workspace.sample(4, np.random.default_rng(0))).to_array()
+    d = env.robot.true_pose(env.robot.workspace.sample(4, np.random.default_rng(1))).to_array()
     rewards = env.compute_reward(a, d, [{}] * 4)
     assert rewards.shape == (4,)
     single = [float(env.compute_reward(a[i], d[i], {})) for i in range(4)]
@@ -198,7 +198,7 @@ def test_the_env_joins_a_simulated_robot_and_a_task():
     robot, task = env.unwrapped.robot, env.unwrapped.task
     assert isinstance(robot, SimulatedRobot) and isinstance(task, IKTask)
     assert task.robot is robot and task.reward_type == "sparse" and task.position_tolerance == 0.02
-    assert env.unwrapped.workspace is robot.workspace and robot.workspace.name == "paper-psom"
+    assert env.unwrapped.robot.workspace is robot.workspace and robot.workspace.name == "paper-psom"
     obs, _ = env.reset(seed=0)
     np.testing.assert_array_equal(obs["desired_goal"], task.goal.astype(np.float32))
     env.close()
@@ -212,9 +212,9 @@ def test_step_reward_and_success_are_the_tasks_on_many_goals(reward_type):
     rng = np.random.default_rng(5)
     achieved, desired, rewards, successes = [], [], [], []
     for scale in np.geomspace(1e-4, 0.3, 300):
-        target = env.workspace.sample(1, rng)[0]
+        target = env.robot.workspace.sample(1, rng)[0]
         env.reset(options={"target_joints": target})
-        action = env.workspace.to_action(target) + rng.normal(0.0, scale, 6)
+        action = env.robot.workspace.to_action(target) + rng.normal(0.0, scale, 6)
         obs, reward, terminated, _, info = env.step(np.clip(action, -1, 1).astype(np.float32))
         assert reward == float(env.task.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
         assert info["is_success"] == bool(env.task.is_success(obs["achieved_goal"], obs["desired_goal"]))
@@ -243,16 +243,10 @@ def test_info_reward_terms_sum_to_the_dense_reward():
 
 
 def test_the_robot_draws_noise_from_the_envs_generator():
-    def noisy(via_robot):
-        env = gym.make("PumaIK-v0", position_noise=1e-3, orientation_noise=1e-3)
-        env.reset(seed=3)
-        assert env.unwrapped.robot.np_random is env.unwrapped.np_random
-        q = env.unwrapped.workspace.sample(5, np.random.default_rng(0))
-        poses = [env.unwrapped.robot.move(q) if via_robot else env.unwrapped.move(q) for _ in range(3)]
-        env.close()
-        return np.concatenate([pose.to_array() for pose in poses])
-
-    np.testing.assert_array_equal(noisy(via_robot=True), noisy(via_robot=False))
+    env = gym.make("PumaIK-v0", position_noise=1e-3, orientation_noise=1e-3)
+    env.reset(seed=3)
+    assert env.unwrapped.robot.np_random is env.unwrapped.np_random
+    env.close()
     # A generator given to the env (here through its wrappers) reaches the robot too.
     env = gym.make("PumaIK-v0")
     replacement = np.random.default_rng(1)
@@ -301,7 +295,7 @@ def test_cross_point_sensor_reports_the_measured_wrist_centre():
     obs, info = env.reset(seed=0)
     assert obs["observation"].shape == (21,)
     _, _, _, _, info = env.step(np.full(6, 0.3, dtype=np.float32))
-    q = env.workspace.to_joints(np.full(6, np.float32(0.3)).astype(np.float64))
+    q = env.robot.workspace.to_joints(np.full(6, np.float32(0.3)).astype(np.float64))
     np.testing.assert_allclose(info["cross_point"], forward_kinematics(PUMA560, q).cross_point[0], atol=1e-6)
     env.close()
 
@@ -359,9 +353,9 @@ def test_bad_actions_are_rejected_and_the_env_stays_usable(action, match):
     env.reset(seed=0)
     with pytest.raises((TypeError, ValueError), match=match):
         env.step(action)
-    assert env.movements == 0
+    assert env.robot.movements == 0
     env.step(np.zeros(6, dtype=np.float32))
-    assert env.movements == 1
+    assert env.robot.movements == 1
     env.close()
 
 
@@ -429,5 +423,5 @@ def test_her_trains_through_gym_make():
         verbose=0,
     )
     model.learn(total_timesteps=64)
-    assert env.unwrapped.movements == 64
+    assert env.unwrapped.robot.movements == 64
     env.close()

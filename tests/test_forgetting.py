@@ -69,7 +69,7 @@ def _static_and_changed(estimator, strategy, change, role):
     kept = ik.memory_[role].sum()
     train(ik, env, strategy=strategy, movements=200, random_state=1)
     static = ik.memory_[role].sum() - kept
-    env.perturb(change)
+    env.robot.perturb(change)
     before = ik.memory_[role].sum()
     train(ik, env, strategy=strategy, movements=200, random_state=2)
     env.close()
@@ -106,7 +106,7 @@ def test_auto_suspends_omega0_once_converged_and_resumes_after_a_change_of_omega
     train(ik, env, strategy="fully-overlapped", movements=100, random_state=1)
     assert ik.omega0_ is suspended  # suspended: Omega_0 kept as it was
     changed_at = ik.movements_
-    env.perturb(Perturbation(joint_offset=[0.0, 0.15, 0.0, 0.0, 0.0, 0.0]))  # joint 2 moves Omega_0
+    env.robot.perturb(Perturbation(joint_offset=[0.0, 0.15, 0.0, 0.0, 0.0, 0.0]))  # joint 2 moves Omega_0
     train(ik, env, strategy="fully-overlapped", movements=300, random_state=2)
     resumed = [e for e in ik.omega0_events_ if e["state"] == "resumed" and e["movement"] >= changed_at]
     assert resumed and resumed[0]["movement"] <= changed_at + 200

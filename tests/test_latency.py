@@ -32,7 +32,7 @@ def learners():
     for name, (ik, strategy, movements, options) in plans.items():
         env.reset(seed=0)
         trained[name] = train(ik, env, strategy=strategy, movements=movements, random_state=0, **options)
-    queries = forward_kinematics(PUMA560, env.workspace.sample(30, np.random.default_rng(1))).to_array()
+    queries = forward_kinematics(PUMA560, env.robot.workspace.sample(30, np.random.default_rng(1))).to_array()
     env.close()
     return trained, queries
 

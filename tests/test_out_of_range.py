@@ -118,7 +118,7 @@ def trained(env):
 
 @pytest.fixture(scope="module")
 def poses(env):
-    return env.true_pose(WORKSPACE.sample(300, np.random.default_rng(7))).to_array()
+    return env.robot.true_pose(WORKSPACE.sample(300, np.random.default_rng(7))).to_array()
 
 
 @pytest.mark.parametrize("name", list(_SETUPS))

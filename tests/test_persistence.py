@@ -66,7 +66,7 @@ def _components():
 def learners():
     env = PumaIKEnv("paper-nn")
     env.reset(seed=0)
-    poses = env.true_pose(WORKSPACE.sample(40, np.random.default_rng(5))).to_array()
+    poses = env.robot.true_pose(WORKSPACE.sample(40, np.random.default_rng(5))).to_array()
     far = poses.copy()
     far[:, :3] += 2.0 * far[:, :3] / np.linalg.norm(far[:, :3], axis=1, keepdims=True)
     queries = np.vstack([poses, far])

@@ -35,26 +35,39 @@ def env():
     env.close()
 
 
-def test_the_simulated_robot_and_the_unwrapped_env_are_robots(env):
-    assert isinstance(env.unwrapped.robot, Robot)
-    assert isinstance(env.unwrapped, Robot)
+def test_the_robot_has_one_door_and_the_env_reexports_none_of_it(env):
+    # The env once re-exported nine robot members, so env.unwrapped.move and env.unwrapped.robot.move were two doors.
+    assert isinstance(env.unwrapped.robot, Robot) and not isinstance(env.unwrapped, Robot)
+    members = ("move", "true_pose", "perturb", "workspace", "movements", "geometry", "nominal_geometry", "perturbation")
+    assert [name for name in (*members, "cross_point_sensor") if hasattr(env.unwrapped, name)] == []
     robot = SimulatedRobot()
     assert isinstance(robot, Robot)
     robot.close()
 
 
-def test_the_envs_delegations_are_the_robots(env):
-    unwrapped, robot = env.unwrapped, env.unwrapped.robot
-    env.reset(seed=0)
-    q = unwrapped.workspace.sample(3, np.random.default_rng(0))
-    unwrapped.move(q)
-    assert unwrapped.movements == robot.movements == 3
-    unwrapped.perturb(Perturbation(joint_offset=[0.01, 0, 0, 0, 0, 0]))
-    assert unwrapped.geometry is robot.geometry and unwrapped.perturbation is robot.perturbation
-    assert unwrapped.nominal_geometry is robot.nominal_geometry is PUMA560
-    assert unwrapped.cross_point_sensor is robot.cross_point_sensor is False
-    np.testing.assert_array_equal(unwrapped.true_pose(q).position, robot.true_pose(q).position)
-    env.reset(seed=0)
+def test_the_env_joins_a_prebuilt_robot_and_task():
+    robot = SimulatedRobot(workspace="paper-psom", cross_point_sensor=True)
+    task = ik_env.IKTask(robot, reward_type="sparse", position_tolerance=0.02)
+    env = ik_env.ArmIKEnv(robot=robot, task=task)
+    assert env.robot is robot and env.task is task and env.observation_space["observation"].shape == (21,)
+    obs, _ = env.reset(seed=0)
+    assert robot.np_random is env.np_random
+    np.testing.assert_array_equal(obs["desired_goal"], task.goal.astype(np.float32))
+    _, reward, *_ = env.step(np.zeros(6, dtype=np.float32))
+    assert reward in (0.0, -1.0) and robot.movements == 1
+    with pytest.raises(
+        ValueError, match=r"prebuilt SimulatedRobot, which has its own \['workspace', 'position_noise'\]"
+    ):
+        ik_env.ArmIKEnv("full", robot=robot, position_noise=1e-3)
+    with pytest.raises(ValueError, match=r"task is prebuilt, which has its own \['reward_type'\]"):
+        ik_env.ArmIKEnv(robot=robot, task=task, reward_type="sparse")
+    other = SimulatedRobot()
+    with pytest.raises(ValueError, match="task must be built on the env's robot"):
+        ik_env.ArmIKEnv(robot=other, task=task)
+    with pytest.raises(TypeError, match="task must be an ik_env.IKTask"):
+        ik_env.ArmIKEnv(robot=other, task="sparse")
+    other.close()
+    env.close()
 
 
 def test_as_robot_finds_the_robot_behind_an_env_and_its_wrappers(env):

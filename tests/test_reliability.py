@@ -137,7 +137,7 @@ def test_train_refuses_bad_arguments_before_anything_moves(change, error, match)
     arguments = {"strategy": "partially-overlapped", "movements": 100, "random_state": 0, **change}
     with pytest.raises(error, match=match):
         train(DecomposedIK(), env, **arguments)
-    assert env.movements == 0 and env.unwrapped.robot.geometry == geometry
+    assert env.robot.movements == 0 and env.unwrapped.robot.geometry == geometry
     ik = train(DecomposedIK(), env, strategy="partially-overlapped", movements=100, random_state=0)
     fresh = PumaIKEnv("paper-nn")
     fresh.reset(seed=0)
@@ -159,7 +159,7 @@ def test_a_learner_that_fails_mid_training_leaves_the_counter_true(strategy):
     env.reset(seed=0)
     with pytest.raises(RuntimeError, match="disk full"):
         train(Broken(), env, strategy=strategy, movements=60, random_state=0)
-    assert 0 < env.movements <= 60  # what moved is counted, and never more than the budget
+    assert 0 < env.robot.movements <= 60  # what moved is counted, and never more than the budget
     env.close()
 
 
@@ -175,7 +175,7 @@ def test_evaluate_refuses_bad_arguments(kwargs, error, match):
     env = PumaIKEnv("paper-nn")
     with pytest.raises(error, match=match):
         evaluate(_FITTED["decomposed"], env, **kwargs)
-    assert env.movements == 0
+    assert env.robot.movements == 0
     env.close()
 
 
@@ -214,7 +214,9 @@ def _assert_unchanged_then_like_fresh(env, before):
     assert movements == before[0] and geometry == before[1]
     np.testing.assert_array_equal(joints, before[2])
     fresh = _fresh_env()
-    np.testing.assert_array_equal(env.unwrapped.true_pose(_PROBE).position, fresh.unwrapped.true_pose(_PROBE).position)
+    np.testing.assert_array_equal(
+        env.unwrapped.robot.true_pose(_PROBE).position, fresh.unwrapped.robot.true_pose(_PROBE).position
+    )
     fresh.close()
 
 

@@ -25,13 +25,15 @@ def test_each_agent_trains_and_answers_queries(algorithm):
     quick = {"n_steps": 64, "batch_size": 32} if algorithm == "ppo" else {"learning_starts": 50, "batch_size": 32}
     model = make_agent(algorithm, env, seed=0, hyperparams=quick)
     model.learn(total_timesteps=200)
-    assert env.unwrapped.movements >= 200  # every step is one counted movement
+    assert env.unwrapped.robot.movements >= 200  # every step is one counted movement
     probe = gym.make("PumaIK-v0", workspace="paper-nn")
     ik = PolicyIK(model, probe)
-    poses = probe.unwrapped.true_pose(probe.unwrapped.workspace.sample(7, np.random.default_rng(0))).to_array()
+    poses = probe.unwrapped.robot.true_pose(
+        probe.unwrapped.robot.workspace.sample(7, np.random.default_rng(0))
+    ).to_array()
     joints = ik.predict(poses)
     assert joints.shape == (7, 6) and np.all(np.isfinite(joints))
-    assert probe.unwrapped.movements == 0  # answering moves nothing
+    assert probe.unwrapped.robot.movements == 0  # answering moves nothing
     assert np.isfinite(evaluate(ik, probe, n_queries=20, random_state=1).position_mean)
     env.close()
     probe.close()

@@ -45,7 +45,7 @@ def _used_env():
         cross_point_sensor=True,
     )
     env.reset(seed=3)
-    env.move(_joints(3, seed=1))  # past the first scheduled perturbation, before the second
+    env.robot.move(_joints(3, seed=1))  # past the first scheduled perturbation, before the second
     return env
 
 
@@ -55,11 +55,15 @@ def test_a_copied_env_continues_exactly_where_the_original_was(how):
     twin = _roundtrip(env, how)
     assert twin.robot._arm._client != env.robot._arm._client
     assert twin.np_random is twin.robot.np_random  # one noise stream in the copy too
-    assert (twin.movements, twin.perturbation, twin.geometry) == (env.movements, env.perturbation, env.geometry)
+    assert (twin.robot.movements, twin.robot.perturbation, twin.robot.geometry) == (
+        env.robot.movements,
+        env.robot.perturbation,
+        env.robot.geometry,
+    )
     q = _joints(5, seed=2)  # crosses the second scheduled perturbation
-    _assert_same_pose(env.move(q), twin.move(q))
-    assert twin.movements == env.movements == 8
-    assert twin.perturbation == env.perturbation == LINKS + ENCODER
+    _assert_same_pose(env.robot.move(q), twin.robot.move(q))
+    assert twin.robot.movements == env.robot.movements == 8
+    assert twin.robot.perturbation == env.robot.perturbation == LINKS + ENCODER
     for step in range(2):
         action = np.full(6, 0.1 * step, dtype=np.float32)
         env.reset()
@@ -94,13 +98,18 @@ def test_copies_keep_the_geometry_immutable_and_closed_robots_closed():
     robot = SimulatedRobot()
     robot.perturb(LINKS)
     twin = copy.deepcopy(robot)
-    for value in (twin.geometry.a, twin.perturbation.a, twin.nominal_geometry.d, twin.workspace.low):
+    for value in (
+        twin.robot.geometry.a,
+        twin.robot.perturbation.a,
+        twin.robot.nominal_geometry.d,
+        twin.robot.workspace.low,
+    ):
         assert not value.flags.writeable
     robot.close()
     closed = pickle.loads(pickle.dumps(robot))
     with pytest.raises(RuntimeError, match="closed"):
         closed.move(robot.workspace.center)
-    twin.move(twin.workspace.center)  # closing the original left the copy's client alone
+    twin.robot.move(twin.robot.workspace.center)  # closing the original left the copy's client alone
     twin.close()
 
 
@@ -112,17 +121,17 @@ def test_a_pickled_env_moves_alike_in_a_fresh_process(tmp_path):
     script = (
         "import pickle, sys\nimport numpy as np\n"
         "env, q = pickle.load(open(sys.argv[1], 'rb'))\n"
-        "pose = env.move(q)\n"
+        "pose = env.robot.move(q)\n"
         "np.savez(sys.argv[2], position=pose.position, rotation=pose.rotation, cross=pose.cross_point,"
-        " movements=env.movements)\n"
+        " movements=env.robot.movements)\n"
     )
     subprocess.run([sys.executable, "-c", script, tmp_path / "env.pkl", tmp_path / "out.npz"], check=True)
-    pose = env.move(q)
+    pose = env.robot.move(q)
     out = np.load(tmp_path / "out.npz")
     np.testing.assert_array_equal(out["position"], pose.position)
     np.testing.assert_array_equal(out["rotation"], pose.rotation)
     np.testing.assert_array_equal(out["cross"], pose.cross_point)
-    assert int(out["movements"]) == env.movements
+    assert int(out["movements"]) == env.robot.movements
     env.close()
 
 
@@ -134,7 +143,7 @@ def test_async_vector_env_over_gym_make():
         for _ in range(3):  # a query episode is one step; the next step autoresets
             _, reward, _, _, _ = envs.step(envs.action_space.sample())
             assert reward.shape == (2,) and np.all(np.isfinite(reward))
-        assert envs.get_attr("movements") == (2, 2)
+        assert tuple(robot.movements for robot in envs.get_attr("robot")) == (2, 2)
     finally:
         envs.close()
 

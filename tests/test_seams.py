@@ -203,7 +203,7 @@ def test_any_robot_trains_and_evaluates_like_the_simulated_one(strategy):
         ik = DirectIK() if strategy == "standard" else DecomposedIK()
         train(ik, arm, strategy=strategy, movements=300, random_state=0)
         results.append(evaluate(ik, arm, n_queries=100, random_state=1))
-    assert robot.movements == env.movements == 300
+    assert robot.movements == env.robot.movements == 300
     # PyBullet carries float32 geometry (4e-8 m); the learned answers agree to far below that scale.
     np.testing.assert_allclose(results[0].position_mm, results[1].position_mm, rtol=1e-3, atol=1e-3)
     np.testing.assert_allclose(results[0].orientation_rad, results[1].orientation_rad, rtol=1e-3, atol=1e-5)

@@ -92,7 +92,7 @@ def test_a_path_must_be_a_path():
 def test_a_urdf_path_makes_an_env_and_a_simulated_robot(rng):
     path = DATA / "kuka_kr6r700sixx_ros_industrial.urdf"
     env = gym.make("ArmIK-v0", robot=str(path))
-    assert env.unwrapped.workspace.name == "full"  # no reference box in the file
+    assert env.unwrapped.robot.workspace.name == "full"  # no reference box in the file
     env.reset(seed=0)
     env.step(env.action_space.sample())
     env.close()

@@ -97,18 +97,18 @@ def run(spec: dict[str, Any]) -> dict[str, Any]:
 
     def measure() -> None:
         result = evaluate(ik, env, n_queries=200, random_state=10_000 + spec["seed"])
-        movements.append(env.movements)
+        movements.append(env.robot.movements)
         position.append(result.position_mean)
         orientation.append(result.orientation_mean)
 
-    while env.movements < end:
-        budget = min(spec["every"] - env.movements % spec["every"], end - env.movements)
-        if env.movements < spec["before"]:
-            budget = min(budget, spec["before"] - env.movements)
+    while env.robot.movements < end:
+        budget = min(spec["every"] - env.robot.movements % spec["every"], end - env.robot.movements)
+        if env.robot.movements < spec["before"]:
+            budget = min(budget, spec["before"] - env.robot.movements)
         train(ik, env, strategy=strategy, movements=int(budget), random_state=rng)
         measure()
-        if env.movements == spec["before"]:
-            env.perturb(PERTURBATIONS[spec["kind"]])
+        if env.robot.movements == spec["before"]:
+            env.robot.perturb(PERTURBATIONS[spec["kind"]])
             measure()
             change_row, learned_at_change = len(movements) - 1, ik.movements_
     env.close()

@@ -64,7 +64,7 @@ def run(spec: dict[str, Any]) -> dict[str, Any]:
                 result = evaluate(
                     PolicyIK(self.model, probe), probe, n_queries=spec["queries"], random_state=100_000 + spec["seed"]
                 )
-                results["movements"].append(env.unwrapped.movements)
+                results["movements"].append(env.unwrapped.robot.movements)
                 results["position_mean_mm"].append(result.position_mean)
                 results["orientation_mean_rad"].append(result.orientation_mean)
             return self.num_timesteps < max(spec["checkpoints"])

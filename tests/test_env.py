@@ -35,6 +35,45 @@ def test_checkers_pass_without_warnings(env_id, workspace, cross_point_sensor):
     env.close()
 
 
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_gymnasiums_checker_passes_through_gym_make(env_id):
+    # A query id once registered a time limit of 1, which truncated the step that terminated.
+    env = gym.make(env_id)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", message=".*is different from the unwrapped version")
+        check_env(env)
+    env.close()
+
+
+def test_observations_stay_in_the_space_after_the_largest_legal_perturbation():
+    # Every length of the PUMA at the 100 m bound, the largest thermal growth, payload, compliance and noise.
+    largest = Perturbation(
+        a=ik_env.geometry.MAX_LENGTH - PUMA560.a,
+        d=ik_env.geometry.MAX_LENGTH - PUMA560.d,
+        tool_translation=np.full(3, ik_env.geometry.MAX_LENGTH),
+        origin_translation=np.full((6, 3), ik_env.geometry.MAX_LENGTH),
+        thermal_growth=ik_env.errors.MAX_THERMAL_GROWTH,
+        payload=ik_env.geometry.MAX_PAYLOAD,
+        joint_compliance=np.full(6, ik_env.geometry.MAX_JOINT_COMPLIANCE),
+    )
+    env = gym.make(
+        "PumaIKReach-v0",
+        workspace="full",
+        perturbations=[(0, largest)],
+        cross_point_sensor=True,
+        position_noise=ik_env.geometry.MAX_LENGTH,
+    )
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    env.action_space.seed(0)
+    for _ in range(20):
+        obs, *_ = env.step(env.action_space.sample())
+        assert env.observation_space.contains(obs), obs
+    assert np.abs(obs["achieved_goal"][:3]).max() > 100.0  # the perturbation took the gripper far out
+    env.close()
+
+
 def test_sb3_checker_needs_the_unwrapped_env():
     # The limitation the env's docstring and docs/env.md warn of: when this passes, update them.
     env = gym.make("PumaIK-v0")
@@ -56,8 +95,8 @@ def test_vector_envs_move_every_step_under_same_step_autoreset(autoreset_mode, m
     envs.action_space.seed(1)
     for _ in range(10):
         _, rewards, _, _, infos = envs.step(envs.action_space.sample())
-    assert envs.get_attr("movements") == (movements,) * 4
-    assert [env.unwrapped.movements for env in envs.envs] == [movements] * 4
+    assert tuple(robot.movements for robot in envs.get_attr("robot")) == (movements,) * 4
+    assert [env.unwrapped.robot.movements for env in envs.envs] == [movements] * 4
     if autoreset_mode == gym.vector.AutoresetMode.SAME_STEP:
         # The answering step's info is final_info; its dense terms add up to the step's reward.
         answered = infos["final_info"]
@@ -67,7 +106,7 @@ def test_vector_envs_move_every_step_under_same_step_autoreset(autoreset_mode, m
 
 def test_registration_through_module_prefix_and_time_limits():
     env = gym.make("ik_env:PumaIK-v0")
-    assert env.spec.max_episode_steps == 1
+    assert env.spec.max_episode_steps is None  # the env terminates the query itself
     assert gym.spec("PumaIKReach-v0").max_episode_steps == 50
     assert isinstance(env.unwrapped, PumaIKEnv)
     gym.register_envs(ik_env)
@@ -78,15 +117,15 @@ def test_query_episode_is_one_movement_and_reports_errors():
     env = gym.make("PumaIK-v0", workspace="paper-nn")
     _, info = env.reset(seed=0)
     assert info["movements"] == 0
-    target_joints = env.unwrapped.workspace.sample(1, np.random.default_rng(4))[0]
+    target_joints = env.unwrapped.robot.workspace.sample(1, np.random.default_rng(4))[0]
     env.reset(options={"target_joints": target_joints})
-    action = env.unwrapped.workspace.to_action(target_joints).astype(np.float32)
+    action = env.unwrapped.robot.workspace.to_action(target_joints).astype(np.float32)
     _obs, reward, terminated, _truncated, info = env.step(action)
     assert terminated and info["movements"] == 1
     assert info["position_error"] < 1e-6 and info["orientation_error"] < 1e-5 and info["is_success"]
     assert reward == pytest.approx(0.0, abs=1e-4)
     assert set(info) >= {"pose", "joints", "movements", "position_error", "orientation_error", "perturbation"}
-    np.testing.assert_allclose(info["joints"], env.unwrapped.workspace.to_joints(action.astype(np.float64)))
+    np.testing.assert_allclose(info["joints"], env.unwrapped.robot.workspace.to_joints(action.astype(np.float64)))
     env.close()
 
 
@@ -111,12 +150,12 @@ def test_seeded_resets_and_steps_are_deterministic():
 def test_seeded_reset_restarts_the_robot_life():
     env = PumaIKEnv("paper-nn", perturbations=[(2, Perturbation(joint_offset=[0.1, 0, 0, 0, 0, 0]))])
     env.reset(seed=1)
-    env.move(env.workspace.sample(3, env.np_random))
-    assert env.movements == 3 and not env.perturbation.is_zero
+    env.robot.move(env.robot.workspace.sample(3, env.np_random))
+    assert env.robot.movements == 3 and not env.robot.perturbation.is_zero
     env.reset()  # a new query, same life
-    assert env.movements == 3 and not env.perturbation.is_zero
+    assert env.robot.movements == 3 and not env.robot.perturbation.is_zero
     env.reset(seed=1)
-    assert env.movements == 0 and env.perturbation.is_zero
+    assert env.robot.movements == 0 and env.robot.perturbation.is_zero
     env.close()
 
 
@@ -125,7 +164,7 @@ def test_scheduled_perturbation_lands_mid_episode():
     env = gym.make("PumaIKReach-v0", workspace="paper-nn", perturbations=[(3, shift)])
     env.reset(seed=0)
     action = np.zeros(6, dtype=np.float32)
-    q = env.unwrapped.workspace.center
+    q = env.unwrapped.robot.workspace.center
     for movement in range(1, 6):
         _, _, terminated, truncated, info = env.step(action)
         assert not (terminated or truncated)
@@ -139,8 +178,8 @@ def test_scheduled_perturbation_lands_mid_episode():
 
 def test_compute_reward_is_vectorised_for_her():
     env = PumaIKEnv("paper-nn", reward_type="dense", position_weight=10.0, orientation_weight=1.0)
-    a = env.true_pose(env.workspace.sample(4, np.random.default_rng(0))).to_array()
-    d = env.true_pose(env.workspace.sample(4, np.random.default_rng(1))).to_array()
+    a = env.robot.true_pose(env.robot.workspace.sample(4, np.random.default_rng(0))).to_array()
+    d = env.robot.true_pose(env.robot.workspace.sample(4, np.random.default_rng(1))).to_array()
     rewards = env.compute_reward(a, d, [{}] * 4)
     assert rewards.shape == (4,)
     single = [float(env.compute_reward(a[i], d[i], {})) for i in range(4)]
@@ -159,7 +198,7 @@ def test_the_env_joins_a_simulated_robot_and_a_task():
     robot, task = env.unwrapped.robot, env.unwrapped.task
     assert isinstance(robot, SimulatedRobot) and isinstance(task, IKTask)
     assert task.robot is robot and task.reward_type == "sparse" and task.position_tolerance == 0.02
-    assert env.unwrapped.workspace is robot.workspace and robot.workspace.name == "paper-psom"
+    assert env.unwrapped.robot.workspace is robot.workspace and robot.workspace.name == "paper-psom"
     obs, _ = env.reset(seed=0)
     np.testing.assert_array_equal(obs["desired_goal"], task.goal.astype(np.float32))
     env.close()
@@ -173,9 +212,9 @@ def test_step_reward_and_success_are_the_tasks_on_many_goals(reward_type):
     rng = np.random.default_rng(5)
     achieved, desired, rewards, successes = [], [], [], []
     for scale in np.geomspace(1e-4, 0.3, 300):
-        target = env.workspace.sample(1, rng)[0]
+        target = env.robot.workspace.sample(1, rng)[0]
         env.reset(options={"target_joints": target})
-        action = env.workspace.to_action(target) + rng.normal(0.0, scale, 6)
+        action = env.robot.workspace.to_action(target) + rng.normal(0.0, scale, 6)
         obs, reward, terminated, _, info = env.step(np.clip(action, -1, 1).astype(np.float32))
         assert reward == float(env.task.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
         assert info["is_success"] == bool(env.task.is_success(obs["achieved_goal"], obs["desired_goal"]))
@@ -204,16 +243,10 @@ def test_info_reward_terms_sum_to_the_dense_reward():
 
 
 def test_the_robot_draws_noise_from_the_envs_generator():
-    def noisy(via_robot):
-        env = gym.make("PumaIK-v0", position_noise=1e-3, orientation_noise=1e-3)
-        env.reset(seed=3)
-        assert env.unwrapped.robot.np_random is env.unwrapped.np_random
-        q = env.unwrapped.workspace.sample(5, np.random.default_rng(0))
-        poses = [env.unwrapped.robot.move(q) if via_robot else env.unwrapped.move(q) for _ in range(3)]
-        env.close()
-        return np.concatenate([pose.to_array() for pose in poses])
-
-    np.testing.assert_array_equal(noisy(via_robot=True), noisy(via_robot=False))
+    env = gym.make("PumaIK-v0", position_noise=1e-3, orientation_noise=1e-3)
+    env.reset(seed=3)
+    assert env.unwrapped.robot.np_random is env.unwrapped.np_random
+    env.close()
     # A generator given to the env (here through its wrappers) reaches the robot too.
     env = gym.make("PumaIK-v0")
     replacement = np.random.default_rng(1)
@@ -262,7 +295,7 @@ def test_cross_point_sensor_reports_the_measured_wrist_centre():
     obs, info = env.reset(seed=0)
     assert obs["observation"].shape == (21,)
     _, _, _, _, info = env.step(np.full(6, 0.3, dtype=np.float32))
-    q = env.workspace.to_joints(np.full(6, np.float32(0.3)).astype(np.float64))
+    q = env.robot.workspace.to_joints(np.full(6, np.float32(0.3)).astype(np.float64))
     np.testing.assert_allclose(info["cross_point"], forward_kinematics(PUMA560, q).cross_point[0], atol=1e-6)
     env.close()
 
@@ -292,6 +325,9 @@ def test_render_gives_an_rgb_picture():
         ({"orientation_weight": True}, ValueError, "orientation_weight"),
         ({"render_mode": "human"}, ValueError, "render_mode"),
         ({"geometry": "puma"}, TypeError, "DHGeometry"),
+        ({"cross_point_sensor": "no"}, TypeError, "cross_point_sensor must be a bool.*'no'"),
+        ({"cross_point_sensor": 1}, TypeError, "cross_point_sensor must be a bool"),
+        ({"position_noise": 1e3}, ValueError, "position_noise must be at most 100 m"),
     ],
 )
 def test_bad_constructor_arguments(kwargs, error, match):
@@ -305,16 +341,21 @@ def test_bad_constructor_arguments(kwargs, error, match):
         (np.full(6, np.nan, dtype=np.float32), r"action must be a finite array of shape \(6,\)"),
         (np.zeros(5, dtype=np.float32), r"action must be a finite array of shape \(6,\)"),
         (np.full(6, 50.0, dtype=np.float32), "joints of action.*outside the joint limits"),
+        ([0.1] * 4, r"action must be a finite array of shape \(6,\).*in \[-1, 1\].*got shape \(4,\): \[0.1"),
+        ("abc", "action must be a .6,. array of normalised joint actions.*'abc'"),
+        (np.full(6, 0.1 + 0.2j), "action must be .*complex128"),
+        ([0.0, 0.0, True, 0.0, 0.0, 0.0], "action must be .*bool"),
     ],
 )
 def test_bad_actions_are_rejected_and_the_env_stays_usable(action, match):
+    # A complex action was once executed with its imaginary part dropped.
     env = PumaIKEnv("paper-nn")
     env.reset(seed=0)
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises((TypeError, ValueError), match=match):
         env.step(action)
-    assert env.movements == 0
+    assert env.robot.movements == 0
     env.step(np.zeros(6, dtype=np.float32))
-    assert env.movements == 1
+    assert env.robot.movements == 1
     env.close()
 
 
@@ -335,6 +376,37 @@ def test_bad_reset_options(options, match):
     env.close()
 
 
+def test_reset_options_must_be_a_mapping_and_target_poses_reachable():
+    env = PumaIKEnv("paper-nn")
+    with pytest.raises(TypeError, match=r"options must be None or a dict.*got list: \[1, 2\]"):
+        env.reset(seed=0, options=[1, 2])
+    far = np.r_[1e4, 0.0, 0.0, np.eye(3).ravel()]
+    with pytest.raises(ValueError, match=r"target_pose.*beyond the reach of any arm"):
+        env.reset(seed=0, options={"target_pose": far})
+    env.close()
+
+
+@pytest.mark.parametrize(
+    ("method", "value", "error", "match"),
+    [
+        (
+            "to_joints",
+            np.zeros(3),
+            ValueError,
+            r"action must be finite .* of shape \(6,\) or \(n, 6\).*got shape \(3,\)",
+        ),
+        ("to_joints", np.full(6, np.nan), ValueError, "action must be finite"),
+        ("to_joints", "abc", TypeError, "action must be"),
+        ("to_action", np.zeros((2, 3)), ValueError, r"joints must be finite .*got shape \(2, 3\)"),
+        ("to_action", np.zeros(6, dtype=complex), TypeError, "joints must be"),
+    ],
+)
+def test_workspace_maps_only_rows_of_six(method, value, error, match):
+    workspace = ik_env.make_workspace("paper-nn", PUMA560)
+    with pytest.raises(error, match=match):
+        getattr(workspace, method)(value)
+
+
 def test_her_trains_through_gym_make():
     sb3 = pytest.importorskip("stable_baselines3")
     from stable_baselines3.her.her_replay_buffer import HerReplayBuffer
@@ -351,5 +423,5 @@ def test_her_trains_through_gym_make():
         verbose=0,
     )
     model.learn(total_timesteps=64)
-    assert env.unwrapped.movements == 64
+    assert env.unwrapped.robot.movements == 64
     env.close()

@@ -21,9 +21,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-from ik_env.geometry import ArmGeometry
+from ik_env.geometry import ArmGeometry, real_array
 from ik_env.kinematics import forward_kinematics, rotation_from_rotvec
 
 __all__ = ["OPWStructure", "homogeneous", "invert", "opw_structure"]
@@ -34,6 +34,10 @@ _STRAIGHT = 1e-9
 # The structure is accepted only if its solutions reproduce the arm's poses to this (m, and rad
 # times the arm's size): float64 rounding over a 2 m arm is 1e-15 m.
 _REPRODUCES = 1e-9
+# |sin t5| below this is the wrist singularity. The arm angles solved from an exactly singular pose
+# carry 1e-12 rad of rounding, which puts sin t5 up to 4e-12 from 0 (measured on the catalogue's OPW
+# arms); setting t4 by rule instead of from the rotation turns the tool by at most 2 sin t5 (rad).
+_SINGULAR = 1e-10
 
 
 def _rotation_y(angle: NDArray) -> NDArray[np.float64]:
@@ -100,23 +104,52 @@ class OPWStructure:
     offsets: NDArray[np.float64]
     theta_offset: NDArray[np.float64]
 
-    def solve(self, position: NDArray, rotation: NDArray) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    def solve(
+        self, position: NDArray, rotation: NDArray, *, joint4: ArrayLike = 0.0
+    ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """The eight commanded joint solutions of each tool pose: chain angles in (-pi, pi], less ``theta_offset``.
+
+        The columns, in the model angles of the class docstring (``t1 .. t6``):
+
+        - 0 and 1: joint 1 "front", the wrist centre at ``x >= 0`` in the model frame turned by
+          ``t1``; 2 and 3: "back", at ``x <= 0`` there.
+        - 0 and 2: the elbow with ``t3 + atan2(a2, c3)`` in [0, pi]; 1 and 3: in [-pi, 0].
+        - 0-3: the wrist with ``t5`` in [0, pi]; 4-7: columns 0-3 with the wrist flipped,
+          ``(t4 + pi, -t5, t6 + pi)``.
+
+        At the wrist singularity (``|sin t5| < 1e-10``: axes 4 and 6 in line) only ``t4 + t6``
+        (``t5`` near 0) or ``t4 - t6`` (near pi) is determined by the pose. The split is then
+        fixed by ``joint4``: commanded joint 4 is set to it in columns 0-3 (to it plus pi, the
+        flip, in columns 4-7; like every angle here, wrapped so that the chain angle is in
+        (-pi, pi]) and joint 6 takes up the rest. Elsewhere ``joint4`` is ignored.
 
         Parameters
         ----------
         position : ndarray, shape (n, 3), m
         rotation : ndarray, shape (n, 3, 3)
+        joint4 : float or array-like, shape (n,), rad
+            Commanded joint 4 of the singular poses (for example the current angle, so that the
+            arm does not turn joint 4 for nothing); 0 by default.
 
         Returns
         -------
         joints : ndarray, shape (n, 8, 6), rad
-            Columns 0-3: (front, elbow one way), (front, other elbow), (back, ...), (back, ...);
-            4-7: the same with the wrist flipped.
+            In the column order above.
         reachable : ndarray of bool, shape (n, 8)
             False where the wrist centre is out of that solution's reach: its joints are then the
             nearest stretched or folded arm (the cosines are clipped), which reaches no pose exactly.
+            A solution flagged True reproduces the pose to rounding, or within 2e-10 rad of
+            orientation at the singularity.
+
+        Raises
+        ------
+        ValueError
+            If ``joint4`` is not finite or has neither shape () nor (n,).
         """
+        n = len(position)
+        hint = real_array(joint4, "joint4", "a float or an array of shape (n,) in rad")
+        if hint.shape not in ((), (n,)) or not np.all(np.isfinite(hint)):
+            raise ValueError(f"joint4 must be a finite angle (rad) or one per pose, shape () or ({n},), got {joint4!r}")
         model = invert(self.base) @ homogeneous(position, rotation) @ invert(self.flange)
         R0 = model[:, :3, :3]
         cx, cy, cz = model[:, 0, 3], model[:, 1, 3], model[:, 2, 3]
@@ -150,9 +183,16 @@ class OPWStructure:
         # The wrist: Rz(t4) Ry(t5) Rz(t6) = (Rz(t1) Ry(t2 + t3))^T R0, a ZYZ Euler decomposition.
         R03 = _rotation_z(t1) @ _rotation_y(t2 + t3)
         R36 = np.swapaxes(R03, -1, -2) @ R0[:, None]
-        t4 = np.arctan2(R36[..., 1, 2], R36[..., 0, 2])
-        t5 = np.arctan2(np.hypot(R36[..., 0, 2], R36[..., 1, 2]), R36[..., 2, 2])
-        t6 = np.arctan2(R36[..., 2, 1], -R36[..., 2, 0])
+        sin5 = np.hypot(R36[..., 0, 2], R36[..., 1, 2])
+        t5 = np.arctan2(sin5, R36[..., 2, 2])
+        # Axis 6 in frame 3 is (cos t4 sin t5, sin t4 sin t5, cos t5): t4 is the atan2 of rounding noise
+        # where sin t5 vanishes, so the rule above sets it there.
+        hinted = self.signs[3] * (np.broadcast_to(hint, (n,)) + self.theta_offset[3]) - self.offsets[3]
+        t4 = np.where(sin5 < _SINGULAR, hinted[:, None], np.arctan2(R36[..., 1, 2], R36[..., 0, 2]))
+        # t6 from what is left once t4 is taken out: Rz(t4)^T R36 = Ry(t5) Rz(t6) has the row
+        # (sin t6, cos t6, 0). Errors of t4 (1e-16 / sin t5) then cost the pose only sin t5 times as much.
+        rest = np.swapaxes(_rotation_z(t4), -1, -2) @ R36
+        t6 = np.arctan2(rest[..., 1, 0], rest[..., 1, 1])
         arm = np.stack([t1, t2, t3], -1)
         wrist = np.stack([t4, t5, t6], -1)
         flipped = np.stack([t4 + np.pi, -t5, t6 + np.pi], -1)

@@ -2,14 +2,17 @@
 
 ``load_urdf(path)`` walks the joints from a base link to a tip link: revolute (and continuous)
 joints become the chain's six joints with their origins, axes and limits; fixed joints are
-folded into the neighbouring origins; visuals, collisions and meshes are never loaded (a
-ROS-Industrial support package's ``package://`` meshes need not exist). The simulated body is
-then generated from the chain (:mod:`ik_env.urdf`), not from the file.
+folded into the neighbouring origins; side branches made only of mimic and fixed joints (the
+balancing cylinders and parallelogram levers of large industrial arms) are left out, as they
+move nothing on the chain; visuals, collisions and meshes are never loaded (a ROS-Industrial
+support package's ``package://`` meshes need not exist). The simulated body is then generated
+from the chain (:mod:`ik_env.urdf`), not from the file.
 """
 
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Sequence
 
 import numpy as np
@@ -23,6 +26,34 @@ _CONTINUOUS_LIMITS = (-np.pi, np.pi)
 """Limits given to a continuous joint: one full turn, every angle it can take once."""
 
 
+# A decimal number as URDF writes them. Python's float() also takes "nan", "inf" and "1_000",
+# none of which is a length or an angle.
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+
+# The joint attributes read as 3-vectors (defaults as in the URDF specification), with their units.
+_VECTORS = (("origin", "xyz", "m"), ("origin", "rpy", "rad"), ("axis", "xyz", "unit vector"))
+
+
+def _check_vectors(root, path: str) -> None:
+    """Refuse joint origins and axes that are not exactly three numbers.
+
+    yourdfpy keeps the first three numbers of ``xyz="0 0 0.705 0 1.57 0"`` and drops the rest
+    silently (a rotation written into the translation), and fails on a word without naming the joint.
+    """
+    for joint in root.findall("joint"):
+        for tag, attribute, unit in _VECTORS:
+            element = joint.find(tag)
+            text = None if element is None else element.get(attribute)
+            if text is None:
+                continue
+            words = text.split()
+            if len(words) != 3 or not all(_NUMBER.fullmatch(word) for word in words):
+                raise ValueError(
+                    f"load_urdf: joint {joint.get('name')!r} in {path!r} has <{tag} {attribute}={text!r}>; expected "
+                    f"3 numbers ({unit}), got {len(words)} word(s)"
+                )
+
+
 def _read(path: str):
     """The yourdfpy model of ``path``, kinematics only; ValueError for a file that is not a URDF."""
     import yourdfpy
@@ -30,9 +61,10 @@ def _read(path: str):
 
     # yourdfpy recovers from malformed XML by dropping what it cannot read: refuse such files instead.
     try:
-        etree.parse(path)
+        tree = etree.parse(path)
     except etree.XMLSyntaxError as error:
         raise ValueError(f"load_urdf: {path!r} is not well-formed XML: {error}") from error
+    _check_vectors(tree.getroot(), path)
     try:
         return yourdfpy.URDF.load(
             path, build_scene_graph=False, build_collision_scene_graph=False, load_meshes=False
@@ -41,8 +73,50 @@ def _read(path: str):
         raise ValueError(f"load_urdf: {path!r} is not a URDF that can be read ({error!r})") from error
 
 
+def _free(joint) -> bool:
+    """Whether ``joint`` moves by a variable of its own (neither fixed nor a mimic of another)."""
+    return joint.type != "fixed" and joint.mimic is None
+
+
+def _check_tree(links: list[str], joints: Sequence, path: str) -> None:
+    """Refuse joints between unknown links, links with two parents, and kinematic loops.
+
+    Each would make the walks below wrong (a parent silently overwritten) or endless (a loop).
+    """
+    known = set(links)
+    parent_of: dict[str, object] = {}
+    for joint in joints:
+        if joint.parent == joint.child:
+            raise ValueError(
+                f"load_urdf: {path!r} has a kinematic loop: joint {joint.name!r} makes link {joint.child!r} "
+                "its own parent"
+            )
+        for role, link in (("parent", joint.parent), ("child", joint.child)):
+            if link not in known:
+                raise ValueError(f"load_urdf: joint {joint.name!r} in {path!r} names {role} link {link!r}, not a link")
+        if joint.child in parent_of:
+            raise ValueError(
+                f"load_urdf: link {joint.child!r} in {path!r} is the child of two joints, "
+                f"{parent_of[joint.child].name!r} and {joint.name!r}; a URDF is a tree"
+            )
+        parent_of[joint.child] = joint
+    cleared: set[str] = set()  # links known to lead up to a root
+    for start in links:
+        seen: list[str] = []
+        link = start
+        while link in parent_of and link not in cleared:
+            if link in seen:
+                steps = " -> ".join(f"link {a!r} -> joint {parent_of[a].name!r}" for a in seen[seen.index(link) :])
+                raise ValueError(
+                    f"load_urdf: {path!r} has a kinematic loop (child to parent): {steps} -> link {link!r}"
+                )
+            seen.append(link)
+            link = parent_of[link].parent
+        cleared.update(seen)
+
+
 def _default_tip(children: dict[str, list], start: str) -> str:
-    """The leaf below ``start`` with the most movable joints above it; ``tool0`` among ties (REP 199)."""
+    """The leaf below ``start`` with the most free joints above it; ``tool0`` among ties (REP 199)."""
     leaves: list[tuple[int, str]] = []
     stack = [(start, 0)]
     while stack:
@@ -50,7 +124,7 @@ def _default_tip(children: dict[str, list], start: str) -> str:
         below = children.get(link, [])
         if not below:
             leaves.append((movable, link))
-        stack.extend((joint.child, movable + (joint.type != "fixed")) for joint in below)
+        stack.extend((joint.child, movable + _free(joint)) for joint in below)
     most = max(count for count, _ in leaves)
     best = sorted(link for count, link in leaves if count == most)
     if len(best) == 1:
@@ -60,12 +134,12 @@ def _default_tip(children: dict[str, list], start: str) -> str:
     raise ValueError(f"load_urdf: several tip links end the chain below {start!r} ({best}); pass tip_link")
 
 
-def _movable_below(children: dict[str, list], joint) -> str | None:
-    """The name of a movable joint at or below ``joint``, or None."""
+def _free_below(children: dict[str, list], joint) -> str | None:
+    """The name of a free joint at or below ``joint``, or None (a branch of mimic and fixed joints)."""
     stack = [joint]
     while stack:
         current = stack.pop()
-        if current.type != "fixed":
+        if _free(current):
             return current.name
         stack.extend(children.get(current.child, []))
     return None
@@ -84,10 +158,12 @@ def _limits(joint) -> tuple[float, float]:
 
 def _axis(joint) -> NDArray[np.float64]:
     axis = np.asarray(joint.axis, dtype=np.float64)
-    norm = np.linalg.norm(axis)
-    if axis.shape != (3,) or not np.isfinite(norm) or norm == 0.0:
+    # Scaled by its largest entry first, so that (0, 0, 1e200) is a direction too and not an overflow.
+    scale = float(np.max(np.abs(axis))) if axis.shape == (3,) else 0.0
+    if not np.isfinite(scale) or scale == 0.0:
         raise ValueError(f"load_urdf: joint {joint.name!r} has no usable axis, got {joint.axis!r}")
-    return axis / norm  # URDF axes are to be normalised by the reader
+    axis = axis / scale
+    return axis / np.linalg.norm(axis)  # URDF axes are to be normalised by the reader
 
 
 def load_urdf(
@@ -109,8 +185,8 @@ def load_urdf(
         URDF's root link.
     tip_link : str, optional
         The link whose frame is the arm's flange. By default the leaf link below ``base_link``
-        with the most movable joints above it; among several, ``tool0`` (the ROS-Industrial
-        tool frame), else ``ValueError`` asking for ``tip_link``.
+        with the most free (neither fixed nor mimic) joints above it; among several, ``tool0``
+        (the ROS-Industrial tool frame), else ``ValueError`` asking for ``tip_link``.
     name : str, optional
         The arm's name; by default the URDF's robot name.
     reference : array-like, shape (6, 2), rad, optional
@@ -120,17 +196,22 @@ def load_urdf(
     -------
     ChainGeometry
         With the joints' origins, axes (normalised), limits and names. A ``continuous`` joint
-        gets the limits [-pi, pi] (one full turn: every angle it can reach once).
+        on the chain becomes a revolute joint with the limits [-pi, pi]: one full turn, every
+        pose it can reach once (the analytic FK, the closed form and the learners' joint
+        boxes need no more; a wider box would only give each pose several joint vectors).
+        Side branches of mimic and fixed joints only are left out.
 
     Raises
     ------
     FileNotFoundError
         If ``path`` does not exist.
     ValueError
-        If the file is not a readable URDF, a link name is unknown, the tip is not below the
-        base, the chain between them branches (a movable joint leaves it), holds a joint that
-        is neither revolute, continuous nor fixed (prismatic, floating, planar) or a mimic
-        joint, or has other than 6 revolute joints; or if a revolute joint lacks limits.
+        If the file is not a readable URDF; a joint's ``<origin xyz rpy>`` or ``<axis xyz>`` is
+        not 3 numbers; a joint names a link the file lacks, a link has two parent joints, or
+        the joints make a loop; a link name is unknown, the tip is not below the base, the
+        chain between them branches (a free joint leaves it, however deep in the branch), holds
+        a joint that is neither revolute, continuous nor fixed (prismatic, floating, planar) or
+        a mimic joint, or has other than 6 revolute joints; or if a revolute joint lacks limits.
     TypeError
         If ``path`` is not a str or path-like.
     """
@@ -143,6 +224,7 @@ def load_urdf(
         raise ValueError(f"load_urdf: {path!r} is not a file")
     robot = _read(path)
     links = [link.name for link in robot.links]
+    _check_tree(links, robot.joints, path)
     parent_joint = {joint.child: joint for joint in robot.joints}
     children: dict[str, list] = {}
     for joint in robot.joints:
@@ -169,7 +251,7 @@ def load_urdf(
     on_path = {joint.name for joint in path_joints}
     for joint in path_joints[:-1]:  # links strictly between base and tip
         for other in children.get(joint.child, []):
-            if other.name not in on_path and (movable := _movable_below(children, other)) is not None:
+            if other.name not in on_path and (movable := _free_below(children, other)) is not None:
                 raise ValueError(
                     f"load_urdf: the chain from {base_link!r} to {tip_link!r} branches at link {joint.child!r}: "
                     f"joint {movable!r} moves off it; a serial arm is needed (choose base_link and tip_link on one arm)"

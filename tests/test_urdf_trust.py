@@ -184,11 +184,16 @@ def test_a_joint_vector_is_read_exactly_or_refused(tmp_path, where, data):
         with pytest.raises(ValueError, match="joint_2"):
             load_urdf(path)
         return
+    if where == ("origin", "xyz") and np.max(np.abs(numbers)) > 100.0:
+        with pytest.raises(ValueError, match="beyond the 100 m bound"):  # read, then refused as every description
+            load_urdf(path)
+        return
     arm = load_urdf(path)
     if where == ("origin", "xyz"):
         np.testing.assert_array_equal(arm.origins[1][:3, 3], numbers)
     elif where == ("axis", "xyz"):
-        np.testing.assert_allclose(arm.axes[1], np.array(numbers) / np.linalg.norm(numbers))
+        direction = np.array(numbers) / np.max(np.abs(numbers))  # scaled first: (0, 0, 1e200) squared overflows
+        np.testing.assert_allclose(arm.axes[1], direction / np.linalg.norm(direction))
 
 
 @pytest.mark.parametrize(

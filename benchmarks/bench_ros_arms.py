@@ -27,7 +27,7 @@ part; ``--skip-learning`` stops after loading.
    :func:`reference_box`, since a URDF has none) and on ``"full"`` (the joint limits):
    ``learners.exact_decomposition(joint_limits)`` trained by the partially overlapped strategy
    at 100 and 400 movements and by the fully overlapped one at 400, and
-   ``learners.CalibratedIK(nominal)`` by the standard strategy at 100 movements; then
+   ``learners.CalibratedIK(nominal)`` by the standard strategy at 100 and 400 movements; then
    ``decomposition.evaluate(ik, env, n_queries=200)`` (success: within 1 mm and 0.01 rad, and
    inside the limits). Where ``predict`` accepts ``return_residual``, the answers that miss the
    tolerance while their residual claims at most 1e-3 m ("silent wrong answers") are counted.
@@ -79,6 +79,7 @@ RUNS = {
     "exact-partial-400": ("exact", "partially-overlapped", 400),
     "exact-full-400": ("exact", "fully-overlapped", 400),
     "calibrated-100": ("calibrated", "standard", 100),
+    "calibrated-400": ("calibrated", "standard", 400),
 }
 QUERIES = 200
 TRAIN_SEED = 0
@@ -154,6 +155,17 @@ def install_find(packages: dict[str, Path]) -> str:
     sys.modules["ament_index_python"] = parent
     sys.modules["ament_index_python.packages"] = module
     return "a stand-in for ament_index_python over the packages folder"
+
+
+def expansion_category(message: str) -> str:
+    """A short category for an expansion failure, from xacro's message."""
+    if "Undefined substitution argument" in message:
+        return "a required xacro argument has no default"
+    if "Is a directory" in message:
+        return "an argument's empty default names a folder (a yaml file is wanted)"
+    if "PackageNotFoundError" in message or "not under the packages folder" in message:
+        return "a package outside the fetched repositories"
+    return "other"
 
 
 def expand(path: Path, cache: Path, key: str) -> tuple[Path | None, str | None]:
@@ -299,9 +311,11 @@ def _interval(limits: np.ndarray, centre: float, half: float) -> tuple[float, fl
 
 
 def _starts(limits: np.ndarray, width: float, step: float) -> np.ndarray:
-    """Lower ends of the intervals of ``width`` inside ``limits`` on a grid of ``step``."""
+    """Lower ends of the intervals of ``width`` inside ``limits``: multiples of ``step`` (else the lower limit)."""
     width = min(width, limits[1] - limits[0])
-    return np.arange(limits[0], limits[1] - width + 1e-12, step)
+    first, last = np.ceil(limits[0] / step - 1e-9) * step, limits[1] - width
+    starts = np.arange(first, last + 1e-9, step)
+    return starts if len(starts) else np.array([limits[0]])
 
 
 def reference_box(arm: ChainGeometry) -> tuple[np.ndarray, dict[str, float]]:
@@ -319,7 +333,8 @@ def reference_box(arm: ChainGeometry) -> tuple[np.ndarray, dict[str, float]]:
     centre = box.mean(axis=1)
 
     best = (-np.inf, None)
-    for low in _starts(limits[4], 2 * half[4], step):
+    # Descending: of two mirror intervals (theta_5 and -theta_5 clear alike), the positive one wins.
+    for low in _starts(limits[4], 2 * half[4], step)[::-1]:
         q = np.tile(centre, (18, 1))
         q[:, 4] = np.linspace(low, low + min(2 * half[4], limits[4, 1] - limits[4, 0]), 18)
         score = _clearance(arm, q)[0].min()
@@ -403,7 +418,9 @@ def learn_one(arm: ChainGeometry, workspace: str, run: str) -> dict[str, Any]:
             record["silent_wrong"] = int(np.sum(wrong & (probe.residual <= RESIDUAL_CLAIM)))
         return record
     except Exception as error:  # one failure must not stop the survey
-        return {"error": f"{type(error).__name__}: {error}", "traceback": traceback.format_exc(limit=-3)}
+        stack = traceback.extract_tb(error.__traceback__)[-3:]
+        where = [f"{Path(frame.filename).name}:{frame.lineno} in {frame.name}" for frame in stack]
+        return {"error": f"{type(error).__name__}: {error}", "where": where}
     finally:
         env.close()
 
@@ -439,6 +456,7 @@ def table(results: dict[str, Any]) -> str:
     files = results["files"]
     outcomes = Counter(entry.get("outcome", "expansion failed") for entry in files)
     refusals = Counter(entry["category"] for entry in files if entry.get("outcome") == "refused")
+    failures = Counter(entry["expansion_category"] for entry in files if "expansion_error" in entry)
     lines = [
         "# ROS-Industrial arm descriptions: loading and learning",
         "",
@@ -450,6 +468,7 @@ def table(results: dict[str, Any]) -> str:
         "|---|---|",
         *(f"| {name} | {count} |" for name, count in sorted(outcomes.items())),
         *(f"| refused: {name} | {count} |" for name, count in sorted(refusals.items())),
+        *(f"| expansion failed: {name} | {count} |" for name, count in sorted(failures.items())),
         "",
         "Learning, spherical-wrist arms: each cell is success (within 1 mm and 0.01 rad, inside the limits) / "
         "worst position / worst orientation / silent wrong answers (missed the tolerance, residual <= 1e-3 m; n/a: "
@@ -460,22 +479,49 @@ def table(results: dict[str, Any]) -> str:
         f"{FK_SAMPLES} random joint vectors (mm / rad).",
         "",
     ]
-    header = ["arm", "source", "outcome", "wrist offset (mm)", "FK check (mm / rad)"]
-    header += [f"{workspace} {run}" for workspace in WORKSPACES for run in RUNS]
+    header = ["arm", "source", "outcome", "wrist offset (mm)", "FK check (mm / rad)", "workspace", *RUNS]
     lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for entry in files:
         outcome = entry.get("outcome", "expansion failed")
         if outcome == "refused":
             outcome = f"refused: {entry['category']}"
+        elif outcome == "expansion failed":
+            outcome = f"expansion failed: {entry['expansion_category']}"
         fk = entry.get("fk_check", {})
         fk_cell = (
             f"{fk['position_mm']:.1e} / {fk['orientation_rad']:.1e}" if "position_mm" in fk else fk.get("error", "")
         )
         offset = f"{entry['wrist_offset_mm']:.3g}" if "wrist_offset_mm" in entry else ""
+        row = [f"`{entry['arm']}`", f"{entry['repository']}: `{entry['path']}`", outcome, offset, fk_cell]
+        learning = entry.get("learning")
+        if not learning:
+            lines.append("| " + " | ".join([*row, "", *[""] * len(RUNS)]) + " |")
+        elif "error" in learning:
+            lines.append("| " + " | ".join([*row, f"error: {learning['error']}", *[""] * len(RUNS)]) + " |")
+        else:
+            for workspace in WORKSPACES:
+                cells = [_cell(learning.get(f"{workspace}/{run}")) for run in RUNS]
+                lines.append("| " + " | ".join([*row, workspace, *cells]) + " |")
+                row = ["", "", "", "", ""]
+    lines += [
+        "",
+        "Reference boxes (deg, chosen by `reference_box`) and their clearance over 20,000 samples: the smallest "
+        "sine of the axis 4-6 angle, distance of the wrist centre from axis 1 / reach, normalised Jacobian "
+        f"determinant of the wrist centre in theta_1..3 (bounds {CLEARANCE[0]:.3f}, {CLEARANCE[1]}, {CLEARANCE[2]}).",
+        "",
+        "| arm | source | theta_1 | theta_2 | theta_3 | theta_4 | theta_5 | theta_6 | clearance | clear |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for entry in files:
         learning = entry.get("learning", {})
-        cells = [_cell(learning.get(f"{workspace}/{run}")) for workspace in WORKSPACES for run in RUNS]
-        row = [entry["arm"], f"{entry['repository']}: `{entry['path']}`", outcome, offset, fk_cell, *cells]
-        lines.append("| " + " | ".join(row) + " |")
+        if "reference_deg" not in learning:
+            continue
+        box = [f"{low:g}..{high:g}" for low, high in learning["reference_deg"]]
+        c = learning["reference_clearance"]
+        lines.append(
+            f"| `{entry['arm']}` | {entry['repository']}: `{entry['path']}` | {' | '.join(box)} | "
+            f"{c['wrist_sine']:.2f} / {c['shoulder']:.2f} / {c['conditioning']:.2f} | {'yes' if c['clear'] else 'no'} |"
+        )
     lines += ["", "| repository | commit |", "|---|---|"]
     lines += [f"| https://github.com/ros-industrial/{name} | {commit} |" for name, commit in results["commits"].items()]
     return "\n".join(lines) + "\n"
@@ -492,6 +538,19 @@ def _commit(folder: Path) -> str | None:
     return ref
 
 
+def _scrub(value: Any, folders: dict[str, str]) -> Any:
+    """``value`` with the local folders in its strings replaced by their names, for results that travel."""
+    if isinstance(value, str):
+        for folder, name in folders.items():
+            value = value.replace(folder, name)
+        return value
+    if isinstance(value, dict):
+        return {key: _scrub(item, folders) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [_scrub(item, folders) for item in value]
+    return value
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("packages", type=Path, help="folder holding the cloned repositories")
@@ -501,6 +560,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--skip-learning", action="store_true")
     parser.add_argument("--commits", type=Path, help="JSON repository -> commit, for checkouts without .git")
     args = parser.parse_args(argv)
+    args.packages, args.cache = args.packages.resolve(), args.cache.resolve()  # absolute: scrubbed from the results
     args.cache.mkdir(parents=True, exist_ok=True)
     args.out.mkdir(parents=True, exist_ok=True)
     from importlib.metadata import version
@@ -514,13 +574,14 @@ def main(argv: list[str] | None = None) -> None:
         "files": [],
     }
     learned: Counter[str] = Counter()
+    folders = {str(args.cache): "CACHE", str(args.packages): "DIR"}
     for repository, path in top_level_xacros(args.packages):
         relative = path.relative_to(args.packages / repository).as_posix()
         entry: dict[str, Any] = {"arm": path.stem, "repository": repository, "path": relative}
         start = time.perf_counter()
         urdf, error = expand(path, args.cache, f"{repository}/{relative}")
         if error is not None:
-            entry["expansion_error"] = error
+            entry.update(expansion_error=error, expansion_category=expansion_category(error))
         else:
             entry["urdf"] = urdf.name
             try:
@@ -541,8 +602,9 @@ def main(argv: list[str] | None = None) -> None:
             flush=True,
         )
         # Written after every file: a long run that stops keeps what it measured.
-        (args.out / "results.json").write_text(json.dumps(results, indent=1, default=float) + "\n")
-        (args.out / "table.md").write_text(table(results))
+        scrubbed = _scrub(results, folders)
+        (args.out / "results.json").write_text(json.dumps(scrubbed, indent=1, default=float) + "\n")
+        (args.out / "table.md").write_text(table(scrubbed))
 
 
 if __name__ == "__main__":

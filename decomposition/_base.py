@@ -9,10 +9,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from sklearn.base import BaseEstimator, MetaEstimatorMixin, RegressorMixin
 from sklearn.neighbors import KNeighborsRegressor
-from sklearn.utils import Tags, get_tags
+from sklearn.utils import Tags
 from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from decomposition._component import regressor_tags
 from decomposition.validation import check_rotations, refuse_non_real, validated_rows
 from ik_env import orientation_five
 
@@ -93,8 +94,7 @@ class PoseRegressor(RegressorMixin, MetaEstimatorMixin, BaseEstimator):
     def __sklearn_tags__(self) -> Tags:
         tags = super().__sklearn_tags__()
         regressor = default_regressor(getattr(self, "estimator", None))
-        if hasattr(regressor, "__sklearn_tags__"):  # what the user's regressor says of itself carries over
-            tags.non_deterministic = get_tags(regressor).non_deterministic
+        tags.non_deterministic = regressor_tags(regressor).non_deterministic  # the user's regressor's own say
         tags.target_tags.single_output = False
         tags.target_tags.multi_output = True
         tags.target_tags.required = True

@@ -118,10 +118,9 @@ class DecomposedIK(JointLearning, OnlineLearning, TrainingRange, PoseRegressor):
     tool_offset_ : ndarray, shape (3,), m
         t in the gripper frame.
     wrist_residual_ : float or None, m
-        How far the movements that held the arm are from sharing one cross-point (RMS); None
-        without three of them. Above 1 mm, or when the nominal description's
-        ``wrist_offset`` is not zero, ``fit`` warns (``WristOffsetWarning``): the last three
-        axes do not cross at one point and the decomposition is approximate.
+        How far the movements that held the arm are from sharing one cross-point (RMS); None without
+        three of them. A systematic misfit beyond the noise (``decomposition.wrist``), or a nominal
+        ``wrist_offset``, warns (``WristOffsetWarning``): the decomposition is then approximate.
     theta0_, nu_ref_ : ndarray, shape (3,), rad
     nominal_geometry_ : ArmGeometry
         The nominal description used (the offset's source, and the nominal arm of ``residual``).

@@ -33,7 +33,9 @@ def test_an_answer_on_a_branch_the_wrist_cannot_complete_is_searched_again(exact
     with monkeypatch.context() as patch:
         patch.setattr(branches, "search_branches", _first_answers)
         patch.setattr(ik, "on_failure", "nan")
-        X = env.unwrapped.robot.true_pose(env.unwrapped.robot.workspace.sample(400, np.random.default_rng(3))).to_array()
+        X = env.unwrapped.robot.true_pose(
+            env.unwrapped.robot.workspace.sample(400, np.random.default_rng(3))
+        ).to_array()
         first = ik.predict(X)
         patch.setattr(ik, "on_failure", "warn")
         with pytest.warns(UserWarning, match="miss their pose"):

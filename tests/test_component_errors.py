@@ -89,11 +89,6 @@ def test_an_object_without_tags_counts_as_a_multi_output_regressor():
     assert not regressor_tags(SVR()).target_tags.multi_output  # a regressor's own tags are read
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="PoseRegressor.__sklearn_tags__ (decomposition/_base.py) calls get_tags on the user's regressor "
-    "when it has __sklearn_tags__ at all; it is to read decomposition._component.regressor_tags instead",
-)
 def test_a_regressor_with_mixins_but_no_base_estimator_is_taken():
     poses, joints = _samples()
     DecomposedIK(MixinOnly()).fit(poses, joints)
@@ -113,11 +108,6 @@ def test_a_class_given_for_a_component_is_refused_naming_it_and_the_instance_to_
     assert not hasattr(ik, "tau_")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="scikit-learn reads the prototype's tags in validate_data, through PoseRegressor.__sklearn_tags__ "
-    "(decomposition/_base.py), before any component is fitted; regressor_tags names estimator there",
-)
 def test_a_class_given_as_the_prototype_is_refused_naming_estimator():
     poses, joints = _samples()
     with pytest.raises(TypeError, match=r"^estimator must be a regressor instance.*pass LinearRegression\(\)"):

@@ -64,7 +64,7 @@ def test_the_env_joins_a_prebuilt_robot_and_task():
     other = SimulatedRobot()
     with pytest.raises(ValueError, match="task must be built on the env's robot"):
         ik_env.ArmIKEnv(robot=other, task=task)
-    with pytest.raises(TypeError, match="task must be an ik_env.IKTask"):
+    with pytest.raises(TypeError, match=r"task must be an ik_env\.IKTask"):
         ik_env.ArmIKEnv(robot=other, task="sparse")
     other.close()
     env.close()

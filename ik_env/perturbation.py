@@ -49,6 +49,10 @@ class _FrozenArrayField:
     0, 0, 0])`` type-checks and ``p.joint_offset`` is an array.
     """
 
+    shape: tuple[int, ...]
+    name: str
+    label: str
+
     def __init__(self, shape: tuple[int, ...]) -> None:
         self.shape = shape
 
@@ -57,12 +61,12 @@ class _FrozenArrayField:
         self.label = f"{owner.__name__}.{name}"
 
     @overload
-    def __get__(self, instance: None, owner: type | None = None) -> Any: ...
+    def __get__(self, instance: None, owner: type | None = None) -> NDArray[np.float64]: ...
 
     @overload
     def __get__(self, instance: object, owner: type | None = None) -> NDArray[np.float64]: ...
 
-    def __get__(self, instance: object | None, owner: type | None = None) -> Any:
+    def __get__(self, instance: object | None, owner: type | None = None) -> NDArray[np.float64]:
         if instance is None:  # dataclasses asks the class for the field's default
             return _zeros_default(self.shape)
         return instance.__dict__[self.name]

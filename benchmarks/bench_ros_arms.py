@@ -1,6 +1,7 @@
 """Every robot of the maintained ROS-Industrial support packages: does ``load_urdf`` take it, how good are the learners.
 
-Run (from the repository root), after cloning these repositories into one folder ``DIR``
+Run (from the repository root, the project installed with ``pip install -e .`` or ``PYTHONPATH=.``,
+since a script's own folder comes first on its path), after cloning these repositories into one folder ``DIR``
 (``git clone https://github.com/ros-industrial/<name> DIR/<name>``; meshes are never read, so
 a checkout without them does): ``abb``, ``abb_experimental``, ``fanuc``, ``fanuc_experimental``,
 ``kuka_experimental``, ``motoman``, ``staubli``, ``staubli_experimental``, ``universal_robot``

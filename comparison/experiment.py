@@ -167,3 +167,21 @@ def check_fields(result: Mapping[str, Any], fields: Mapping[str, Field], *, may_
             shown = repr(value)
             shown = shown if len(shown) <= 60 else shown[:57] + "..."
             raise ValueError(f"result {name!r} must be {field.expected}, got {shown}")
+
+
+SAVED_WITHOUT = ("success_rate",)
+"""Entries that results saved before ``evaluate`` counted successes lack."""
+
+
+def result_check(fields: Mapping[str, Field]) -> Callable[[dict[str, Any], dict[str, Any]], None]:
+    """An experiment's ``check_result(spec, result)`` for a flat result of ``fields``.
+
+    The check raises ``ValueError`` naming the entry missing or of the wrong kind
+    (:func:`check_fields`); the entries of :data:`SAVED_WITHOUT` may be missing.
+    """
+
+    def check_result(spec: dict[str, Any], result: dict[str, Any]) -> None:
+        """Check that ``result`` (returned by the run, or read back from ``rows.jsonl``) has the ``fields``."""
+        check_fields(result, fields, may_lack=SAVED_WITHOUT)
+
+    return check_result

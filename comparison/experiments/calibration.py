@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from comparison.experiment import REAL, check_fields
+from comparison.experiment import REAL, result_check
 from comparison.perturbations import PERTURBATIONS
 from comparison.reporting import (
     Report,
@@ -134,22 +134,8 @@ RESULT = {
 """What `run` returns; results saved before ``evaluate`` counted successes lack ``success_rate``."""
 
 
-def check_result(spec: dict[str, Any], result: dict[str, Any]) -> None:
-    """Check that ``result`` is what `run` returns (`RESULT`).
-
-    Parameters
-    ----------
-    spec : dict
-        The run's parameters, as `specs` makes them.
-    result : dict
-        What the run returned, or that read back from ``rows.jsonl``.
-
-    Raises
-    ------
-    ValueError
-        Naming the entry missing or of the wrong kind.
-    """
-    check_fields(result, RESULT, may_lack=("success_rate",))
+check_result = result_check(RESULT)
+"""The experiment's check of a result (``comparison.experiment.result_check``)."""
 
 
 def _mean(rows: list[dict[str, Any]], key: str) -> float:

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from comparison.experiment import COUNT, REAL, check_fields
+from comparison.experiment import COUNT, REAL, result_check
 from comparison.reporting import Report, group, log_axes, markdown_table, plt, success_cell
 from decomposition import DecomposedIK, DirectIK, evaluate, train
 from ik_env import PumaIKEnv
@@ -89,22 +89,8 @@ RESULT = {
 """What `run` returns; results saved before ``evaluate`` counted successes lack ``success_rate``."""
 
 
-def check_result(spec: dict[str, Any], result: dict[str, Any]) -> None:
-    """Check that ``result`` is what `run` returns (`RESULT`).
-
-    Parameters
-    ----------
-    spec : dict
-        The run's parameters, as `specs` makes them.
-    result : dict
-        What the run returned, or that read back from ``rows.jsonl``.
-
-    Raises
-    ------
-    ValueError
-        Naming the entry missing or of the wrong kind.
-    """
-    check_fields(result, RESULT, may_lack=("success_rate",))
+check_result = result_check(RESULT)
+"""The experiment's check of a result (``comparison.experiment.result_check``)."""
 
 
 def report(rows: list[dict[str, Any]], options: Namespace) -> Report:

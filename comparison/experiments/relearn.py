@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from comparison.experiment import COUNT, REAL, REALS, Field, check_fields, nullable
+from comparison.experiment import COUNT, REAL, REALS, SAVED_WITHOUT, Field, check_fields, nullable
 from comparison.perturbations import PERTURBATIONS
 from comparison.reporting import Report, group, markdown_table, plt, success_cell
 from decomposition import DecomposedIK, DirectIK, evaluate, train
@@ -172,9 +172,9 @@ def check_result(spec: dict[str, Any], result: dict[str, Any]) -> None:
         Naming the entry missing or of the wrong kind.
     """
     if spec.get("kind") == "none":
-        check_fields(result, STATIC_RESULT, may_lack=("success_rate",))
+        check_fields(result, STATIC_RESULT, may_lack=SAVED_WITHOUT)
         return
-    check_fields(result, CHANGED_RESULT, may_lack=("success_rate",))
+    check_fields(result, CHANGED_RESULT, may_lack=SAVED_WITHOUT)
     curves = ("checkpoints", "position_mm", "orientation_rad", "success_rate")
     lengths = sorted({len(result[key]) for key in curves if key in result})
     if len(lengths) != 1 or not 0 < result["change_row"] < lengths[0]:

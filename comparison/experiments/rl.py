@@ -8,7 +8,7 @@ from typing import Any
 import gymnasium as gym
 
 import ik_env
-from comparison.experiment import REALS, Field, check_fields
+from comparison.experiment import REALS, SAVED_WITHOUT, Field, check_fields
 from comparison.experiments import _curves
 from comparison.reporting import Report
 from decomposition import evaluate
@@ -83,7 +83,7 @@ CURVE = {"movements": REALS, "position_mean_mm": REALS, "orientation_mean_rad": 
 
 def _is_curve(value: Any) -> bool:
     try:
-        check_fields(value, CURVE, may_lack=("success_rate",))
+        check_fields(value, CURVE, may_lack=SAVED_WITHOUT)
     except (ValueError, TypeError):
         return False
     return len({len(value[key]) for key in CURVE if key in value}) == 1

@@ -21,7 +21,7 @@ from matplotlib.figure import Figure
 from sklearn.base import BaseEstimator
 from sklearn.neighbors import KNeighborsRegressor
 
-from comparison.experiment import COUNT, REAL, check_fields, nullable
+from comparison.experiment import COUNT, REAL, nullable, result_check
 from comparison.reporting import (
     Report,
     group,
@@ -179,22 +179,8 @@ RESULT = {
 """What `run` returns; results saved before ``evaluate`` counted successes lack ``success_rate``."""
 
 
-def check_result(spec: dict[str, Any], result: dict[str, Any]) -> None:
-    """Check that ``result`` is what `run` returns (`RESULT`).
-
-    Parameters
-    ----------
-    spec : dict
-        The run's parameters, as `specs` makes them.
-    result : dict
-        What the run returned, or that read back from ``rows.jsonl``.
-
-    Raises
-    ------
-    ValueError
-        Naming the entry missing or of the wrong kind.
-    """
-    check_fields(result, RESULT, may_lack=("success_rate",))
+check_result = result_check(RESULT)
+"""The experiment's check of a result (``comparison.experiment.result_check``)."""
 
 
 def _curve(rows: list[dict[str, Any]], key: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -99,17 +99,17 @@ def test_copies_keep_the_geometry_immutable_and_closed_robots_closed():
     robot.perturb(LINKS)
     twin = copy.deepcopy(robot)
     for value in (
-        twin.robot.geometry.a,
-        twin.robot.perturbation.a,
-        twin.robot.nominal_geometry.d,
-        twin.robot.workspace.low,
+        twin.geometry.a,
+        twin.perturbation.a,
+        twin.nominal_geometry.d,
+        twin.workspace.low,
     ):
         assert not value.flags.writeable
     robot.close()
     closed = pickle.loads(pickle.dumps(robot))
     with pytest.raises(RuntimeError, match="closed"):
         closed.move(robot.workspace.center)
-    twin.robot.move(twin.robot.workspace.center)  # closing the original left the copy's client alone
+    twin.move(twin.workspace.center)  # closing the original left the copy's client alone
     twin.close()
 
 

@@ -184,14 +184,11 @@ class _Flat(KNeighborsRegressor):
         return super().predict(X)[:, 0]
 
 
-def test_a_component_answering_the_wrong_shape_is_named(samples):
+def test_a_component_answering_the_wrong_shape_is_named_at_fit(samples):
     X, q = samples
-    ik = DecomposedIK(tau=_Flat(), normalize=False).fit(X, q)
-    with pytest.raises(ValueError, match=r"tau must predict shape \(5, 3\) for 5 inputs, got shape \(5,\)"):
-        ik.predict(X[:5])
-    standardised = DecomposedIK(tau=_Flat()).fit(X, q)
-    with pytest.raises(ValueError, match=r"tau must predict shape \(5, 3\) for 5 inputs"):
-        standardised.predict(X[:5])
+    for normalize in (False, True):  # standardised: the regressor inside the pipeline is asked
+        with pytest.raises(ValueError, match=r"tau must predict shape \(1, 3\) for 1 input, got shape \(1,\)"):
+            DecomposedIK(tau=_Flat(), normalize=normalize).fit(X, q)
 
 
 @pytest.mark.parametrize("strategy", list(STRATEGIES))

@@ -7,6 +7,7 @@ calibrated model, started from the nominal arm's closed form where it has one.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from numbers import Integral, Real
 from typing import Any, ClassVar
 
@@ -14,15 +15,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import least_squares
 from scipy.spatial import cKDTree
-from sklearn.utils.validation import check_is_fitted
+from sklearn.base import BaseEstimator, RegressorMixin
+from sklearn.utils import Tags
+from sklearn.utils.validation import check_is_fitted, validate_data
 
-from decomposition import DirectIK
+from decomposition import Records
 from decomposition.self_check import pose_misfit
-from decomposition.validation import check_hint, check_rotations
+from decomposition.validation import check_hint, check_rotations, refuse_non_real, validated_rows
 from ik_env import ArmGeometry, ChainGeometry, as_joints, forward_kinematics, frames, geodesic_angle
 from ik_env.closed_form import OPWStructure, homogeneous, invert, opw_structure
 from learners._error_model import PARAMETER_NAMES, ErrorModel, hat, identifiable, residuals
-from learners._search import NumericInterval, _choose_starts, levenberg_marquardt
+from learners._search import NumericInterval, levenberg_marquardt, multi_start_search
 
 __all__ = ["PARAMETER_NAMES", "CalibratedIK"]
 
@@ -40,13 +43,50 @@ _INSET = 0.01
 # Training samples whose joints lie this far apart (rad, Euclidean over the six) start separate
 # searches: closer ones fall in the same basin.
 _APART = 0.3
+# A pose is outside the training data when its position is farther from every training position
+# than this fraction of the diagonal of their extent; on-line, a position nearer a kept one than this
+# fraction is not kept. ``decomposition.DirectIK``'s rule (its Notes), so both flag the same poses.
+_OUTSIDE_DISTANCE = 0.5
+_KEEP_APART = 0.02
 
 
-class CalibratedIK(DirectIK):
+@dataclass(frozen=True)
+class _TrainingRange:
+    """What a ``CalibratedIK`` was trained within: the box of its training joints and its training positions.
+
+    A value: learning more makes a new one (:meth:`extended`), so a failed update leaves the old.
+    """
+
+    joint_low: NDArray[np.float64]
+    joint_high: NDArray[np.float64]
+    positions: cKDTree
+
+    @classmethod
+    def of(cls, joints: NDArray[np.float64], positions: NDArray[np.float64]) -> _TrainingRange:
+        """The range of training joints (n, 6) rad and tool positions (n, 3) m."""
+        return cls(joints.min(axis=0), joints.max(axis=0), cKDTree(positions))
+
+    def extended(self, joints: NDArray[np.float64], positions: NDArray[np.float64]) -> _TrainingRange:
+        """This range and new training joints (n, 6) and positions (n, 3), the positions near kept ones left out."""
+        distance, _ = self.positions.query(positions)
+        far = positions[distance > _KEEP_APART * self._diagonal()]
+        box = np.vstack([self.joint_low, self.joint_high, joints])
+        return _TrainingRange(box.min(axis=0), box.max(axis=0), cKDTree(np.vstack([self.positions.data, far])))
+
+    def outside(self, positions: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Whether each position (n, 3) m is farther from every training position than half their diagonal."""
+        distance, _ = self.positions.query(positions)
+        return distance > _OUTSIDE_DISTANCE * self._diagonal()
+
+    def _diagonal(self) -> float:
+        return float(np.linalg.norm(np.ptp(self.positions.data, axis=0)))
+
+
+class CalibratedIK(RegressorMixin, BaseEstimator):
     """Inverse kinematics on a calibrated model of the arm: kinematic calibration, then model-based IK.
 
-    Same interface as :class:`decomposition.DirectIK` (poses X (n, 12), joints y (n, 6) rad,
-    ``fit_records`` and ``partial_fit_records`` for ``decomposition.train``), so it trains with
+    A learner like :class:`decomposition.DirectIK` (poses X (n, 12), joints y (n, 6) rad, and
+    ``fit_records`` / ``partial_fit_records``: a ``decomposition.RecordLearner``), so it trains with
     the ``"standard"`` strategy and is evaluated like any learner.
 
     Parameters
@@ -200,28 +240,66 @@ class CalibratedIK(DirectIK):
     # --- learning ---------------------------------------------------------------------------------
     def fit(self, X: ArrayLike, y: ArrayLike) -> CalibratedIK:
         """Identify the arm from poses X (n, 12) observed at joints y (n, 6) rad; forgets earlier fits."""
-        self._check_params()
+        self._validate_params()
         X, y = self._validate_training(X, y, reset=True)
-        check_rotations(X)
         fitted = self._identify(X, y, start=np.zeros(48))
-        self._bound(y, X[:, :3], reset=True)
-        vars(self).update(fitted, movements_=len(X))
+        self._set(fitted, _TrainingRange.of(y, X[:, :3]), movements=len(X))
         return self
+
+    def fit_records(self, records: Records, **context: Any) -> CalibratedIK:
+        """``fit`` on the poses and joints of a strategy's records (``decomposition.train``; no ``context`` needed)."""
+        return self.fit(records.pose.to_array(), records.joints)
 
     def partial_fit(self, X: ArrayLike, y: ArrayLike) -> CalibratedIK:
         """Add samples and identify again on all of them, from the current estimate (the first call is ``fit``).
 
         All or nothing: if it fails, every fitted attribute stays as it was.
         """
-        if not hasattr(self, "parameters_"):
+        if not self.__sklearn_is_fitted__():
             return self.fit(X, y)
-        self._check_params()
+        self._validate_params()
         X, y = self._validate_training(X, y, reset=False)
-        check_rotations(X)
         fitted = self._identify(np.vstack([self._X, X]), np.vstack([self._joints, y]), start=self.parameters_)
-        self._bound(y, X[:, :3], reset=False)
-        vars(self).update(fitted, movements_=self.movements_ + len(X))
+        self._set(fitted, self._range.extended(y, X[:, :3]), movements=self.movements_ + len(X))
         return self
+
+    def partial_fit_records(self, records: Records) -> CalibratedIK:
+        """``partial_fit`` on the poses and joints of a strategy's records (``decomposition.train`` on-line)."""
+        return self.partial_fit(records.pose.to_array(), records.joints)
+
+    def _set(self, fitted: dict[str, Any], training: _TrainingRange, movements: int) -> None:
+        """Set every fitted attribute at once, when nothing is left that can fail."""
+        vars(self).update(
+            fitted,
+            _range=training,
+            joint_low_=training.joint_low,
+            joint_high_=training.joint_high,
+            movements_=movements,
+        )
+
+    def _validate_training(
+        self, X: ArrayLike, y: ArrayLike, reset: bool
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Poses X (n, 12) with rotation blocks and joints y (n, 6) rad as float64, or an error naming the argument."""
+        refuse_non_real(X, "X", "poses (n, 12)")
+        refuse_non_real(y, "y", "joint angles (n, 6) in rad")
+        X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, reset=reset, dtype=np.float64)
+        if X.shape[1] != 12:
+            raise ValueError(f"X must have 12 columns (position in m, then rotation row-major), got {X.shape[1]}")
+        if y.ndim != 2 or y.shape[1] != 6:
+            raise ValueError(f"y must be joint angles of shape (n, 6) in rad, got shape {y.shape}")
+        check_rotations(X)
+        return X, y
+
+    def _validate_query(self, X: ArrayLike) -> NDArray[np.float64]:
+        """Query poses X (n, 12) with rotation blocks as float64, or an error naming X."""
+        check_is_fitted(self)
+        rows = validated_rows(self, X)
+        if rows is None:
+            refuse_non_real(X, "X", "poses (n, 12)")
+            rows = validate_data(self, X, reset=False, dtype=np.float64)
+        check_rotations(rows)
+        return rows
 
     def _identify(self, X: NDArray, y: NDArray, start: NDArray) -> dict[str, Any]:
         """The identifiability analysis and the fit on X (n, 12), y (n, 6): every attribute they set, by name.
@@ -271,7 +349,7 @@ class CalibratedIK(DirectIK):
             "closed_form_": opw_structure(self.nominal) if self.closed_form else None,
             "_model": model,
             "_covariance": covariance,
-            "_kept": kept,
+            "_estimated": kept,
             "_X": X.copy(),
             "_joints": y.copy(),
             "_tree": cKDTree(self._features(X)),
@@ -295,7 +373,7 @@ class CalibratedIK(DirectIK):
         check_is_fitted(self)
         q = as_joints(joints, "joints")
         _, _, J = self._model.pose_jacobian(self.parameters_, q)
-        G = J[:, :, self._kept]
+        G = J[:, :, self._estimated]
         return G @ self._covariance @ np.swapaxes(G, 1, 2)
 
     def _features(self, X: NDArray) -> NDArray[np.float64]:
@@ -341,7 +419,6 @@ class CalibratedIK(DirectIK):
             misfit (m) and 0.1 m/rad times the orientation misfit (rad).
         """
         X = self._validate_query(X)
-        check_rotations(X)
         hint = check_hint(q_hint, len(X), 6)
         targets = self._features(X)
         low, high = self.nominal.joint_limits[:, 0], self.nominal.joint_limits[:, 1]
@@ -363,32 +440,70 @@ class CalibratedIK(DirectIK):
         position = np.linalg.norm(reached_pose.position - X[:, :3], axis=1)
         return joints, pose_misfit(position, geodesic_angle(reached_pose.rotation, X[:, 3:].reshape(-1, 3, 3)))
 
-    def _lm(self) -> dict[str, float]:
+    def _lm(self) -> dict[str, Any]:
         """The Levenberg-Marquardt settings of every IK search."""
         return {"max_iter": int(self.max_iter), "tol": 1e-13}
 
     def _answer(self, targets: NDArray, X: NDArray, low: NDArray, high: NDArray, inset: NDArray) -> NDArray:
-        """Joints (n, 6) for features ``targets`` (n, 12) of poses X (n, 12), without a hint (Notes)."""
-        pool = min(8 * int(self.n_starts), len(self._joints))
-        _, nearest = self._tree.query(targets, k=pool)
-        nearest = nearest.reshape(len(X), pool)
+        """Joints (n, 6) for features ``targets`` (n, 12) of poses X (n, 12), without a hint (Notes).
+
+        The project's multi-start search (``learners._search``) from the closed form's solutions,
+        then the training samples: an answer solves a query when it reaches the pose and lies in
+        the training box widened by :data:`_MARGIN`; failing that, one that reaches the pose beats
+        one that does not, among those that do the one least beyond the box wins, and among the
+        others the lower residual.
+        """
         joints = self._joints
+        width = self.joint_high_ - self.joint_low_
+        box_low, box_high = self.joint_low_ - _MARGIN * width, self.joint_high_ + _MARGIN * width
 
         def apart(a: NDArray, b: NDArray) -> NDArray[np.bool_]:
             return np.linalg.norm(joints[a] - joints[b], axis=1) >= _APART
 
-        chosen, count = _choose_starts(nearest, int(self.n_starts), apart)
-        starts = joints[chosen]
-        usable = np.arange(starts.shape[1]) < count[:, None]
+        def beyond_box(s: NDArray, cost: NDArray) -> NDArray[np.float64]:
+            # Reaching the pose comes first (an answer that does not is never preferred), then the box.
+            beyond = np.sum(np.maximum(box_low - s, 0.0) + np.maximum(s - box_high, 0.0), axis=1)
+            return np.where(np.sqrt(cost) <= _SOLVED, beyond, np.inf)
+
+        first = usable = None
         if self.closed_form_ is not None:
             solutions = self._closed_form_starts(X, low, high)
             # A solution beyond a joint limit in every turn starts once from each side of the gap.
             other = np.where(solutions > high, solutions - 2.0 * np.pi, solutions)
             other = np.where(solutions < low, solutions + 2.0 * np.pi, other)
             differs = np.any(other != solutions, axis=2)
-            starts = np.concatenate([solutions, other, starts], axis=1)
-            usable = np.concatenate([np.ones(differs.shape, dtype=bool), differs, usable], axis=1)
-        return self._search(targets, np.clip(starts, low + inset, high - inset), usable, low, high)
+            usable = np.concatenate([np.ones(differs.shape, dtype=bool), differs], axis=1)
+            first = np.clip(np.concatenate([solutions, other], axis=1), low + inset, high - inset)
+        best, best_cost = multi_start_search(
+            self._forward,
+            targets,
+            self._tree,
+            np.clip(joints, low + inset, high - inset),
+            low,
+            high,
+            n_starts=int(self.n_starts),
+            apart=apart,
+            good_enough=_SOLVED,
+            penalty=beyond_box,
+            first=first,
+            first_usable=usable,
+            **self._lm(),
+        )
+        for row in np.flatnonzero(np.sqrt(best_cost) > _SOLVED):
+            # The batched search only clips its steps at the joint limits, which can stall it on one:
+            # a trust-region solve that treats the limits as bounds, from the best answer.
+            solution = least_squares(
+                lambda v, target=targets[row]: self._forward(v[None])[0][0] - target,
+                best[row],
+                jac=lambda v: self._forward(v[None])[1][0],
+                bounds=(low, high),
+                xtol=1e-15,
+                ftol=1e-15,
+                gtol=1e-15,
+            )
+            if 2.0 * solution.cost < best_cost[row]:
+                best[row] = solution.x
+        return best
 
     def _closed_form_starts(self, X: NDArray, low: NDArray, high: NDArray) -> NDArray[np.float64]:
         """The nominal arm's eight solutions of each pose (n, 8, 6), those like the training joints first.
@@ -425,53 +540,23 @@ class CalibratedIK(DirectIK):
         key = np.lexsort((nearest.reshape(beyond.shape), beyond, ~(reachable & inside)), axis=-1)
         return np.take_along_axis(turned, key[:, :, None], axis=1)
 
-    def _search(self, targets: NDArray, starts: NDArray, usable: NDArray, low: NDArray, high: NDArray) -> NDArray:
-        """Levenberg-Marquardt from each query's usable starts (n, K, 6) in order until one solves it.
+    def outside(self, X: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each pose (n, 12) lies outside what the learner was trained on, shape (n,).
 
-        An answer solves a query when it reaches the pose and lies in the training box widened by
-        :data:`_MARGIN`. Failing that, an answer that reaches the pose beats one that does not,
-        among those that do the one least beyond the box wins (the earlier on a tie), and among
-        the others the lower residual.
+        True where the position is farther from every training position than half the diagonal of
+        their extent (on-line, of every sample learned from), as for ``decomposition.DirectIK``.
+        The answers are not clipped for it: the calibrated model holds beyond its training data.
         """
-        n = len(targets)
-        width = self.joint_high_ - self.joint_low_
-        box_low, box_high = self.joint_low_ - _MARGIN * width, self.joint_high_ + _MARGIN * width
-        best = starts[:, 0].copy()
-        best_cost, best_beyond, best_reached = np.full(n, np.inf), np.full(n, np.inf), np.zeros(n, dtype=bool)
-        pending = np.arange(n)
-        for k in range(starts.shape[1]):
-            rows = pending[usable[pending, k]]
-            if len(rows):
-                s, cost = levenberg_marquardt(self._forward, targets[rows], starts[rows, k], low, high, **self._lm())
-                reached = np.sqrt(cost) <= _SOLVED
-                beyond = np.sum(np.maximum(box_low - s, 0.0) + np.maximum(s - box_high, 0.0), axis=1)
-                was = best_reached[rows]
-                better = (reached & ~was) | (reached & was & (beyond < best_beyond[rows]))
-                better |= ~reached & ~was & (cost < best_cost[rows])
-                chosen = rows[better]
-                best[chosen], best_cost[chosen] = s[better], cost[better]
-                best_beyond[chosen], best_reached[chosen] = beyond[better], reached[better]
-            pending = pending[~best_reached[pending] | (best_beyond[pending] > 0.0)]
-            if not len(pending):
-                break
-        for row in pending[~best_reached[pending]]:
-            # The batched search only clips its steps at the joint limits, which can stall it on one:
-            # a trust-region solve that treats the limits as bounds, from the best answer.
-            solution = least_squares(
-                lambda v, target=targets[row]: self._forward(v[None])[0][0] - target,
-                best[row],
-                jac=lambda v: self._forward(v[None])[1][0],
-                bounds=(low, high),
-                xtol=1e-15,
-                ftol=1e-15,
-                gtol=1e-15,
-            )
-            if 2.0 * solution.cost < best_cost[row]:
-                best[row] = solution.x
-        return best
+        return self._range.outside(self._validate_query(X)[:, :3])
 
     def __sklearn_is_fitted__(self) -> bool:
         return hasattr(self, "parameters_")
+
+    def __sklearn_tags__(self) -> Tags:
+        tags = super().__sklearn_tags__()
+        tags.target_tags.single_output = False
+        tags.target_tags.multi_output = True
+        return tags
 
 
 def _covariance(J: NDArray, residual: NDArray) -> NDArray[np.float64]:

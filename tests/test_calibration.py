@@ -9,7 +9,7 @@ import pytest
 from oracles import NumpyPuma
 from sklearn.base import clone
 
-from decomposition import evaluate, train
+from decomposition import DirectIK, RecordLearner, evaluate, train
 from ik_env import (
     PUMA560,
     ROBOTS,
@@ -406,3 +406,21 @@ def test_a_failed_partial_fit_changes_nothing(rng, monkeypatch):
     clean = CalibratedIK(PUMA560).fit(X[:12], q[:12]).partial_fit(X[12:], q[12:])
     np.testing.assert_array_equal(ik.parameters_, clean.parameters_)
     assert ik.movements_ == clean.movements_ == 30
+
+
+def test_it_is_a_learner_of_its_own_that_train_takes_by_its_contract(rng):
+    """Composition, not inheritance: no DirectIK parameters or internals, the RecordLearner methods train uses."""
+    ik = CalibratedIK(PUMA560)
+    assert isinstance(ik, RecordLearner) and not isinstance(ik, DirectIK)
+    assert set(ik.get_params()) == {"nominal", "length_scale", "rcond", "closed_form", "n_starts", "max_iter"}
+    assert not any(hasattr(ik, name) for name in ("_inputs", "_memory", "_kept", "_bound", "orientation"))
+    X, q = _samples(PUMA560.perturbed(PUMA_CHANGE), PSOM, 24, rng)
+    ik.fit(X[:12], q[:12])
+    box = (ik.joint_low_.copy(), ik.joint_high_.copy())
+    np.testing.assert_array_equal(box, (q[:12].min(axis=0), q[:12].max(axis=0)))
+    far = X[:2].copy()
+    far[:, :3] += 3.0  # 3 m from every training position: outside
+    np.testing.assert_array_equal(ik.outside(np.vstack([X, far])), [False] * 24 + [True] * 2)
+    ik.partial_fit(X[12:], q[12:])
+    np.testing.assert_array_equal(ik.joint_low_, np.minimum(box[0], q[12:].min(axis=0)))
+    np.testing.assert_array_equal(ik.joint_high_, np.maximum(box[1], q[12:].max(axis=0)))

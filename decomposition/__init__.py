@@ -31,6 +31,7 @@ from decomposition.labels import relabel
 from decomposition.protocols import DecompositionLearner, RecordLearner
 from decomposition.records import Memory, Records
 from decomposition.residual import NominalComponent, Residual
+from decomposition.scoring import pose_error_scorer
 from decomposition.self_check import SelfCheckError, SelfCheckWarning, pose_misfit
 from decomposition.strategies import SAMPLINGS, STRATEGIES, Plan, Stage, Strategy
 from decomposition.training import minimum_movements, train
@@ -66,6 +67,7 @@ __all__ = [
     "offset_from_sensed",
     "offset_from_three_observations",
     "orientation_features",
+    "pose_error_scorer",
     "pose_misfit",
     "relabel",
     "train",

@@ -87,7 +87,23 @@ class PoseRegressor(RegressorMixin, MetaEstimatorMixin, BaseEstimator):
     def score(self, X: ArrayLike, y: ArrayLike, sample_weight: ArrayLike | None = None) -> float:
         """R^2 of the predicted joints, as for any scikit-learn regressor (higher is better).
 
-        Pose errors are what matter for IK: ``decomposition.evaluate`` measures those on the robot.
+        It ranks IK learners badly: an answer on another branch than ``y`` (the wrist flip) reaches
+        the pose and scores low. Select models with ``scoring=decomposition.pose_error_scorer(...)``
+        (pose misfit by the arm's forward kinematics or the learner's own self-check) and judge
+        them on the robot with ``decomposition.evaluate``.
+
+        Parameters
+        ----------
+        X : array-like, shape (n, 12)
+            Poses: position in m, then the rotation row-major.
+        y : array-like, shape (n, 6), rad
+            The joints that reached them.
+        sample_weight : array-like, shape (n,), optional
+
+        Returns
+        -------
+        float
+            R^2 over the six joints (1 is perfect).
         """
         return super().score(X, y, sample_weight=sample_weight)
 

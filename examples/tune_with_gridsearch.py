@@ -1,7 +1,9 @@
 """Tune the component learners with scikit-learn's GridSearchCV, every component at once.
 
 Run: ``python examples/tune_with_gridsearch.py [--movements N]``. Nested parameters reach the
-shared prototype (``estimator__...``) and each component's override (``tau__...``).
+shared prototype (``estimator__...``) and each component's override (``tau__...``). The search
+ranks by pose error (``decomposition.pose_error_scorer``), not by the default R^2 of the joints,
+which calls an answer on the other wrist configuration wrong although it reaches the pose.
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ import argparse
 from sklearn.model_selection import GridSearchCV
 from sklearn.neighbors import KNeighborsRegressor
 
-from decomposition import DecomposedIK, evaluate
+from decomposition import DecomposedIK, evaluate, pose_error_scorer
 from ik_env import PumaIKEnv
 
 
@@ -27,9 +29,10 @@ def main(argv: list[str] | None = None) -> dict:
     search = GridSearchCV(
         DecomposedIK(KNeighborsRegressor(), tau=KNeighborsRegressor()),
         {"estimator__n_neighbors": [1, 3], "tau__n_neighbors": [1, 2, 4], "tau__weights": ["uniform", "distance"]},
+        scoring=pose_error_scorer(robot.geometry),  # simulation: the robot's own geometry judges the answers
         cv=3,
     ).fit(poses, joints)
-    print(f"best parameters: {search.best_params_} (R^2 of the joints {search.best_score_:.3f})")
+    print(f"best parameters: {search.best_params_} (mean pose misfit {-1000 * search.best_score_:.2f} mm)")
     print(f"on the robot: {evaluate(search.best_estimator_, env, n_queries=100, random_state=1)}")
     env.close()
     return search.best_params_

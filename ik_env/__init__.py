@@ -42,7 +42,8 @@ from ik_env.kinematics import (
     trig_basis_jacobian,
 )
 from ik_env.protocol import Robot, as_robot
-from ik_env.robot import SimulatedRobot, as_generator
+from ik_env.robot import SimulatedRobot
+from ik_env.seeding import as_generator
 from ik_env.task import IKTask
 from ik_env.urdf_loader import load_urdf
 from ik_env.workspace import WORKSPACE_NAMES, Workspace, make_workspace

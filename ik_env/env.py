@@ -17,21 +17,16 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
-from ik_env.catalogue import resolve_robot
-from ik_env.errors import MAX_THERMAL_GROWTH
-from ik_env.geometry import MAX_LENGTH, MAX_REACH, PUMA560, ArmGeometry, DHGeometry, Perturbation, real_array
-from ik_env.kinematics import Pose
+from ik_env.assembly import build_robot, build_task
+from ik_env.geometry import PUMA560, ArmGeometry, DHGeometry, Perturbation, real_array
 from ik_env.robot import SimulatedRobot
+from ik_env.spaces import action_space, observation_space, observe, step_info
 from ik_env.task import IKTask
 from ik_env.workspace import Workspace
 
 __all__ = ["ArmIKEnv", "PumaIKEnv"]
 
 _MODES = ("query", "reach")
-
-# numpy's normal sampler (a ziggurat whose tail draws from 53-bit uniforms) never goes beyond 13.7
-# standard deviations, so noisy positions stay within this many of the true ones.
-_NOISE_REACH = 14.0
 
 
 class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
@@ -196,15 +191,15 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.mode: str = mode
         self.render_mode: str | None = render_mode
-        self.robot: SimulatedRobot = self._robot(
+        self.robot: SimulatedRobot = build_robot(
             robot,
+            self.np_random,
             workspace=workspace,
             perturbations=perturbations,
             position_noise=position_noise,
             orientation_noise=orientation_noise,
             cross_point_sensor=cross_point_sensor,
         )
-        geometry = self.robot.nominal_geometry
         task_settings = {
             "reward_type": reward_type,
             "position_weight": position_weight,
@@ -213,95 +208,13 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
             "orientation_tolerance": orientation_tolerance,
         }
         try:
-            self.task: IKTask = self._task(task, task_settings)
+            self.task: IKTask = build_task(task, self.robot, task_settings)
         except (TypeError, ValueError):
             if not isinstance(robot, SimulatedRobot):
                 self.robot.close()  # a half-built env is never closed by its caller
             raise
-        self.action_space: spaces.Box = spaces.Box(-1.0, 1.0, shape=(6,), dtype=np.float32)
-        # Positions cannot leave the reach of the largest legal arm, grown by the largest legal thermal
-        # growth, plus the farthest noise draw: the space holds whatever perturbations the robot is given.
-        bound = np.ceil((1.0 + MAX_THERMAL_GROWTH) * MAX_REACH + _NOISE_REACH * self.robot.position_noise)
-        joint_low = np.floor(self.robot.workspace.to_action(geometry.joint_limits[:, 0]))
-        joint_high = np.ceil(self.robot.workspace.to_action(geometry.joint_limits[:, 1]))
-        pose_high = np.concatenate([np.full(3, bound), np.ones(9)])
-        cross_high = [np.full(3, bound)] if self.robot.cross_point_sensor else []
-        obs_low = np.concatenate([joint_low, -pose_high, *(-c for c in cross_high)])
-        obs_high = np.concatenate([joint_high, pose_high, *cross_high])
-        goal = spaces.Box(-pose_high.astype(np.float32), pose_high.astype(np.float32), dtype=np.float32)
-        self.observation_space: spaces.Dict = spaces.Dict(
-            {
-                "observation": spaces.Box(obs_low.astype(np.float32), obs_high.astype(np.float32), dtype=np.float32),
-                "achieved_goal": goal,
-                "desired_goal": goal,
-            }
-        )
-
-    def _robot(
-        self,
-        robot: str | os.PathLike[str] | ArmGeometry | SimulatedRobot,
-        *,
-        workspace: str | tuple[ArrayLike, ArrayLike] | Workspace | None,
-        perturbations: Iterable[tuple[int, Perturbation]] | None,
-        position_noise: float,
-        orientation_noise: float,
-        cross_point_sensor: bool,
-    ) -> SimulatedRobot:
-        """The prebuilt robot, checked, or one built from a description and the robot's arguments."""
-        if isinstance(robot, SimulatedRobot):
-            given = {
-                "workspace": workspace is not None,
-                "perturbations": perturbations is not None,
-                "position_noise": position_noise != 0.0,
-                "orientation_noise": orientation_noise != 0.0,
-                "cross_point_sensor": cross_point_sensor is not False,
-            }
-            if any(given.values()):
-                raise ValueError(
-                    f"robot is a prebuilt SimulatedRobot, which has its own {[n for n, g in given.items() if g]}: "
-                    "give them to SimulatedRobot(...), not to the env"
-                )
-            if robot.position_noise > MAX_LENGTH:
-                raise ValueError(
-                    f"robot.position_noise must be at most {MAX_LENGTH:g} m (the bound on every length of an arm), "
-                    f"got {robot.position_noise!r} m"
-                )
-            robot.np_random = self.np_random  # one noise stream, whether the env or the learner moves the robot
-            return robot
-        if not isinstance(cross_point_sensor, bool | np.bool_):
-            raise TypeError(f"cross_point_sensor must be a bool (True or False), got {cross_point_sensor!r}")
-        # The observation space must hold every noisy position: a noise beyond any length of an arm is no sensor.
-        if isinstance(position_noise, int | float | np.integer | np.floating) and position_noise > MAX_LENGTH:
-            raise ValueError(
-                f"position_noise must be at most {MAX_LENGTH:g} m (the bound on every length of an arm), "
-                f"got {position_noise!r} m"
-            )
-        geometry = resolve_robot(robot)
-        if workspace is None:
-            workspace = "small" if geometry.reference is not None else "full"
-        return SimulatedRobot(
-            geometry,
-            workspace=workspace,
-            perturbations=perturbations,
-            position_noise=position_noise,
-            orientation_noise=orientation_noise,
-            cross_point_sensor=cross_point_sensor,
-            rng=self.np_random,  # one noise stream, whether the env or the learner moves the robot
-        )
-
-    def _task(self, task: IKTask | None, settings: dict[str, Any]) -> IKTask:
-        """The prebuilt task, checked, or one built on the env's robot from the reward settings."""
-        if task is None:
-            return IKTask(self.robot, **settings)
-        if not isinstance(task, IKTask):
-            raise TypeError(f"task must be an ik_env.IKTask or None, got {type(task).__name__}")
-        if task.robot is not self.robot:
-            raise ValueError("task must be built on the env's robot (task.robot is robot), got a task on another")
-        defaults = {"reward_type": "dense", "orientation_weight": 1.0, "orientation_tolerance": 0.05}
-        given = [n for n, v in settings.items() if v != defaults.get(n)]
-        if given:
-            raise ValueError(f"task is prebuilt, which has its own {given}: give them to IKTask(...), not to the env")
-        return task
+        self.action_space: spaces.Box = action_space()
+        self.observation_space: spaces.Dict = observation_space(self.robot)
 
     # --- the generator, shared with the robot ---------------------------------------------------
     @property
@@ -335,9 +248,9 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
         if options:
             raise ValueError(f"options may hold 'target_joints' or 'target_pose', got unknown keys {sorted(options)}")
         self.task.reset(self.np_random, target_joints=target_joints, target_pose=target_pose)
-        observation = self._observation()
+        observation = observe(self.robot, self.task)
         success = self.task.is_success(observation["achieved_goal"], observation["desired_goal"])
-        return observation, self._info(self.robot.last_pose, bool(success))
+        return observation, step_info(self.robot, self.task, self.robot.last_pose, bool(success))
 
     def step(self, action: ArrayLike) -> tuple[dict[str, NDArray[np.float32]], float, bool, bool, dict[str, Any]]:
         a = real_array(action, "action", "a (6,) array of normalised joint actions")
@@ -347,10 +260,10 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
                 f"where the joints stay inside the joint limits), got shape {a.shape}: {a.tolist()!r}"
             )
         pose = self.robot.move(self.robot.workspace.to_joints(a), self.np_random, name="joints of action")
-        observation = self._observation()
+        observation = observe(self.robot, self.task)
         # The reward HER recomputes from stored goals, so it is judged on the float32 observation.
         reward, success = self.task.score(observation["achieved_goal"], observation["desired_goal"])
-        info = self._info(pose, bool(success))
+        info = step_info(self.robot, self.task, pose, bool(success))
         terminated = True if self.mode == "query" else info["is_success"]
         return observation, float(reward), terminated, False, info
 
@@ -394,41 +307,13 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
         goals = np.asarray(desired_goals, dtype=np.float64)
         if goals.ndim != 2 or goals.shape[1] != 12 or not np.all(np.isfinite(goals)):
             raise ValueError(f"desired_goals must be finite with shape (n, 12), got shape {goals.shape}")
-        single = self._observation()
+        single = observe(self.robot, self.task)
         n = len(goals)
         return {
             "observation": np.repeat(single["observation"][None], n, axis=0),
             "achieved_goal": np.repeat(single["achieved_goal"][None], n, axis=0),
             "desired_goal": goals.astype(np.float32),
         }
-
-    # --- helpers ----------------------------------------------------------------------------------
-    def _observation(self) -> dict[str, NDArray[np.float32]]:
-        pose = self.robot.last_pose
-        achieved = pose.to_array()[0]
-        parts = [self.robot.workspace.to_action(self.robot.joints), achieved]
-        if pose.cross_point is not None:
-            parts.append(pose.cross_point[0])
-        return {
-            "observation": np.concatenate(parts).astype(np.float32),
-            "achieved_goal": achieved.astype(np.float32),
-            "desired_goal": self.task.goal.astype(np.float32),
-        }
-
-    def _info(self, pose: Pose, success: bool) -> dict[str, Any]:
-        achieved = pose.to_array()[-1]
-        info = {
-            "pose": achieved,
-            "joints": self.robot.joints.copy(),
-            "movements": self.robot.movements,
-            # Errors at full precision; success as judged with the reward, on the observed goals.
-            **self.task.terms(achieved, self.task.goal),
-            "is_success": success,
-            "perturbation": self.robot.perturbation,
-        }
-        if pose.cross_point is not None:
-            info["cross_point"] = pose.cross_point[-1].copy()
-        return info
 
 
 class PumaIKEnv(ArmIKEnv):

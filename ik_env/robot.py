@@ -14,91 +14,16 @@ from collections.abc import Iterable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ik_env.errors import MAX_THERMAL_GROWTH, LinkMasses, periodic_error, thermal_scale
+from ik_env.errors import LinkMasses, periodic_error, thermal_scale
 from ik_env.geometry import PUMA560, ArmGeometry, Perturbation, is_real_number
 from ik_env.kinematics import Pose, as_joints, forward_kinematics, rotation_from_rotvec
+from ik_env.schedule import perturbed_geometry, validate_schedule
+from ik_env.seeding import as_generator
 from ik_env.simulation import BulletArm
 from ik_env.workspace import Workspace, make_workspace
 
+# as_generator and validate_schedule moved to their own modules; importable from here as before.
 __all__ = ["SimulatedRobot", "as_generator", "validate_schedule"]
-
-
-def validate_schedule(perturbations: Iterable[tuple[int, Perturbation]] | None) -> tuple[tuple[int, Perturbation], ...]:
-    """Check a perturbation schedule and return it sorted by movement index.
-
-    Parameters
-    ----------
-    perturbations : iterable of (int, Perturbation) or None
-        ``(movement_index, perturbation)``: the perturbation is applied once ``movement_index``
-        movements have been made, so movement number ``movement_index`` (0-based) is the first
-        to see it.
-
-    Returns
-    -------
-    tuple of (int, Perturbation)
-    """
-    if perturbations is None:
-        return ()
-    try:
-        items = list(perturbations)
-    except TypeError as error:
-        raise TypeError(
-            f"perturbations must be a sequence of (movement_index, Perturbation) pairs, got {perturbations!r}"
-        ) from error
-    schedule = []
-    for item in items:
-        try:
-            index, perturbation = item
-        except (TypeError, ValueError) as error:
-            raise ValueError(
-                f"perturbations entries must be (movement_index, Perturbation) pairs, got {item!r}"
-            ) from error
-        if isinstance(index, bool) or not isinstance(index, int | np.integer) or index < 0:
-            raise ValueError(f"perturbations movement_index must be a non-negative int, got {index!r}")
-        if not isinstance(perturbation, Perturbation):
-            raise TypeError(f"perturbations entries need an ik_env.Perturbation, got {type(perturbation).__name__}")
-        schedule.append((int(index), perturbation))
-    return tuple(sorted(schedule, key=lambda entry: entry[0]))
-
-
-def as_generator(rng: np.random.Generator | int | None, name: str = "rng") -> np.random.Generator:
-    """``rng`` as a ``numpy.random.Generator``: itself, seeded with it (int >= 0), or freshly seeded (None).
-
-    The one place the project turns a seed into a generator; ``name`` is quoted in errors.
-    """
-    if isinstance(rng, np.random.Generator):
-        return rng
-    if rng is None:
-        return np.random.default_rng()
-    if isinstance(rng, bool) or not isinstance(rng, int | np.integer):
-        raise TypeError(f"{name} must be a numpy.random.Generator, an int seed or None, got {type(rng).__name__}")
-    if rng < 0:
-        raise ValueError(f"{name} as a seed must be >= 0, got {rng!r}")
-    return np.random.default_rng(int(rng))
-
-
-def _perturbed(nominal: ArmGeometry, total: Perturbation, what: str) -> ArmGeometry:
-    """``nominal.perturbed(total)``; its ``ValueError`` is raised again, saying ``what`` caused it.
-
-    The non-geometric totals are checked too: compliance and payload >= 0, the thermal growth
-    within :data:`ik_env.errors.MAX_THERMAL_GROWTH`.
-    """
-    if np.any(total.joint_compliance < 0):
-        raise ValueError(
-            f"{what} would make a negative total joint_compliance {total.joint_compliance.tolist()} rad/(N m); "
-            "expected every joint's total >= 0"
-        )
-    if total.payload < 0:
-        raise ValueError(f"{what} would make a negative total payload {float(total.payload)!r} kg; expected >= 0")
-    if abs(total.thermal_growth) > MAX_THERMAL_GROWTH:
-        raise ValueError(
-            f"{what} would make a total thermal_growth of {float(total.thermal_growth)!r} m per m; expected at most "
-            f"{MAX_THERMAL_GROWTH:g} in magnitude (micrometres per metre are 1e-6)"
-        )
-    try:
-        return nominal.perturbed(total)
-    except ValueError as error:
-        raise ValueError(f"{what} would make an invalid geometry: {error}") from error
 
 
 class SimulatedRobot:
@@ -118,14 +43,15 @@ class SimulatedRobot:
     home : array-like, shape (6,), rad, optional
         Commanded joints at start and after :meth:`restart`; the workspace centre by default.
     perturbations : sequence of (int, Perturbation), optional
-        Schedule, see :func:`validate_schedule`.
+        Schedule, see :func:`ik_env.schedule.validate_schedule`.
     position_noise : float, m
         Standard deviation of Gaussian noise on each observed coordinate (gripper and cross-point).
     orientation_noise : float, rad
         Standard deviation of each component of a random rotation vector applied to the
         observed orientation.
     cross_point_sensor : bool
-        Whether :meth:`move` also reports the measured cross-point.
+        Whether :meth:`move` also reports the measured cross-point; anything but a bool
+        (``numpy.bool_`` included) raises ``TypeError``.
     rng : numpy.random.Generator, int or None
         Source of sensor noise when :meth:`move` is given none: a generator (used, not
         copied), a seed, or None for a fresh unpredictable one. Kept as :attr:`np_random`.
@@ -181,6 +107,9 @@ class SimulatedRobot:
         for name, value in (("position_noise", position_noise), ("orientation_noise", orientation_noise)):
             if not is_real_number(value) or not np.isfinite(value) or value < 0:
                 raise ValueError(f"{name} must be a finite standard deviation >= 0 (int or float), got {value!r}")
+        # bool() would take "no" or 0.5 for a sensor switched on: only a real bool says which.
+        if not isinstance(cross_point_sensor, bool | np.bool_):
+            raise TypeError(f"cross_point_sensor must be a bool (True or False), got {cross_point_sensor!r}")
         self.nominal_geometry: ArmGeometry = nominal_geometry
         self.workspace: Workspace = make_workspace(workspace, nominal_geometry)
         self.schedule: tuple[tuple[int, Perturbation], ...] = validate_schedule(perturbations)
@@ -188,7 +117,7 @@ class SimulatedRobot:
         for entry, (index, perturbation) in enumerate(self.schedule):
             # Checked now, not at movement ``index`` in the middle of a batch.
             total = total + perturbation
-            _perturbed(nominal_geometry, total, f"perturbations (sorted) entry {entry} at movement {index}")
+            perturbed_geometry(nominal_geometry, total, f"perturbations (sorted) entry {entry} at movement {index}")
         self.position_noise: float = float(position_noise)
         self.orientation_noise: float = float(orientation_noise)
         self.cross_point_sensor: bool = bool(cross_point_sensor)
@@ -233,7 +162,7 @@ class SimulatedRobot:
         self._last = (Pose(home.position, home.rotation, home.cross_point if self.cross_point_sensor else None), 0)
 
     def _set_perturbation(self, total: Perturbation) -> None:
-        geometry = _perturbed(self.nominal_geometry, total, "perturbation")
+        geometry = perturbed_geometry(self.nominal_geometry, total, "perturbation")
         payload = float(total.payload)
         # The payload sits at the tool point inside the body: a new mass, or a moved tool under one, reloads it.
         moved_payload = payload and not np.array_equal(geometry.tool_translation, self.geometry.tool_translation)

@@ -212,6 +212,19 @@ def test_bad_constructor_arguments(kwargs, error, match):
         SimulatedRobot(**kwargs)
 
 
+@pytest.mark.parametrize("value", ["no", 1, 0.0, None])
+def test_a_cross_point_sensor_that_is_not_a_bool_is_refused(value):
+    # bool(value) would switch the sensor on for "no": the robot refuses what the env refuses.
+    with pytest.raises(TypeError, match=rf"cross_point_sensor must be a bool \(True or False\), got {value!r}"):
+        SimulatedRobot(cross_point_sensor=value)
+
+
+def test_a_numpy_bool_switches_the_cross_point_sensor():
+    robot = SimulatedRobot(cross_point_sensor=np.True_)
+    assert robot.cross_point_sensor is True and robot.move(robot.workspace.center).cross_point is not None
+    robot.close()
+
+
 def test_bad_generators_are_rejected(robot):
     with pytest.raises(TypeError, match=r"np_random must be a numpy\.random\.Generator"):
         robot.np_random = 3

@@ -26,7 +26,6 @@ at ten times its joint angles, answered 2e9).
 
 from __future__ import annotations
 
-import functools
 from numbers import Integral, Real
 from typing import ClassVar
 
@@ -40,13 +39,11 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from decomposition.validation import check_hint, refuse_non_real
 from learners._search import NumericInterval, multi_start_search, validated_rows
+from learners.psom_grid import contract, grid_layout, lagrange_basis, window_starts
 
+# grid_layout and lagrange_basis live in learners.psom_grid; importable from here as before.
 __all__ = ["PSOM", "LocalPSOM", "grid_layout", "lagrange_basis"]
 
-# Largest (max step - min step) / mean step of a grid axis: np.linspace grids in float64 are
-# even to rounding (~1e-15), while data that merely has a product count of distinct values
-# (random samples of one output, say) is uneven by order one.
-_SPACING_SPREAD = 1e-6
 # Forward queries are clipped to the grid's box widened by this fraction of it: w gives an inverse
 # search's answer back only to rounding (a few 1e-16 outside an edge), and asked there it must not move.
 _SLACK = 1e-9
@@ -60,83 +57,6 @@ _SLACK = 1e-9
 # 0.0055 rad at 0.1, 0.232 / 0.0049 at 0.03 and 0.226 / 0.0038 at 0.01 (as with the batch-relative
 # level before), for 0.36, 0.39 and 0.51 ms a query in batches of 400.
 _POOR = 0.01
-
-
-def grid_layout(A: NDArray[np.float64]) -> tuple[list[NDArray[np.float64]], NDArray[np.intp]] | str:
-    """The regular product grid the rows of ``A`` (n, m) lie on, or a description of why not.
-
-    A regular grid has at least two distinct values per column, each column's distinct values
-    evenly spaced (the spread of the steps, (max - min) / mean, below 1e-6, as for
-    ``np.linspace`` in float64), and one row per point of the product of the columns' values.
-
-    Returns
-    -------
-    (axes, order) : list of m sorted value arrays, and the row order that lays the rows out
-        in C order over the grid; or a ``str`` saying what was found instead.
-    """
-    n, m = A.shape
-    axes = [np.unique(A[:, j]) for j in range(m)]
-    counts = [len(axis) for axis in axes]
-    product = int(np.prod(counts, dtype=np.float64))
-    if product != n or min(counts) < 2:
-        return f"{counts} distinct values per column (product {product}) for {n} sample{'s' if n != 1 else ''}"
-    uneven = []
-    for j, axis in enumerate(axes):
-        steps = np.diff(axis)
-        if (steps.max() - steps.min()) / steps.mean() > _SPACING_SPREAD:
-            uneven.append(f"column {j} steps from {steps.min():.3g} to {steps.max():.3g}")
-    if uneven:
-        return f"{counts} distinct values per column, not evenly spaced: {', '.join(uneven)}"
-    index = np.stack([np.searchsorted(axis, A[:, j]) for j, axis in enumerate(axes)], axis=1)
-    flat = np.ravel_multi_index(index.T, counts)
-    if len(np.unique(flat)) != n:
-        return f"{counts} distinct values per column but some grid points repeated and others missing"
-    return axes, np.argsort(flat)
-
-
-def lagrange_basis(
-    points: NDArray[np.float64], s: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Lagrange polynomials through ``points`` and their derivatives, at ``s``.
-
-    Parameters
-    ----------
-    points : ndarray, shape (B, k)
-        Each query's k distinct grid points of one axis.
-    s : ndarray, shape (B,)
-
-    Returns
-    -------
-    values, derivatives : ndarray, shape (B, k)
-        l_i(s) and l_i'(s). Each 1-D factor is differentiated directly (a sum of products), so
-        the derivative stays finite at the grid points.
-    """
-    k = points.shape[1]
-    others, kept = _lagrange_indices(k)
-    factors = (s - points.T)[others]  # (k - 1, k, B): s - c_j for the j != i of each l_i
-    denominator = np.prod(points.T - points.T[others], axis=0)  # (k, B): prod of c_i - c_j
-    values = np.prod(factors, axis=0) / denominator
-    # l_i' = sum over j != i of the product of l_i's other factors: one term per dropped factor.
-    derivatives = np.zeros_like(values)
-    for rows in kept:
-        derivatives += np.prod(factors[rows], axis=0) / denominator
-    return values.T, derivatives.T
-
-
-@functools.cache
-def _lagrange_indices(k: int) -> tuple[NDArray[np.intp], list[NDArray[np.intp]]]:
-    """For k points: others[:, i], the indices j != i ascending (so that each product over the
-    leading axis is k - 1 whole-batch multiplications), and for each factor dropped, the rows kept."""
-    others = np.nonzero(~np.eye(k, dtype=bool))[1].reshape(k, k - 1).T
-    return others, [np.delete(np.arange(k - 1), drop) for drop in range(k - 1)]
-
-
-def _contract(nodes: NDArray[np.float64], factors: list[NDArray[np.float64]]) -> NDArray[np.float64]:
-    """sum over the grid of nodes (B, k_1..k_m, d) times prod of factors[mu] (B, k_mu)."""
-    out = nodes
-    for factor in factors:
-        out = np.einsum("bk...,bk->b...", out, factor)
-    return out
 
 
 class PSOM(RegressorMixin, BaseEstimator):
@@ -266,23 +186,8 @@ class PSOM(RegressorMixin, BaseEstimator):
 
     # --- the manifold --------------------------------------------------------------------------
     def _windows_at(self, s: NDArray) -> NDArray:
-        """First grid index of each query's sub-grid (B, m) for grid coordinates s (B, m).
-
-        Odd windows are centred on the nearest node i*: clamp(i* - k // 2, 0, n - k). Even ones
-        put s in their central interval: with s between nodes j and j + 1, clamp(j - k/2 + 1, 0,
-        n - k), which is the same window as the odd rule's when i* = j + 1 and the window shifted
-        by one otherwise.
-        """
-        starts = np.empty(s.shape, dtype=int)
-        for mu, (axis, k) in enumerate(zip(self.axes_, self.window_, strict=True)):
-            n = len(axis)
-            if k % 2:
-                nearest = np.abs(axis[None, :] - s[:, [mu]]).argmin(axis=1)
-                starts[:, mu] = np.clip(nearest - k // 2, 0, n - k)
-            else:
-                j = np.clip(np.searchsorted(axis, s[:, mu], side="right") - 1, 0, n - 2)
-                starts[:, mu] = np.clip(j - k // 2 + 1, 0, n - k)
-        return starts
+        """First grid index of each query's sub-grid (B, m) for grid coordinates s (B, m)."""
+        return window_starts(self.axes_, self.window_, s)
 
     def _evaluate(self, start: NDArray, s: NDArray, derivative: bool) -> tuple[NDArray, NDArray | None]:
         """w(s) (B, d) and dw/ds (B, d, m) on the sub-grids starting at ``start`` (B, m)."""
@@ -293,13 +198,13 @@ class PSOM(RegressorMixin, BaseEstimator):
         basis = [lagrange_basis(points[mu], s[:, mu]) for mu in range(m)]
         expanded = tuple(index[mu][:, grids[mu]] for mu in range(m))  # (B, k_1..k_m) node indices per axis
         nodes = self.nodes_[expanded]  # (B, k_1..k_m, d)
-        values = _contract(nodes, [b[0] for b in basis])
+        values = contract(nodes, [b[0] for b in basis])
         if not derivative:
             return values, None
         jacobian = np.empty((B, values.shape[1], m))
         for mu in range(m):
             factors = [basis[nu][1] if nu == mu else basis[nu][0] for nu in range(m)]
-            jacobian[:, :, mu] = _contract(nodes, factors)
+            jacobian[:, :, mu] = contract(nodes, factors)
         return values, jacobian
 
     def manifold(self, s: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

@@ -210,11 +210,24 @@ def _run(plan: _Plan) -> Path:
 
 
 def run_experiment(name: str, options: argparse.Namespace) -> Path:
-    """Run one experiment with ``options`` and write its files; returns its output folder.
+    """Run one experiment with ``options`` and write its files.
 
     The files: ``rows.jsonl`` (each run, saved as it finishes), ``results.json`` and
     ``results.csv`` (the rows), the report's figures as PNG and its text as ``results.md``,
     which is also printed.
+
+    Parameters
+    ----------
+    name : str
+        The experiment's ``NAME``, a key of ``comparison.experiments.EXPERIMENTS``.
+    options : argparse.Namespace
+        The CLI's options: ``quick``, ``seeds``, ``out``, ``resume``, the backend and jobs, and
+        the experiment's own.
+
+    Returns
+    -------
+    pathlib.Path
+        The output folder.
 
     Raises
     ------

@@ -84,6 +84,17 @@ def _callable_with(function: Any, arguments: tuple[str, ...]) -> bool:
 def check_experiment(module: ModuleType) -> Experiment:
     """``module``, once it is checked to satisfy `Experiment`.
 
+    Parameters
+    ----------
+    module : types.ModuleType
+        An experiment module: ``NAME``, ``HELP``, ``DEFAULT_SEEDS``, ``specs``, ``run``, ``report``,
+        optionally ``add_arguments`` and ``check_result``.
+
+    Returns
+    -------
+    Experiment
+        ``module`` itself, typed as the protocol.
+
     Raises
     ------
     TypeError
@@ -136,7 +147,18 @@ REALS = Field("a list of real numbers", lambda value: isinstance(value, list) an
 
 
 def nullable(field: Field) -> Field:
-    """``field`` or None (JSON's null)."""
+    """``field`` or None (JSON's null).
+
+    Parameters
+    ----------
+    field : Field
+        What the entry is when it is not None.
+
+    Returns
+    -------
+    Field
+        Accepting what ``field`` accepts, and None.
+    """
     return Field(f"{field.expected} or null", lambda value: value is None or field.accepts(value))
 
 
@@ -178,6 +200,16 @@ def result_check(fields: Mapping[str, Field]) -> Callable[[dict[str, Any], dict[
 
     The check raises ``ValueError`` naming the entry missing or of the wrong kind
     (:func:`check_fields`); the entries of :data:`SAVED_WITHOUT` may be missing.
+
+    Parameters
+    ----------
+    fields : mapping of str to Field
+        Every entry a result has, and what it must be (units are in the keys: ``_mm``, ``_rad``).
+
+    Returns
+    -------
+    callable
+        ``check(spec, result) -> None``.
     """
 
     def check_result(spec: dict[str, Any], result: dict[str, Any]) -> None:

@@ -16,6 +16,16 @@ def parse_params(items: list[str] | None) -> dict[str, Any]:
     """``["n_neighbors=3", "weights='distance'"]`` -> ``{"n_neighbors": 3, "weights": "distance"}``.
 
     Values are Python literals (numbers, strings, tuples, None, True); a bare word is a string.
+
+    Parameters
+    ----------
+    items : list of str or None
+        ``name=value`` items, as ``--param`` collects them; None for none.
+
+    Returns
+    -------
+    dict of str to Any
+        The parameters by name, in the items' order.
     """
     params: dict[str, Any] = {}
     for item in items or []:
@@ -39,6 +49,18 @@ def _parameters(cls: Any) -> str:
 
 def make_regressor(path: str, params: dict[str, Any]) -> Any:
     """Instantiate ``module:Class`` with ``params`` and check that it is a regressor.
+
+    Parameters
+    ----------
+    path : str
+        ``module:Class``, such as ``sklearn.neighbors:KNeighborsRegressor``.
+    params : dict of str to Any
+        The constructor's keyword arguments.
+
+    Returns
+    -------
+    Any
+        The unfitted regressor: it has ``fit`` and ``predict``.
 
     Raises
     ------

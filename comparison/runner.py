@@ -31,6 +31,11 @@ _ENGINES = {"ray": ("ray", "Ray", "ray"), "dask": ("distributed", "Dask", "dask"
 def require_backend(name: str) -> None:
     """Check that ``name`` is a backend and that its engine is installed, without starting anything.
 
+    Parameters
+    ----------
+    name : str
+        One of the CLI's ``--backend`` choices.
+
     Raises
     ------
     ValueError
@@ -51,6 +56,16 @@ def backend(name: str) -> Iterator[None]:
     Ray connects to ``RAY_ADDRESS`` when set (or to the instance this process already started;
     a new local instance otherwise); Dask to ``DASK_SCHEDULER_ADDRESS`` (a local cluster
     otherwise).
+
+    Parameters
+    ----------
+    name : str
+        One of the CLI's ``--backend`` choices, checked by `require_backend`.
+
+    Yields
+    ------
+    None
+        While the context is open, joblib runs on that backend.
     """
     require_backend(name)
     if name == "ray":

@@ -53,7 +53,30 @@ def curve_specs(
     learner: str,
     params: dict[str, Any],
 ) -> list[dict[str, Any]]:
-    """One run per (budget, procedure, seed)."""
+    """One run per (budget, procedure, seed).
+
+    Parameters
+    ----------
+    procedures : iterable of str
+        Training strategies (``decomposition.STRATEGIES``); ``"standard"`` trains a ``DirectIK``.
+    budgets : iterable of int
+        Training movements.
+    seeds : int
+        Seeds 0 .. seeds - 1 for each (budget, procedure).
+    workspace : str
+        The ``PumaIKEnv`` workspace name.
+    queries : int
+        Evaluation queries per run.
+    learner : str
+        The regressor as ``module:Class``.
+    params : dict
+        The regressor's constructor arguments, JSON-serializable.
+
+    Returns
+    -------
+    list of dict
+        ``procedure``, ``movements``, ``seed``, ``workspace``, ``queries``, ``learner``, ``params``.
+    """
     return [
         {
             "procedure": procedure,
@@ -71,7 +94,20 @@ def curve_specs(
 
 
 def run(spec: dict[str, Any]) -> dict[str, Any]:
-    """Train a fresh robot's learner by ``spec["procedure"]`` and evaluate it."""
+    """Train a fresh robot's learner by ``spec["procedure"]`` and evaluate it.
+
+    Parameters
+    ----------
+    spec : dict
+        As `curve_specs` makes them.
+
+    Returns
+    -------
+    dict
+        `RESULT`: movements ``spent``; mean and sd of the position (mm) and orientation (rad)
+        errors; answers outside the joint limits (count); ``evaluate``'s success rate and its
+        tolerances (mm, rad).
+    """
     env = PumaIKEnv(spec["workspace"])
     env.reset(seed=spec["seed"])
     regressor = make_regressor(spec["learner"], spec["params"])

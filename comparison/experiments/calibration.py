@@ -65,7 +65,23 @@ DEGREE_2_FROM = 400
 
 
 def make_learner(name: str) -> Any:
-    """An unfitted learner by its name in ``LEARNERS``."""
+    """An unfitted learner by its name in ``LEARNERS``.
+
+    Parameters
+    ----------
+    name : str
+        One of ``LEARNERS``.
+
+    Returns
+    -------
+    Any
+        A ``CalibratedIK``, ``DecomposedIK`` or ``DirectIK`` as that name sets it up.
+
+    Raises
+    ------
+    ValueError
+        For a name not in ``LEARNERS``.
+    """
     limits = PUMA560.joint_limits
     if name == "calibrated":
         return CalibratedIK(PUMA560)
@@ -85,6 +101,18 @@ def make_learner(name: str) -> Any:
 
 
 def specs(options: Namespace) -> list[dict[str, Any]]:
+    """One run per (error kind, noise, learner, budget, seed), the budgets each learner can use.
+
+    Parameters
+    ----------
+    options : argparse.Namespace
+        ``quick`` (``QUICK_KINDS``, noise-free, ``QUICK_BUDGETS``) and ``seeds``.
+
+    Returns
+    -------
+    list of dict
+        ``kind``, ``noise``, ``learner``, ``movements`` and ``seed``.
+    """
     kinds = QUICK_KINDS if options.quick else tuple(KINDS)
     noises = ("noise-free",) if options.quick else tuple(NOISE)
     budgets = QUICK_BUDGETS if options.quick else BUDGETS
@@ -102,6 +130,19 @@ def specs(options: Namespace) -> list[dict[str, Any]]:
 
 
 def run(spec: dict[str, Any]) -> dict[str, Any]:
+    """Train ``spec["learner"]`` on a PUMA 560 with the error ``spec["kind"]`` and evaluate it.
+
+    Parameters
+    ----------
+    spec : dict
+        As `specs` makes them.
+
+    Returns
+    -------
+    dict
+        Mean, 95th percentile and largest position (mm) and orientation (rad) errors over 200
+        fresh queries, and ``evaluate``'s success rate.
+    """
     position_noise, orientation_noise = NOISE[spec["noise"]]
     env = PumaIKEnv(
         "paper-psom",
@@ -175,6 +216,22 @@ def _summary(rows: list[dict[str, Any]], noise: str) -> list[list[Any]]:
 
 
 def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
+    """The Markdown report: per error kind, the movements each learner needs for each position target.
+
+    And each learner's errors at 16 and 400 movements.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Each spec with what `run` returned (errors in mm and rad).
+    options : argparse.Namespace
+        The experiment's options (``quick`` and ``seeds``); the rows hold what the report needs.
+
+    Returns
+    -------
+    Report
+        ``results.md``'s text and its figures.
+    """
     seeds = len({r["seed"] for r in rows})
     lines = [
         "# Learned or calibrated? CalibratedIK against learned IKs on geometric and non-geometric errors",

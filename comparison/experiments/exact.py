@@ -26,16 +26,41 @@ TARGET = (0.01, 1e-4)  # mm, rad: what counts as exact here, well below the pape
 
 
 def decomposed_ik() -> DecomposedIK:
-    """The recommended high-precision set-up, answering within the PUMA 560's joint limits."""
+    """The recommended high-precision set-up, answering within the PUMA 560's joint limits.
+
+    Returns
+    -------
+    DecomposedIK
+        Unfitted.
+    """
     return exact_decomposition(PUMA560.joint_limits)
 
 
 def direct_ik() -> DirectIK:
-    """The same basis over all six joints (729 terms), for a like-for-like direct comparison."""
+    """The same basis over all six joints (729 terms), for a like-for-like direct comparison.
+
+    Returns
+    -------
+    DirectIK
+        Unfitted.
+    """
     return exact_direct(PUMA560.joint_limits)
 
 
 def specs(options: Namespace) -> list[dict[str, Any]]:
+    """The precision runs (decomposed and direct, per noise, budget and seed), then the relearn runs.
+
+    Parameters
+    ----------
+    options : argparse.Namespace
+        ``quick`` (fewer budgets, the encoder shift only) and ``seeds``.
+
+    Returns
+    -------
+    list of dict
+        ``part`` (``"precision"`` or ``"relearn"``), ``procedure``, ``noise``, ``movements``,
+        ``seed``, and ``kind`` (the perturbation) for a relearn run.
+    """
     rows = []
     for noise in NOISE:
         for procedure, budgets in (
@@ -58,6 +83,20 @@ def specs(options: Namespace) -> list[dict[str, Any]]:
 
 
 def run(spec: dict[str, Any]) -> dict[str, Any]:
+    """Train the structure-aware learner of ``spec["procedure"]`` on paper-psom and evaluate it.
+
+    Parameters
+    ----------
+    spec : dict
+        As `specs` makes them; a relearn run's robot has its perturbation from movement 0.
+
+    Returns
+    -------
+    dict
+        Mean, median, 95th percentile and largest position (mm) and orientation (rad) errors
+        over 400 queries, the share of answers outside the joint limits (%) and ``evaluate``'s
+        success rate.
+    """
     position_noise, orientation_noise = NOISE[spec["noise"]]
     schedule = [(0, PERTURBATIONS[spec["kind"]])] if spec["part"] == "relearn" else None
     env = PumaIKEnv(
@@ -105,6 +144,20 @@ def _cell(rows: list[dict[str, Any]], key: str) -> str:
 
 
 def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
+    """The Markdown report: the precision each learner reaches with its budget and noise, then the relearn runs.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Each spec with what `run` returned (errors in mm and rad).
+    options : argparse.Namespace
+        The experiment's options (``quick`` and ``seeds``); the rows hold what the report needs.
+
+    Returns
+    -------
+    Report
+        ``results.md``'s text and its figures.
+    """
     lines = ["# Structure-aware learners on paper-psom: the kinematic basis, exact from a few dozen movements", ""]
     lines += [
         "Decomposed (`learners.exact_decomposition`): tau and phi_0 are",

@@ -20,12 +20,37 @@ DEFAULT_SEEDS = 3
 
 
 def add_arguments(parser: ArgumentParser) -> None:
+    """The experiment's own options: ``--learner``, ``--param`` (repeatable) and ``--workspace``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The experiment's subcommand parser, extended in place.
+    """
     parser.add_argument("--learner", default=DEFAULT_LEARNER, help="module:Class of a regressor (default: %(default)s)")
     parser.add_argument("--param", action="append", default=[], help="name=value for the regressor; repeatable")
     parser.add_argument("--workspace", default="paper-nn", help="paper-nn, paper-psom or full (default: %(default)s)")
 
 
 def specs(options: Namespace) -> list[dict[str, Any]]:
+    """One run per (budget, strategy, seed) of the ``--learner`` regressor, decomposed vs standard.
+
+    Parameters
+    ----------
+    options : argparse.Namespace
+        ``quick``, ``seeds``, ``learner`` (``module:Class``), ``param`` (``name=value`` items) and
+        ``workspace``.
+
+    Returns
+    -------
+    list of dict
+        As ``_curves.curve_specs`` makes them.
+
+    Raises
+    ------
+    ValueError
+        When the regressor cannot be made from ``learner`` and ``param`` (before any run).
+    """
     params = parse_params(options.param)
     make_regressor(options.learner, params)  # fail now, not in a worker
     return curve_specs(
@@ -40,6 +65,20 @@ def specs(options: Namespace) -> list[dict[str, Any]]:
 
 
 def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
+    """The Markdown report: the movements the regressor needs, decomposed and standard, for each target.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Each spec with what `run` returned (errors in mm and rad).
+    options : argparse.Namespace
+        The experiment's options (``quick`` and ``seeds``); the rows hold what the report needs.
+
+    Returns
+    -------
+    Report
+        ``results.md``'s text and the curves' figures.
+    """
     params = ", ".join(f"{k}={v!r}" for k, v in rows[0]["params"].items())
     return report_curves(
         rows,

@@ -34,6 +34,18 @@ DEFAULT_SEEDS = 5
 
 
 def specs(options: Namespace) -> list[dict[str, Any]]:
+    """One run per (budget, strategy, seed) of 1-NN on paper-nn, partially overlapped vs standard.
+
+    Parameters
+    ----------
+    options : argparse.Namespace
+        ``quick`` (``QUICK_BUDGETS``) and ``seeds``.
+
+    Returns
+    -------
+    list of dict
+        As ``_curves.curve_specs`` makes them.
+    """
     budgets = QUICK_BUDGETS if options.quick else BUDGETS
     return curve_specs(
         ("partially-overlapped", "standard"),
@@ -47,6 +59,20 @@ def specs(options: Namespace) -> list[dict[str, Any]]:
 
 
 def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
+    """The Markdown report: the movements needed for the paper's targets beside the paper's figures (Sec. IV-A).
+
+    Parameters
+    ----------
+    rows : list of dict
+        Each spec with what `run` returned (errors in mm and rad).
+    options : argparse.Namespace
+        The experiment's options (``quick`` and ``seeds``); the rows hold what the report needs.
+
+    Returns
+    -------
+    Report
+        ``results.md``'s text and Figs. 3 to 6 (``FIGURES``).
+    """
     return report_curves(
         rows,
         title="Sec. IV-A: nearest neighbour on paper-nn, decomposed vs standard",

@@ -34,6 +34,19 @@ VARIANTS = (("decomposed", "five"), ("decomposed", "matrix"), ("standard", "five
 
 
 def specs(options: Namespace) -> list[dict[str, Any]]:
+    """One run per (procedure, orientation, budget, seed) of the local PSOM on paper-psom.
+
+    Parameters
+    ----------
+    options : argparse.Namespace
+        ``quick`` (fewer budgets, no ``"matrix"`` orientation) and ``seeds`` (query sets: the
+        grid sampling is deterministic).
+
+    Returns
+    -------
+    list of dict
+        ``procedure``, ``orientation``, ``movements``, ``seed`` and ``queries``.
+    """
     rows = []
     for procedure, orientation in VARIANTS:
         budgets = QUICK[procedure] if options.quick else tuple(PAPER[procedure])
@@ -54,6 +67,19 @@ def specs(options: Namespace) -> list[dict[str, Any]]:
 
 
 def run(spec: dict[str, Any]) -> dict[str, Any]:
+    """Train a local PSOM (4 points per axis) on a grid of ``spec["movements"]`` and evaluate it.
+
+    Parameters
+    ----------
+    spec : dict
+        As `specs` makes them.
+
+    Returns
+    -------
+    dict
+        Movements ``spent``; mean and sd of the position (mm) and orientation (rad) errors; the
+        evaluation's time per query (s); ``evaluate``'s success rate.
+    """
     env = PumaIKEnv("paper-psom")
     env.reset(seed=0)
     if spec["procedure"] == "decomposed":
@@ -94,6 +120,20 @@ check_result = result_check(RESULT)
 
 
 def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
+    """The Markdown report: our Tables II and III beside the paper's (Sec. IV-B).
+
+    Parameters
+    ----------
+    rows : list of dict
+        Each spec with what `run` returned (errors in mm and rad).
+    options : argparse.Namespace
+        The experiment's options (``quick`` and ``seeds``); the rows hold what the report needs.
+
+    Returns
+    -------
+    Report
+        ``results.md``'s text and its figures.
+    """
     lines = ["# Sec. IV-B: local PSOM on paper-psom, Tables II and III", ""]
     seeds = sorted({r["seed"] for r in rows})
     lines += [

@@ -42,6 +42,19 @@ def _schedule(learner: str, quick: bool) -> tuple[int, int, int]:
 
 
 def specs(options: Namespace) -> list[dict[str, Any]]:
+    """The relearning runs (each perturbation kind and learner, per seed), then the static runs.
+
+    Parameters
+    ----------
+    options : argparse.Namespace
+        ``quick`` (two kinds, shorter schedules) and ``seeds``.
+
+    Returns
+    -------
+    list of dict
+        ``kind``, ``learner``, ``seed``, ``before``, ``after`` and ``every`` (movements); a static
+        run (``kind`` ``"none"``) has ``noise`` and ``after`` 0.
+    """
     kinds = ("encoder shift", "bent gripper") if options.quick else tuple(PERTURBATIONS)
     runs = []
     for kind in kinds:
@@ -81,6 +94,16 @@ def run(spec: dict[str, Any]) -> dict[str, Any]:
     At the change the learner is evaluated twice, on the robot as it was and as it is now, so the
     jump the change causes is measured apart from what learning does afterwards. A run of kind
     ``"none"`` learns for ``before`` movements on a robot that never changes, with ``noise``.
+
+    Parameters
+    ----------
+    spec : dict
+        As `specs` makes them.
+
+    Returns
+    -------
+    dict
+        `CHANGED_RESULT` (errors in mm and rad at each evaluation), or a static run's `STATIC_RESULT`.
     """
     position_noise, orientation_noise = NOISES[spec.get("noise", "none")]
     env = PumaIKEnv("paper-nn", position_noise=position_noise, orientation_noise=orientation_noise)
@@ -260,6 +283,20 @@ def _movements(value: float) -> str:
 
 
 def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
+    """The Markdown report: the errors around each change, the movements to recover, false alarms.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Each spec with what `run` returned (errors in mm and rad).
+    options : argparse.Namespace
+        ``quick``: whether the schedules the report states are the quick runs'.
+
+    Returns
+    -------
+    Report
+        ``results.md``'s text and its figures.
+    """
     changed = [r for r in rows if r["kind"] != "none"]
     static = [r for r in rows if r["kind"] == "none"]
     seeds = len({r["seed"] for r in rows})

@@ -25,6 +25,19 @@ _CURVE_PROCEDURES = ("partially-overlapped", "standard")
 
 
 def specs(options: Namespace) -> list[dict[str, Any]]:
+    """One run per (agent, seed), evaluated at every checkpoint, then the 1-NN curves for comparison.
+
+    Parameters
+    ----------
+    options : argparse.Namespace
+        ``quick`` (``QUICK_CHECKPOINTS``) and ``seeds``.
+
+    Returns
+    -------
+    list of dict
+        An agent's run: ``procedure``, ``checkpoints``, ``seed``, ``queries``, ``quick``; the
+        supervised runs as ``_curves.curve_specs`` makes them.
+    """
     checkpoints = QUICK_CHECKPOINTS if options.quick else CHECKPOINTS
     agents = [
         {"procedure": agent, "checkpoints": list(checkpoints), "seed": seed, "queries": 200, "quick": options.quick}
@@ -44,7 +57,20 @@ def specs(options: Namespace) -> list[dict[str, Any]]:
 
 
 def run(spec: dict[str, Any]) -> dict[str, Any]:
-    """An agent trained once, evaluated at each checkpoint; or a supervised run (``_curves.run``)."""
+    """An agent trained once, evaluated at each checkpoint; or a supervised run (``_curves.run``).
+
+    Parameters
+    ----------
+    spec : dict
+        As `specs` makes them.
+
+    Returns
+    -------
+    dict
+        For an agent, ``curve`` (`CURVE`): at each checkpoint the movements, the mean position
+        (mm) and orientation (rad) errors and the success rate; for a supervised run, what
+        ``_curves.run`` returns.
+    """
     if spec["procedure"] not in ALGORITHMS:
         return _curves.run(spec)
     from stable_baselines3.common.callbacks import BaseCallback
@@ -136,6 +162,20 @@ def _as_curve_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
+    """The Markdown report: the agents' errors against movements beside 1-NN's.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Each spec with what `run` returned (errors in mm and rad).
+    options : argparse.Namespace
+        The experiment's options (``quick`` and ``seeds``); the rows hold what the report needs.
+
+    Returns
+    -------
+    Report
+        ``results.md``'s text and the curves' figures.
+    """
     return _curves.report_curves(
         _as_curve_rows(rows),
         title="Reinforcement learning from reward alone vs 1-NN, PumaIK-v0 on paper-nn",

@@ -20,6 +20,18 @@ DEFAULT_SEEDS = 3
 
 
 def specs(options: Namespace) -> list[dict[str, Any]]:
+    """One run per (budget, strategy, seed) of 1-NN on paper-nn, for the four strategies.
+
+    Parameters
+    ----------
+    options : argparse.Namespace
+        ``quick`` (``QUICK_BUDGETS``) and ``seeds``.
+
+    Returns
+    -------
+    list of dict
+        As ``_curves.curve_specs`` makes them.
+    """
     return curve_specs(
         ("independent", "partially-overlapped", "fully-overlapped", "standard"),
         QUICK_BUDGETS if options.quick else BUDGETS,
@@ -32,4 +44,18 @@ def specs(options: Namespace) -> list[dict[str, Any]]:
 
 
 def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
+    """The Markdown report: the movements each strategy needs for each position and orientation target.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Each spec with what `run` returned (errors in mm and rad).
+    options : argparse.Namespace
+        The experiment's options (``quick`` and ``seeds``); the rows hold what the report needs.
+
+    Returns
+    -------
+    Report
+        ``results.md``'s text and the curves' figures.
+    """
     return report_curves(rows, title="Learning strategies, 1-NN on paper-nn", targets=TARGETS)

@@ -34,6 +34,16 @@ def test_decomposition_modules_stay_small():
     assert max(sizes.values()) <= 400, sizes
 
 
+# strict: once learners/calibration.py is split, the xfail fails and this mark goes.
+_CALIBRATION_UNSPLIT = pytest.mark.xfail(strict=True, reason="learners/calibration.py is still to be split (issue 21)")
+
+
+@pytest.mark.parametrize("package", ["ik_env", pytest.param("learners", marks=_CALIBRATION_UNSPLIT), "comparison"])
+def test_the_other_core_modules_stay_small(package):
+    sizes = {str(p.relative_to(ROOT)): len(p.read_text().splitlines()) for p in (ROOT / package).rglob("*.py")}
+    assert {name: size for name, size in sizes.items() if size > 400} == {}
+
+
 @pytest.fixture(scope="module")
 def samples():
     workspace = make_workspace("paper-nn", PUMA560)

@@ -20,7 +20,9 @@ The stable-baselines3 agents live in ``learners.rl`` (imported on demand: it nee
 
 from importlib.metadata import version as _version
 
+from learners.adaptive import AdaptiveIK
 from learners.calibration import PARAMETER_NAMES, CalibratedIK
+from learners.compliance import compliance_columns
 from learners.kinematic import InverseByForward, KinematicBasis, forward_jacobian
 from learners.policy import PolicyIK
 from learners.psom import PSOM, LocalPSOM, grid_layout, lagrange_basis
@@ -31,11 +33,13 @@ __version__ = _version("puma-ik-decomposition")
 __all__ = [
     "PARAMETER_NAMES",
     "PSOM",
+    "AdaptiveIK",
     "CalibratedIK",
     "InverseByForward",
     "KinematicBasis",
     "LocalPSOM",
     "PolicyIK",
+    "compliance_columns",
     "exact_decomposition",
     "exact_direct",
     "forward_jacobian",

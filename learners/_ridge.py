@@ -1,0 +1,71 @@
+"""Ridge regressions whose penalty is chosen by cross-validation, against leaving the terms out.
+
+For ``learners.AdaptiveIK``'s layers: a layer that does not predict held-out samples better than
+none is left out, so that few or noisy samples give the calibrated model and no overfitted
+correction.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["free_ridge", "loo_ridge"]
+
+# Ridge penalties tried, relative to the largest squared singular value of the (unit-norm) columns.
+_PENALTIES = np.logspace(-10, 0, 11)
+# Folds of the grouped cross-validation of layer 2 (samples, not rows, are held out together).
+_FOLDS = 5
+
+
+def free_ridge(A: NDArray, F: NDArray, r: NDArray, groups: NDArray) -> NDArray[np.float64] | None:
+    """Coefficients of F in ``r = A u + F w`` with u free and w ridge-penalised, the penalty chosen by CV.
+
+    Grouped K-fold cross-validation (a sample's six rows held out together, fold = sample index
+    mod K) compares every penalty of ``_PENALTIES`` and leaving F out; None when leaving it out
+    predicts the held-out samples best: then the data do not support the terms.
+    """
+    n_groups = int(groups.max()) + 1
+    folds = groups % min(_FOLDS, n_groups)
+    errors = np.zeros(len(_PENALTIES) + 1)  # the last: F left out
+    for fold in np.unique(folds):
+        train, test = folds != fold, folds == fold
+        Q, R = np.linalg.qr(A[train])
+        PF = F[train] - Q @ (Q.T @ F[train])
+        Pr = r[train] - Q @ (Q.T @ r[train])
+        U, S, Vt = np.linalg.svd(PF, full_matrices=False)
+        Ur = U.T @ Pr
+        scale = float(S[0]) ** 2 if len(S) and S[0] > 0 else 1.0
+        candidates = [Vt.T @ (S / (S**2 + a * scale) * Ur) for a in _PENALTIES] + [np.zeros(F.shape[1])]
+        for k, w in enumerate(candidates):
+            u, *_ = np.linalg.lstsq(R, Q.T @ (r[train] - F[train] @ w), rcond=None)
+            errors[k] += float(np.sum((r[test] - A[test] @ u - F[test] @ w) ** 2))
+    best = int(np.argmin(errors))
+    if best == len(_PENALTIES):
+        return None
+    Q, _ = np.linalg.qr(A)
+    PF, Pr = F - Q @ (Q.T @ F), r - Q @ (Q.T @ r)
+    U, S, Vt = np.linalg.svd(PF, full_matrices=False)
+    return Vt.T @ (S / (S**2 + _PENALTIES[best] * float(S[0]) ** 2) * (U.T @ Pr))
+
+
+def loo_ridge(X: NDArray, y: NDArray) -> NDArray[np.float64]:
+    """Ridge coefficients of y (n,) on X (n, p), the penalty chosen by leave-one-out error; 0 if none beats 0.
+
+    The leave-one-out residuals of ridge come from one thin SVD (``e_i = (y_i - yhat_i) / (1 - H_ii)``);
+    the zero model's are y itself.
+    """
+    U, S, Vt = np.linalg.svd(X, full_matrices=False)
+    Uy = U.T @ y
+    scale = float(S[0]) ** 2
+    best, best_error = None, float(np.mean(y**2))
+    for a in _PENALTIES:
+        shrink = S**2 / (S**2 + a * scale)
+        fitted = U @ (shrink * Uy)
+        leverage = np.einsum("ik,k,ik->i", U, shrink, U)
+        error = float(np.mean(((y - fitted) / np.maximum(1.0 - leverage, 1e-12)) ** 2))
+        if error < best_error:
+            best, best_error = a, error
+    if best is None:
+        return np.zeros(X.shape[1])
+    return Vt.T @ (S / (S**2 + best * scale) * Uy)

@@ -1,0 +1,377 @@
+"""``AdaptiveIK``: calibrate, then learn what the calibrated model leaves out, its complexity set by the data.
+
+Three layers on one set of (pose, joints) samples:
+
+1. kinematic calibration (``CalibratedIK``): the rigid 6R model nearest the data;
+2. joint compliance under gravity and payload (:mod:`learners.compliance`): 90 lumped terms,
+   linear, identified together with a first-order update of the calibrated geometry, so that the
+   geometry does not keep the share of the deflections it absorbed in step 1;
+3. a smooth correction of what is left, over the trigonometric basis of the joints
+   (``learners.KinematicBasis``), one output at a time.
+
+Layers 2 and 3 are ridge regressions whose penalty is chosen by cross-validation on the training
+samples alone, against leaving the layer out: layer 2 by 5-fold CV over samples (a sample's six
+pose rows held out together, the geometry refitted in each fold), layer 3 by exact leave-one-out
+per output. With few or noisy samples a layer that does not predict held-out samples better than
+none is left out and the model is the calibration's; as samples grow the terms the data support
+come in. Layer 2's geometric update is not penalised: it is the part of the joint least-squares
+fit that calibration would have found with the compliance known. (The evidence of a Bayesian
+ridge chose too little penalty here: with more terms than samples it fitted the 0.1 mm noise and
+lost to calibration by up to 5x on held-out poses.)
+
+IK solves the corrected model by fixed-point iteration on the calibrated one: the calibrated
+model is asked for the query moved by minus the correction at the current answer, a contraction
+because the correction (millimetres) changes slowly with the joints.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from numbers import Integral, Real
+from typing import Any, ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial.transform import Rotation
+from sklearn.base import BaseEstimator, RegressorMixin
+from sklearn.utils import Tags
+from sklearn.utils._param_validation import StrOptions
+from sklearn.utils.validation import check_is_fitted
+
+from decomposition import Records
+from decomposition.self_check import FAILURE_POLICIES, TOLERANCE, apply_failure_policy, pose_misfit
+from ik_env import ArmGeometry, Pose, forward_kinematics, geodesic_angle, rotation_from_rotvec, trig_basis
+from learners._error_model import ErrorModel
+from learners._ridge import free_ridge, loo_ridge
+from learners._search import NumericInterval
+from learners.calibration import CalibratedIK
+from learners.compliance import GRAVITY, compliance_columns
+
+__all__ = ["AdaptiveIK"]
+
+# Fixed-point iterations of the IK: each divides the correction's error by about 1e3 (mm of
+# correction varying by mm per rad, against a metre-scale arm), less near a singularity; they stop
+# once the correction no longer changes (1e-13 m, rounding), at most this many.
+_MAX_ITERATIONS = 10
+_SETTLED = 1e-13
+
+
+@dataclass(frozen=True)
+class _Layers:
+    """A fitted model: the calibration and layers 2-3, with the weighted correction they predict."""
+
+    calibration: CalibratedIK
+    update: NDArray[np.float64]
+    compliance: NDArray[np.float64] | None
+    correction: NDArray[np.float64] | None
+    degree: int
+    length_scale: float
+    gravity: NDArray[np.float64]
+
+    def geometric(self, y: NDArray) -> NDArray[np.float64]:
+        """The calibrated parameters' pose Jacobian (n, 6, 48), weighted, zero where not identifiable."""
+        _, _, J = ErrorModel(self.calibration.nominal).pose_jacobian(self.calibration.parameters_, y)
+        return _weighted(J * self.calibration.identifiable_, self.length_scale)
+
+    def compliance_columns(self, y: NDArray, mass: NDArray) -> NDArray[np.float64]:
+        """Layer 2's weighted columns (n, 6, 90) at joints y and payloads mass."""
+        columns = compliance_columns(self.calibration.calibrated_geometry_, y, mass, self.gravity)
+        return _weighted(columns, self.length_scale)
+
+    def delta(self, y: NDArray, mass: NDArray) -> NDArray[np.float64]:
+        """The weighted pose correction (n, 6) of the calibrated model at joints y."""
+        delta = self.geometric(y) @ self.update
+        if self.compliance is not None:
+            delta = delta + self.compliance_columns(y, mass) @ self.compliance
+        if self.correction is not None:
+            delta = delta + trig_basis(y, self.degree) @ self.correction
+        return delta
+
+
+def _weighted(columns: NDArray, length_scale: float) -> NDArray[np.float64]:
+    """Columns (n, 6, k) with their rotation rows times ``length_scale``."""
+    out = np.array(columns)
+    out[:, 3:] *= length_scale
+    return out
+
+
+class AdaptiveIK(RegressorMixin, BaseEstimator):
+    """Calibration, then a learned correction of what the calibrated model leaves out.
+
+    A learner like ``CalibratedIK``: poses X (n, 12), joints y (n, 6) rad, ``fit_records`` for
+    ``decomposition.train``'s ``"standard"`` strategy, and an optional ``payload`` (n,) kg known
+    per sample in ``fit``, ``predict`` and ``predict_pose``.
+
+    Parameters
+    ----------
+    nominal : ArmGeometry
+        The arm's nominal description; its joint limits bound every answer.
+    compliance : bool
+        Identify joint compliance under gravity and payload (layer 2).
+    correction : bool
+        Learn a smooth correction of the remaining pose errors over the joints (layer 3).
+    degree : int >= 1
+        Harmonics of layer 3's basis (``(2 degree + 1)**6`` terms per output).
+    length_scale : float > 0, m/rad
+        Orientation residuals count as position residuals of this length (as ``CalibratedIK``).
+    gravity : tuple of 3 floats, m/s^2
+        Gravity in the robot's base frame.
+    on_failure : {"warn", "raise", "nan"}
+        What an answer whose model misses its query by more than ``self_check_tolerance`` does.
+    self_check_tolerance : float > 0, m
+        As ``decomposition.DecomposedIK``'s (1e-3: 1 mm and 0.01 rad).
+    calibration : dict, optional
+        Parameters of the inner ``CalibratedIK`` (``rcond``, ``closed_form``, ``n_starts``,
+        ``max_iter``); ``length_scale`` is this learner's.
+
+    Attributes
+    ----------
+    calibration_ : CalibratedIK
+        Layer 1, fitted.
+    geometry_update_ : ndarray, shape (48,)
+        Layer 2's first-order update of the calibrated parameters (0 where not identifiable).
+    compliance_coef_ : ndarray, shape (90,)
+        Layer 2's lumped terms (see :func:`learners.compliance.compliance_columns`), 0 without it.
+    correction_coef_ : ndarray, shape ((2 degree + 1)**6, 6) or None
+        Layer 3's coefficients, per output: position (m), then ``length_scale`` times rotation;
+        None when it is off or cross-validation left every output out.
+    position_rms_, orientation_rms_ : float
+        RMS training residuals of the full model, m and rad.
+    """
+
+    _parameter_constraints: ClassVar[dict[str, list]] = {
+        "nominal": [ArmGeometry],
+        "compliance": ["boolean"],
+        "correction": ["boolean"],
+        "degree": [NumericInterval(Integral, 1, None, closed="left")],
+        "length_scale": [NumericInterval(Real, 0, None, closed="neither")],
+        "gravity": ["array-like"],
+        "on_failure": [StrOptions(set(FAILURE_POLICIES))],
+        "self_check_tolerance": [NumericInterval(Real, 0, None, closed="neither")],
+        "calibration": [None, dict],
+    }
+
+    def __init__(
+        self,
+        nominal: ArmGeometry,
+        *,
+        compliance: bool = True,
+        correction: bool = True,
+        degree: int = 1,
+        length_scale: float = 0.1,
+        gravity: tuple[float, float, float] = tuple(GRAVITY),
+        on_failure: str = "warn",
+        self_check_tolerance: float = TOLERANCE,
+        calibration: dict[str, Any] | None = None,
+    ) -> None:
+        self.nominal = nominal
+        self.compliance = compliance
+        self.correction = correction
+        self.degree = degree
+        self.length_scale = length_scale
+        self.gravity = gravity
+        self.on_failure = on_failure
+        self.self_check_tolerance = self_check_tolerance
+        self.calibration = calibration
+
+    # --- learning ---------------------------------------------------------------------------------
+    def fit(self, X: ArrayLike, y: ArrayLike, payload: ArrayLike | None = None) -> AdaptiveIK:
+        """Learn the three layers from poses X (n, 12) observed at joints y (n, 6) rad.
+
+        Parameters
+        ----------
+        X : array-like, shape (n, 12)
+            Observed tool poses: position (m), then rotation row-major.
+        y : array-like, shape (n, 6), rad
+            The joints commanded.
+        payload : array-like, shape (n,), kg, optional
+            The payload carried at each sample; None: none.
+
+        Returns
+        -------
+        AdaptiveIK
+            self, fitted. All or nothing: if a layer fails, nothing of an earlier fit changes.
+        """
+        self._validate_params()
+        calibration = CalibratedIK(self.nominal, length_scale=self.length_scale, **(self.calibration or {}))
+        calibration.fit(X, y)  # validates X and y, naming them
+        X, y = np.asarray(X, dtype=np.float64), np.asarray(y, dtype=np.float64)
+        mass = self._payload(payload, len(X))
+        residual = self._residual(calibration.calibrated_geometry_, X, y)
+        layers = _Layers(
+            calibration,
+            np.zeros(48),
+            None,
+            None,
+            int(self.degree),
+            float(self.length_scale),
+            np.asarray(self.gravity, dtype=np.float64),
+        )
+        if self.compliance:
+            layers = self._layer2(layers, y, mass, residual)
+        if self.correction:  # what layers 1-2 leave
+            layers = replace(layers, correction=self._layer3(y, residual - layers.delta(y, mass)))
+        left = residual - layers.delta(y, mass)
+        # Every attribute at once, when nothing is left that can fail.
+        vars(self).update(
+            _layers=layers,
+            _training=(X, y, mass),
+            calibration_=calibration,
+            geometry_update_=layers.update,
+            compliance_coef_=np.zeros(90) if layers.compliance is None else layers.compliance,
+            correction_coef_=layers.correction,
+            position_rms_=float(np.sqrt(np.mean(np.sum(left[:, :3] ** 2, axis=1)))),
+            orientation_rms_=float(np.sqrt(np.mean(np.sum(left[:, 3:] ** 2, axis=1)))) / self.length_scale,
+        )
+        return self
+
+    def fit_records(self, records: Records, **context: Any) -> AdaptiveIK:
+        """``fit`` on a strategy's records (``decomposition.train``; no ``context`` needed)."""
+        return self.fit(records.pose.to_array(), records.joints)
+
+    def partial_fit(self, X: ArrayLike, y: ArrayLike, payload: ArrayLike | None = None) -> AdaptiveIK:
+        """Add samples and learn again on all of them (the first call is ``fit``)."""
+        if not self.__sklearn_is_fitted__():
+            return self.fit(X, y, payload)
+        X_old, y_old, m_old = self._training
+        X = np.vstack([X_old, np.asarray(X, dtype=np.float64)])
+        y_new = np.asarray(y, dtype=np.float64)
+        mass = np.concatenate([m_old, self._payload(payload, len(y_new))])
+        return self.fit(X, np.vstack([y_old, y_new]), mass)
+
+    def partial_fit_records(self, records: Records) -> AdaptiveIK:
+        """``partial_fit`` on a strategy's records (``decomposition.train`` on-line)."""
+        return self.partial_fit(records.pose.to_array(), records.joints)
+
+    def _payload(self, payload: ArrayLike | None, n: int) -> NDArray[np.float64]:
+        if payload is None:
+            return np.zeros(n)
+        mass = np.asarray(payload, dtype=np.float64)
+        if mass.shape not in ((), (n,)) or not np.all(np.isfinite(mass)) or np.any(mass < 0):
+            raise ValueError(f"payload must be finite masses >= 0 in kg, one per sample ({n},), got {payload!r}")
+        return np.broadcast_to(mass, (n,)).copy()
+
+    def _residual(self, geometry: ArmGeometry, X: NDArray, y: NDArray) -> NDArray[np.float64]:
+        """Weighted pose residuals (n, 6) of the observations against a model: position (m), L rotation vector."""
+        model = forward_kinematics(geometry, y)
+        rotation = X[:, 3:].reshape(-1, 3, 3) @ np.swapaxes(model.rotation, 1, 2)
+        turn = Rotation.from_matrix(rotation).as_rotvec()
+        return np.concatenate([X[:, :3] - model.position, self.length_scale * turn], axis=1)
+
+    def _layer2(self, layers: _Layers, y: NDArray, mass: NDArray, residual: NDArray) -> _Layers:
+        """Layer 2: the geometry update (48,) and compliance terms (90,), fitted jointly on the residuals."""
+        identifiable = layers.calibration.identifiable_
+        A = layers.geometric(y)[:, :, identifiable].reshape(-1, int(identifiable.sum()))
+        F = layers.compliance_columns(y, mass).reshape(-1, 90)
+        r = residual.reshape(-1)
+        coef = np.zeros(90)
+        norms = np.linalg.norm(F, axis=0)
+        kept = norms > 1e-12 * max(float(norms.max()), 1e-300)
+        if kept.any():
+            w = free_ridge(A, F[:, kept] / norms[kept], r, groups=np.arange(len(r)) // 6)
+            if w is not None:
+                coef[kept] = w / norms[kept]
+        update = np.zeros(48)
+        update[identifiable], *_ = np.linalg.lstsq(A, r - F @ coef, rcond=None)
+        return replace(layers, update=update, compliance=coef)
+
+    def _layer3(self, y: NDArray, left: NDArray) -> NDArray[np.float64] | None:
+        """Layer 3's coefficients (terms, 6) on what layers 1-2 leave; None where no output gains."""
+        basis = trig_basis(y, int(self.degree))
+        norms = np.linalg.norm(basis, axis=0)
+        coef = np.stack([loo_ridge(basis / norms, left[:, k]) for k in range(6)], axis=1) / norms[:, None]
+        return coef if np.any(coef) else None
+
+    # --- the model --------------------------------------------------------------------------------
+    def predict_pose(self, joints: ArrayLike, payload: ArrayLike | None = None) -> Pose:
+        """The model's tool pose at joints (n, 6) rad: the calibrated arm's, corrected.
+
+        Parameters
+        ----------
+        joints : array-like, shape (n, 6), rad
+        payload : array-like, shape (n,), kg, optional
+
+        Returns
+        -------
+        Pose
+            ``position`` (n, 3) m, ``rotation`` (n, 3, 3); ``cross_point`` the calibrated arm's.
+        """
+        check_is_fitted(self)
+        q = np.atleast_2d(np.asarray(joints, dtype=np.float64))
+        if q.ndim != 2 or q.shape[1] != 6:
+            raise ValueError(f"joints must be of shape (n, 6) in rad, got shape {np.shape(joints)}")
+        base = forward_kinematics(self.calibration_.calibrated_geometry_, q)
+        delta = self._layers.delta(q, self._payload(payload, len(q)))
+        turn = rotation_from_rotvec(delta[:, 3:] / self.length_scale)
+        return Pose(base.position + delta[:, :3], turn @ base.rotation, base.cross_point)
+
+    def predict(
+        self,
+        X: ArrayLike,
+        payload: ArrayLike | None = None,
+        q_hint: ArrayLike | None = None,
+        return_residual: bool = False,
+    ) -> NDArray[np.float64] | tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Joints (n, 6) rad that put the corrected model at poses X (n, 12).
+
+        Parameters
+        ----------
+        X : array-like, shape (n, 12)
+            Query poses: position (m), then rotation row-major.
+        payload : array-like, shape (n,), kg, optional
+            The payload each answer is for.
+        q_hint : array-like, shape (n, 6), rad, optional
+            A guess of each answer (the previous one along a path), as ``CalibratedIK``'s.
+        return_residual : bool
+            Also return each answer's self-check by this model (m, ``decomposition.pose_misfit``).
+
+        Returns
+        -------
+        joints : ndarray, shape (n, 6), rad
+        residual : ndarray, shape (n,), m
+            Only with ``return_residual``.
+        """
+        check_is_fitted(self)
+        calibration = self.calibration_
+        joints = calibration.predict(X, q_hint=q_hint)  # validates X, naming it
+        X = np.asarray(X, dtype=np.float64)
+        mass = self._payload(payload, len(X))
+        target_position, target_rotation = X[:, :3], X[:, 3:].reshape(-1, 3, 3)
+        previous = np.zeros((len(X), 6))
+        for _ in range(_MAX_ITERATIONS):
+            delta = self._layers.delta(joints, mass)
+            if np.abs(delta - previous).max(initial=0.0) < _SETTLED:
+                break
+            previous = delta
+            moved = np.concatenate(
+                [
+                    target_position - delta[:, :3],
+                    (rotation_from_rotvec(-delta[:, 3:] / self.length_scale) @ target_rotation).reshape(-1, 9),
+                ],
+                axis=1,
+            )
+            joints = calibration.predict(moved, q_hint=joints)
+        reached = self.predict_pose(joints, mass)
+        residual = pose_misfit(
+            np.linalg.norm(reached.position - target_position, axis=1),
+            geodesic_angle(reached.rotation, target_rotation),
+        )
+        joints = apply_failure_policy(
+            joints, residual, float(self.self_check_tolerance), self.on_failure, type(self).__name__
+        )
+        return (joints, residual) if return_residual else joints
+
+    def outside(self, X: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each query pose (n, 12) is outside the training data (``CalibratedIK.outside``)."""
+        check_is_fitted(self)
+        return self.calibration_.outside(X)
+
+    def __sklearn_is_fitted__(self) -> bool:
+        return hasattr(self, "calibration_")
+
+    def __sklearn_tags__(self) -> Tags:
+        tags = super().__sklearn_tags__()
+        tags.target_tags.single_output = False
+        tags.target_tags.multi_output = True
+        tags.target_tags.required = True
+        return tags

@@ -1,0 +1,73 @@
+"""``learners.AdaptiveIK``: calibration, then the compliance and the smooth errors it leaves out."""
+
+import warnings
+
+import numpy as np
+import pytest
+from sklearn.base import clone
+
+from decomposition import evaluate, train
+from ik_env import PUMA560, Perturbation, PumaIKEnv
+from learners import AdaptiveIK, CalibratedIK
+
+COMPLIANCE = Perturbation(joint_compliance=[1e-5, 1e-5, 1e-5, 5e-5, 5e-5, 5e-5], payload=5.0)
+ENCODERS = Perturbation(joint_offset=[0.0, 0.01, -0.01, 0.0, 0.02, 0.0])
+
+
+def _trained(learner, perturbation, movements, noise=0.0):
+    env = PumaIKEnv("paper-psom", position_noise=noise, orientation_noise=10 * noise, perturbations=[(0, perturbation)])
+    env.reset(seed=0)
+    train(learner, env, strategy="standard", movements=movements, random_state=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = evaluate(learner, env, n_queries=100, random_state=1)
+    env.close()
+    return result
+
+
+def test_compliance_is_learned_where_calibration_cannot_follow_it():
+    calibrated = _trained(CalibratedIK(PUMA560), COMPLIANCE, 64)
+    adaptive = _trained(AdaptiveIK(PUMA560), COMPLIANCE, 64)
+    # Calibration keeps the sag's non-rigid part (about 0.1 mm); the compliance terms take it.
+    assert calibrated.position_mm.mean() > 0.05
+    assert adaptive.position_mm.mean() < calibrated.position_mm.mean() / 20
+
+
+def test_a_geometric_change_is_calibration_s_to_answer():
+    calibrated = _trained(CalibratedIK(PUMA560), ENCODERS, 12)
+    adaptive = _trained(AdaptiveIK(PUMA560), ENCODERS, 12)
+    assert adaptive.position_mm.mean() < 0.01 and adaptive.orientation_rad.mean() < 1e-4
+    assert calibrated.position_mm.mean() < 0.01
+
+
+def test_answers_reach_the_model_s_own_pose():
+    env = PumaIKEnv("paper-psom", perturbations=[(0, COMPLIANCE)])
+    env.reset(seed=0)
+    ik = train(AdaptiveIK(PUMA560), env, strategy="standard", movements=40, random_state=0)
+    robot = env.unwrapped.robot
+    q = robot.workspace.sample(20, np.random.default_rng(2))
+    X = robot.true_pose(q).to_array()
+    joints, residual = ik.predict(X, return_residual=True)
+    reached = ik.predict_pose(joints)
+    assert np.abs(reached.position - X[:, :3]).max() < 1e-9
+    assert residual.max() < 1e-9
+    # The model predicts the robot: its pose at the true joints is the observed one, to the sag's remainder.
+    assert np.linalg.norm(ik.predict_pose(q).position - X[:, :3], axis=1).max() < 1e-5
+    env.close()
+
+
+def test_payload_and_joints_are_checked_by_name_and_a_failed_fit_keeps_the_last():
+    env = PumaIKEnv("paper-psom", perturbations=[(0, ENCODERS)])
+    env.reset(seed=0)
+    ik = train(AdaptiveIK(PUMA560), env, strategy="standard", movements=12, random_state=0)
+    X = env.unwrapped.robot.true_pose(np.zeros((3, 6))).to_array()
+    with pytest.raises(ValueError, match="payload must be finite masses >= 0 in kg"):
+        ik.predict(X, payload=[-1.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match=r"joints must be of shape \(n, 6\)"):
+        ik.predict_pose(np.zeros((3, 5)))
+    before = ik.calibration_
+    with pytest.raises(ValueError):
+        ik.fit(X, np.zeros((3, 5)))
+    assert ik.calibration_ is before
+    assert not hasattr(clone(ik), "calibration_") and clone(ik).get_params()["compliance"] is True
+    env.close()

@@ -32,6 +32,11 @@ def test_calibration_quick_runs_every_learner_and_reports_them(tmp_path):
         by["compliance 5 kg", "calibrated", 64]["position_mean_mm"]
         > by["encoder shift", "calibrated", 64]["position_mean_mm"]
     )
+    # The elasto-geometric terms take the sag calibration leaves.
+    assert (
+        by["compliance 5 kg", "elasto-geometric", 64]["position_mean_mm"]
+        < by["compliance 5 kg", "calibrated", 64]["position_mean_mm"] / 10
+    )
     text = (out / "results.md").read_text()
     assert "movements to 0.1 mm" in text and "compliance 5 kg" in text
     assert (out / "calibration.png").read_bytes().startswith(PNG_SIGNATURE)

@@ -21,7 +21,7 @@ from comparison.reporting import (
 )
 from decomposition import DecomposedIK, DirectIK, evaluate, minimum_movements, train
 from ik_env import PUMA560, Perturbation, PumaIKEnv
-from learners import CalibratedIK, exact_decomposition, residual_decomposition
+from learners import AdaptiveIK, CalibratedIK, exact_decomposition, residual_decomposition
 
 NAME = "calibration"
 HELP = "CalibratedIK against learned IKs on geometric and non-geometric errors, with and without sensor noise"
@@ -46,6 +46,8 @@ KINDS: dict[str, Perturbation] = {
 QUICK_KINDS = ("encoder shift", "compliance 5 kg")
 LEARNERS = (
     "calibrated",
+    "elasto-geometric",
+    "adaptive",
     "exact",
     "exact, degree 2",
     "residual exact",
@@ -54,7 +56,10 @@ LEARNERS = (
     "1-NN standard",
 )
 STRATEGY = {
-    name: "standard" if name in ("calibrated", "1-NN standard") else "partially-overlapped" for name in LEARNERS
+    name: "standard"
+    if name in ("calibrated", "elasto-geometric", "adaptive", "1-NN standard")
+    else "partially-overlapped"
+    for name in LEARNERS
 }
 # At 64 movements and more the exact basis spans the correction: the residual exact learner is the
 # exact one there (tests/test_residual.py), at several times its cost (a forward model without an
@@ -85,6 +90,10 @@ def make_learner(name: str) -> Any:
     limits = PUMA560.joint_limits
     if name == "calibrated":
         return CalibratedIK(PUMA560)
+    if name == "elasto-geometric":
+        return AdaptiveIK(PUMA560, correction=False)
+    if name == "adaptive":
+        return AdaptiveIK(PUMA560)
     if name == "exact":
         return exact_decomposition(limits)
     if name == "exact, degree 2":
@@ -238,6 +247,9 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
         "",
         "The PUMA 560 on `paper-psom`, changed from its nominal description from the first movement. Learners:",
         "`CalibratedIK(PUMA560)` (identifies the kinematic parameters, standard procedure: random movements),",
+        "`elasto-geometric` (`AdaptiveIK(PUMA560, correction=False)`: the calibration with joint compliance under",
+        "gravity and payload identified with the geometry), `adaptive` (`AdaptiveIK(PUMA560)`: that, and a smooth",
+        "correction of what is left; both standard procedure),",
         "`exact` (`learners.exact_decomposition`), `exact, degree 2` (its basis with second harmonics, 125 terms a",
         f"component, from {DEGREE_2_FROM} movements), `residual exact` (`learners.residual_decomposition`: the exact",
         "components learning from the nominal model), `residual 1-NN` (`DecomposedIK(residual=True)`),",

@@ -37,6 +37,7 @@ from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.utils import Tags
 from sklearn.utils._param_validation import StrOptions
 from sklearn.utils.validation import check_is_fitted
+from threadpoolctl import threadpool_limits
 
 from decomposition import Records
 from decomposition.self_check import FAILURE_POLICIES, TOLERANCE, apply_failure_policy, pose_misfit
@@ -207,10 +208,13 @@ class AdaptiveIK(RegressorMixin, BaseEstimator):
             float(self.length_scale),
             np.asarray(self.gravity, dtype=np.float64),
         )
-        if self.compliance:
-            layers = self._layer2(layers, y, mass, residual)
-        if self.correction:  # what layers 1-2 leave
-            layers = replace(layers, correction=self._layer3(y, residual - layers.delta(y, mass)))
+        # One BLAS thread: these SVDs of a few thousand rows ran 70x slower with OpenBLAS's threads
+        # on a loaded 2-core machine (1.1 s against 0.016 s for 2400 x 84) and gain nothing idle.
+        with threadpool_limits(limits=1):
+            if self.compliance:
+                layers = self._layer2(layers, y, mass, residual)
+            if self.correction:  # what layers 1-2 leave
+                layers = replace(layers, correction=self._layer3(y, residual - layers.delta(y, mass)))
         left = residual - layers.delta(y, mass)
         # Every attribute at once, when nothing is left that can fail.
         vars(self).update(

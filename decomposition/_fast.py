@@ -38,7 +38,7 @@ from sklearn.preprocessing import StandardScaler
 
 from decomposition._component import FitPredict, check_output
 
-__all__ = ["Kernels", "kernel", "nearest_layout_verified"]
+__all__ = ["KernelCache", "Kernels", "kernel", "nearest_layout_verified"]
 
 Kernel = Callable[[NDArray[np.float64], NDArray[np.float64] | None], Any]
 
@@ -232,3 +232,24 @@ class Kernels:
         except ValueError as error:  # a standardised component whose regressor answered the wrong shape
             raise ValueError(f"{name} must predict shape ({len(X)}, {width}) for {len(X)} inputs: {error}") from error
         return check_output(values, len(X), width, name)
+
+
+class KernelCache:
+    """An estimator's :class:`Kernels`, built on its first query and left out of its pickles.
+
+    Kept on the estimator (under ``_kernels``) rather than in the fitted value it builds: the
+    kernels outlive every ``FittedDecomposition``, which costs nothing to build at each query.
+    """
+
+    def _component_kernels(self) -> Kernels:
+        """The fitted components' fast evaluators, built on first use."""
+        kernels = self.__dict__.get("_kernels")
+        if kernels is None:
+            kernels = self.__dict__["_kernels"] = Kernels()
+        return kernels
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The kernels are rebuilt on the first query: a pickle stays the size of the fitted learner.
+        state = dict(super().__getstate__())
+        state.pop("_kernels", None)
+        return state

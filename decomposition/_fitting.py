@@ -7,24 +7,39 @@ component is updated with the new samples labelled by the current components (Fi
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from decomposition._base import orientation_features
+from decomposition._base import default_regressor, orientation_features
 from decomposition._component import check_output, fit_component, partial_fit_component
 from decomposition.labels import relabel
 from decomposition.records import Memory, Records
-from ik_env import project_to_so3
+from decomposition.residual import residual_prototype
+from ik_env import ArmGeometry, project_to_so3
 
-__all__ = ["COMPONENTS", "Components"]
+__all__ = ["COMPONENTS", "Components", "prototypes"]
 
 COMPONENTS = ("tau", "omega0", "phi0", "phi0_inverse")
 """The four component learners, by the names of their parameters and fitted attributes."""
 
-_IDENTITY9 = np.eye(3).reshape(1, 9)
+_IDENTITY = np.eye(3)
+_IDENTITY9 = _IDENTITY.reshape(1, 9)
+# The columns that say which components a record teaches, and the joints each is located by.
+_ROLES = {"tau": slice(0, 3), "omega0": slice(0, 3), "nu": slice(3, 6)}
+
+
+def prototypes(params: Mapping[str, Any]) -> dict[str, Any]:
+    """Each component's unfitted regressor, by name, from ``DecomposedIK``'s parameters (``get_params``).
+
+    Its own parameter (``tau`` ...) where given, else ``estimator``, else the paper's 1-nearest neighbour.
+    """
+    return {
+        name: default_regressor(params["estimator"]) if params[name] is None else params[name] for name in COMPONENTS
+    }
 
 
 @dataclass(frozen=True)
@@ -50,6 +65,18 @@ class Components:
     neighbours: int
     scaled_inside: frozenset[str] = frozenset()
 
+    @classmethod
+    def of(cls, params: Mapping[str, Any], theta0: NDArray, nominal: ArmGeometry) -> Components:
+        """The components of ``DecomposedIK``'s parameters (``get_params``); with ``residual``, about
+        ``theta0`` (3,) rad and the ``nominal`` arm (``decomposition.residual``)."""
+        regressors = prototypes(params)
+        normalize, orientation, neighbours = params["normalize"], params["orientation"], params["neighbours"]
+        if not params["residual"]:
+            return cls(regressors, normalize, orientation, neighbours)
+        for name, prototype in regressors.items():
+            regressors[name] = residual_prototype(prototype, name, nominal, theta0, orientation, normalize)
+        return cls(regressors, normalize, orientation, neighbours, frozenset(COMPONENTS))
+
     def _fit(self, name: str, X: NDArray, Y: NDArray) -> Any:
         return fit_component(self.prototypes[name], self.normalize and name not in self.scaled_inside, X, Y, name)
 
@@ -68,6 +95,46 @@ class Components:
         nu, rotation = records.joints[rows, 3:], records.pose.rotation[rows].reshape(-1, 9)
         reference = self._fit("phi0_inverse", nu, rotation)
         return project_to_so3(check_output(reference.predict(nu_ref[None]), 1, 9, "phi0_inverse"))[0]
+
+    def memory_of(self, records: Records, tau_input: NDArray, nu_ref: NDArray) -> Memory:
+        """The memory a fit starts from: the records, tau's inputs and Omega_0's labels, exact where known.
+
+        Parameters
+        ----------
+        records : Records
+        tau_input : ndarray, shape (n, 3), m
+            The records' cross-points.
+        nu_ref : ndarray, shape (3,), rad
+            nu' of the records that held the wrist: their label follows from the reference
+            orientation (:meth:`reference_rotation`).
+
+        Returns
+        -------
+        Memory
+            Columns joints, rotation, tau_input, labels (I where free or at theta_0), known, and
+            the roles tau, omega0, nu.
+        """
+        rotation = records.pose.rotation
+        wrist = (records.held == "wrist") & records.omega0
+        labels = np.broadcast_to(_IDENTITY, (len(records), 3, 3)).copy()
+        if wrist.any():
+            labels[wrist] = self.reference_rotation(records, nu_ref) @ np.swapaxes(rotation[wrist], 1, 2)
+        columns = {
+            "joints": records.joints,
+            "rotation": rotation,
+            "tau_input": tau_input,
+            "labels": labels,
+            # At theta_0 Omega_0 is I. A record there that teaches phi_0 keeps that label; one that
+            # teaches Omega_0 as well (the fully overlapped cross-point steps) says no more than
+            # the bootstrap point and is left to the label solver with the others: holding it at
+            # I pulled the solved labels' common rotation (Omega_0 checked on the robot after 3000
+            # fully overlapped movements: 0.037 and 0.043 rad, against 0.024 and 0.035 rad).
+            "known": ((records.held == "arm") & ~records.omega0) | wrist,
+            "tau": records.tau,
+            "omega0": records.omega0,
+            "nu": records.nu,
+        }
+        return Memory(columns, locate="joints", roles=_ROLES)
 
     def fit(self, memory: Memory, *, rounds: int, theta0: NDArray, omega0: Any = None) -> dict[str, Any]:
         """Solve the free labels of ``memory`` in at most ``rounds`` rounds, then fit every component.

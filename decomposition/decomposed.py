@@ -20,36 +20,26 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from sklearn.utils._param_validation import Interval, StrOptions
 
-from decomposition._base import (
-    MEMORY_CONSTRAINTS,
-    REGRESSOR,
-    PoseRegressor,
-    default_regressor,
-    split_poses,
-)
-from decomposition._component import is_incremental
+from decomposition._base import MEMORY_CONSTRAINTS, REGRESSOR, PoseRegressor, split_poses
+from decomposition._fast import KernelCache
 from decomposition._fitting import COMPONENTS, Components
 from decomposition.branches import answer, box_starts
-from decomposition.cross_point import cross_point_inputs, offset_from_records
-from decomposition.direct import TrainingRange
+from decomposition.first_fit import fit_decomposition
 from decomposition.fitted import FittedDecomposition
 from decomposition.joint_solve import JointLearning
 from decomposition.online import OnlineLearning
-from decomposition.records import Memory, Records
-from decomposition.residual import check_nominal, residual_prototype
+from decomposition.records import Records
 from decomposition.self_check import FAILURE_POLICIES, TOLERANCE, apply_failure_policy
-from decomposition.validation import check_hint, vector
-from decomposition.wrist import check_wrist
+from decomposition.training_range import TrainingRange
+from decomposition.validation import check_hint, sensed_cross_points, vector
 from ik_env import PUMA560, ArmGeometry, Pose
 
 __all__ = ["COMPONENTS", "CROSS_POINTS", "DecomposedIK"]
 
 CROSS_POINTS = ("estimated", "sensed", "nominal")
-_ROLES = {"tau": slice(0, 3), "omega0": slice(0, 3), "nu": slice(3, 6)}
-_IDENTITY = np.eye(3)
 
 
-class DecomposedIK(JointLearning, OnlineLearning, TrainingRange, PoseRegressor):
+class DecomposedIK(KernelCache, PoseRegressor):
     """The paper's decomposition of the IK into four 3-input component learners.
 
     Parameters
@@ -137,6 +127,8 @@ class DecomposedIK(JointLearning, OnlineLearning, TrainingRange, PoseRegressor):
         On-line: each update's median angle between Omega_0(theta_i) Omega_i and phi_0^-1(nu_i).
     omega0_events_ : list of dict
         ``learn_omega0="auto"``: suspensions, resumptions (``update``, ``movement``, ``state``, ``residual_rad``).
+    training_range_ : TrainingRange
+        What it was trained within: the box of the joints and tau's inputs (``outside``).
     joint_low_, joint_high_ : ndarray, shape (6,), rad
         The box of the joints trained on; answers to poses ``outside`` are clipped to it (``DirectIK``'s Notes).
     """
@@ -217,14 +209,6 @@ class DecomposedIK(JointLearning, OnlineLearning, TrainingRange, PoseRegressor):
         nu_ref = default[3:] if self.nu_ref is None else vector("nu_ref", self.nu_ref, 3)
         return theta0, nu_ref
 
-    def _prototype(self, name: str) -> Any:
-        override = getattr(self, name)
-        return default_regressor(self.estimator) if override is None else override
-
-    def _incremental(self) -> bool:
-        # A residual component's correction is refitted from memory: its nominal part is not incremental.
-        return not self.residual and all(is_incremental(self._prototype(name)) for name in COMPONENTS)
-
     # --- fitting ----------------------------------------------------------------------------------
     def fit(self, X: ArrayLike, y: ArrayLike, cross_points: ArrayLike | None = None) -> DecomposedIK:
         """Learn from arbitrary (pose, joints) samples by the fully overlapped scheme.
@@ -269,73 +253,92 @@ class DecomposedIK(JointLearning, OnlineLearning, TrainingRange, PoseRegressor):
         if not isinstance(records, Records):
             raise TypeError(f"records must be decomposition.Records, got {type(records).__name__}")
         self._validate_training(records.pose.to_array(), records.joints, reset=True)
-        joints, pose = records.joints, records.pose
         if reference is None:
-            theta0, nu_ref = self.references(0.5 * (joints.min(axis=0) + joints.max(axis=0)))
+            theta0, nu_ref = self.references(0.5 * (records.joints.min(axis=0) + records.joints.max(axis=0)))
         else:
             reference = vector("reference", reference, 6)
             theta0, nu_ref = reference[:3], reference[3:]
         records.check_held(theta0, nu_ref)
         nominal = self.nominal_geometry or nominal_geometry or PUMA560
-        if self.residual:
-            check_nominal(records, nominal)
-        offset = offset_from_records(records, self.cross_point, nominal)
-        self.wrist_residual_: float | None = check_wrist(records, nominal)
-        components = self._components(theta0, nominal)
-        wrist = (records.held == "wrist") & records.omega0
-        labels = np.broadcast_to(_IDENTITY, (len(records), 3, 3)).copy()
-        if wrist.any():
-            labels[wrist] = components.reference_rotation(records, nu_ref) @ np.swapaxes(pose.rotation[wrist], 1, 2)
-        columns = {
-            "joints": joints,
-            "rotation": pose.rotation,
-            "tau_input": self._tau_inputs(pose, offset),
-            "labels": labels,
-            # At theta_0 Omega_0 is I. A record there that teaches phi_0 keeps that label; one that
-            # teaches Omega_0 as well (the fully overlapped cross-point steps) says no more than
-            # the bootstrap point and is left to the label solver with the others: holding it at
-            # I pulled the solved labels' common rotation (Omega_0 checked on the robot after 3000
-            # fully overlapped movements: 0.037 and 0.043 rad, against 0.024 and 0.035 rad).
-            "known": ((records.held == "arm") & ~records.omega0) | wrist,
-            "tau": records.tau,
-            "omega0": records.omega0,
-            "nu": records.nu,
-        }
-        memory = Memory(columns, locate="joints", roles=_ROLES)
-        joint = self._fit_jointly(records, theta0, offset)
-        fitted = joint or components.fit(memory, rounds=self.max_rounds, theta0=theta0)
-        self.__dict__.update({"tool_offset_": offset, "solve_": None, "changes_": [], **fitted})
-        self.theta0_: NDArray[np.float64] = theta0
-        self.nu_ref_: NDArray[np.float64] = nu_ref
-        self.nominal_geometry_: ArmGeometry = nominal
-        self.memory_: Memory | None = None if self._incremental() or self.solve_ is not None else memory
-        self.movements_: int = len(records)
-        self.omega0_residual_: list[float] = []
-        self.omega0_events_: list[dict[str, Any]] = []
-        self._bound(joints, columns["tau_input"][records.tau], reset=True)
+        fitted = fit_decomposition(self.get_params(deep=False), records, theta0=theta0, nu_ref=nu_ref, nominal=nominal)
+        self._assign(fitted)
         return self
 
-    # --- internals --------------------------------------------------------------------------------
-    def _tau_inputs(self, pose: Pose, offset: NDArray[np.float64]) -> NDArray[np.float64]:
-        return cross_point_inputs(pose, offset, sensed=self.cross_point == "sensed")
+    def partial_fit(self, X: ArrayLike, y: ArrayLike, cross_points: ArrayLike | None = None) -> DecomposedIK:
+        """Learn on-line from new (pose, joints) samples (paper Fig. 10); the first call is ``fit``.
 
-    def _components(self, theta0: NDArray | None = None, nominal: ArmGeometry | None = None) -> Components:
-        """The components' settings; residual ones about theta0 and nominal (default: the fitted ones)."""
-        prototypes = {name: self._prototype(name) for name in COMPONENTS}
-        if not self.residual:
-            return Components(prototypes, self.normalize, self.orientation, self.neighbours)
-        theta0 = self.theta0_ if theta0 is None else theta0
-        nominal = self.nominal_geometry_ if nominal is None else nominal
-        for name, prototype in prototypes.items():
-            prototypes[name] = residual_prototype(prototype, name, nominal, theta0, self.orientation, self.normalize)
-        return Components(prototypes, self.normalize, self.orientation, self.neighbours, frozenset(COMPONENTS))
+        When every component's regressor has ``partial_fit``, each is updated with the new samples
+        labelled by the current components (the paper's rule, (theta_0, I) presented with every update).
+        Otherwise the records are kept in ``memory_`` and the components refitted, after two labelling
+        rounds over it, once the new records reach ``refit_every`` of it: a bounded cost per sample
+        (``decomposition.online``; ``decomposition.joint_solve`` where the fit used the joint solve).
+
+        Parameters
+        ----------
+        X, y, cross_points
+            As for :meth:`fit`.
+
+        Returns
+        -------
+        self
+        """
+        if not hasattr(self, "tau_"):
+            return self.fit(X, y, cross_points)
+        return self.partial_fit_records(self._records(X, y, cross_points, reset=False))
+
+    def partial_fit_records(self, records: Records) -> DecomposedIK:
+        """``partial_fit`` on a strategy's records (their roles are those of arbitrary movements).
+
+        Parameters
+        ----------
+        records : Records
+
+        Returns
+        -------
+        self
+        """
+        if not hasattr(self, "tau_"):
+            return self.fit_records(records)
+        self._check_params()
+        self._validate_training(records.pose.to_array(), records.joints, reset=False)
+        params = self.get_params(deep=False)
+        if self.solve_ is not None:  # Omega_0 and phi_0^-1 linear: decomposition.joint_solve
+            joint = JointLearning.of(params)
+            changes = joint.learn(self.solve_, records, self.tool_offset_, self.movements_, self.training_range_)
+        else:
+            online = OnlineLearning.of(params, Components.of(params, self.theta0_, self.nominal_geometry_))
+            changes = online.learn(
+                self.fitted_decomposition(),
+                records,
+                memory=self.memory_,
+                consistency=self.consistency_,
+                history=self.omega0_residual_,
+                events=self.omega0_events_,
+                movements=self.movements_,
+                training=self.training_range_,
+            )
+        self._assign(changes)
+        return self
+
+    def _records(self, X: ArrayLike, y: ArrayLike, cross_points: ArrayLike | None, reset: bool) -> Records:
+        """(pose, joints) samples, validated, as records of arbitrary movements (``fit``, ``partial_fit``)."""
+        X, y = self._validate_training(X, y, reset=reset)
+        position, rotation = split_poses(X)
+        cross = None if cross_points is None else sensed_cross_points(cross_points, len(X))
+        return Records.observed(y, Pose(position, rotation, cross))
+
+    # --- internals --------------------------------------------------------------------------------
+    def _assign(self, fitted: dict[str, Any]) -> None:
+        """Set fitted attributes at once (a collaborator's answer), ``joint_low_``, ``joint_high_`` from the range."""
+        training: TrainingRange = fitted["training_range_"]
+        self.__dict__.update(fitted, joint_low_=training.joint_low, joint_high_=training.joint_high)
 
     def _ask(self, name: str, X: NDArray[np.float64], width: int, hint: NDArray | None = None) -> NDArray[np.float64]:
         return self._component_kernels().ask(name, getattr(self, f"{name}_"), X, width, hint)
 
     def _kept(self, joints: NDArray[np.float64], outside: NDArray[np.bool_], part: slice) -> NDArray[np.float64]:
         # Beyond the training data the nominal arm still answers: clipping would only make it worse.
-        return joints if self.residual else super()._kept(joints, outside, part)
+        return joints if self.residual else self.training_range_.clip(joints, outside, part)
 
     def __sklearn_is_fitted__(self) -> bool:
         return hasattr(self, "tau_")
@@ -343,15 +346,12 @@ class DecomposedIK(JointLearning, OnlineLearning, TrainingRange, PoseRegressor):
     def fitted_decomposition(self) -> FittedDecomposition:
         """What the fit has learned, as a value: the components, t, theta_0 and the nominal arm."""
         return FittedDecomposition(
-            self.tau_,
-            self.omega0_,
-            self.phi0_,
-            self.phi0_inverse_,
-            self.tool_offset_,
-            self.theta0_,
-            self.nominal_geometry_,
-            self.orientation,
-            self._component_kernels(),
+            **{name: getattr(self, f"{name}_") for name in COMPONENTS},
+            tool_offset=self.tool_offset_,
+            theta0=self.theta0_,
+            nominal=self.nominal_geometry_,
+            orientation=self.orientation,
+            kernels=self._component_kernels(),
         )
 
     # --- operation --------------------------------------------------------------------------------
@@ -383,7 +383,7 @@ class DecomposedIK(JointLearning, OnlineLearning, TrainingRange, PoseRegressor):
         X = self._validate_query(X)
         hint = check_hint(q_hint, len(X), 6)
         position, rotation = split_poses(X)
-        outside = self._beyond(position - rotation @ self.tool_offset_)
+        outside = self.training_range_.outside(position - rotation @ self.tool_offset_)
         starts = box_starts(self.joint_low_[:3], self.joint_high_[:3])
         joints, residual = answer(self.fitted_decomposition(), position, rotation, hint, outside, self._kept, starts)
         joints = apply_failure_policy(joints, residual, self.self_check_tolerance, self.on_failure, type(self).__name__)
@@ -397,4 +397,4 @@ class DecomposedIK(JointLearning, OnlineLearning, TrainingRange, PoseRegressor):
         is not judged: which ones are reachable depends on theta.
         """
         position, rotation = split_poses(self._validate_query(X))
-        return self._beyond(position - rotation @ self.tool_offset_)
+        return self.training_range_.outside(position - rotation @ self.tool_offset_)

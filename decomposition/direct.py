@@ -8,7 +8,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import cKDTree
 from sklearn.utils._param_validation import Interval, StrOptions
 
 from decomposition._base import (
@@ -20,27 +19,15 @@ from decomposition._base import (
     split_poses,
 )
 from decomposition._component import fit_component, is_incremental, partial_fit_component
-from decomposition._fast import Kernels
+from decomposition._fast import KernelCache
 from decomposition.fitted import forward_model
 from decomposition.records import Memory, Records
 from decomposition.self_check import FAILURE_POLICIES, TOLERANCE, apply_failure_policy, pose_misfit
+from decomposition.training_range import TrainingRange
 from decomposition.validation import check_hint
 from ik_env import geodesic_angle, project_to_so3
 
 __all__ = ["DirectIK"]
-
-# A query is outside when farther from every training position than this fraction of the diagonal
-# of their extent. Inside the workspace, 28 random samples left no query that far (worst of 20
-# draws, on each named workspace; a quarter of the diagonal flagged up to 4%); the PUMA's
-# diagonal is at most 3 m, so a query 2 m from every training position is flagged.
-_OUTSIDE_DISTANCE = 0.5
-# On-line, a position this close to a kept one (as a fraction of the diagonal) hardly changes the
-# distance to the nearest: it is not kept, so what is kept stays bounded however long the robot learns.
-_KEEP_APART = 0.02
-# Stored positions a query is first compared with, before the tree is asked: the nearest of them
-# is never nearer than the nearest of all, so one within the limit settles the question exactly,
-# in 2 us against 12 us for the tree (nearly every query in a workspace has one).
-_LANDMARKS = 32
 
 
 def _angle_between(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -50,63 +37,7 @@ def _angle_between(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np
     return np.where(norm > 0, np.arctan2(cross, np.sum(a * b, axis=1)), np.pi)
 
 
-class TrainingRange:
-    """What ``DirectIK`` and ``DecomposedIK`` were trained within (``DirectIK``'s Notes).
-
-    The box of the training joints, which the answers to queries outside are clipped to, and the
-    training positions, which say which queries are outside.
-    """
-
-    joint_low_: NDArray[np.float64]
-    joint_high_: NDArray[np.float64]
-
-    def _bound(self, joints: NDArray[np.float64], positions: NDArray[np.float64], *, reset: bool) -> None:
-        """Add training joints (n, 6) and positions (n, 3), or start from them with ``reset``."""
-        if reset:
-            self._positions = cKDTree(positions)
-        else:
-            joints = np.vstack([self.joint_low_, self.joint_high_, joints])
-            distance, _ = self._positions.query(positions)
-            far = positions[distance > _KEEP_APART * self._diagonal()]
-            self._positions = cKDTree(np.vstack([self._positions.data, far]))
-        self.joint_low_, self.joint_high_ = joints.min(axis=0), joints.max(axis=0)
-        data = self._positions.data
-        self._limit = _OUTSIDE_DISTANCE * self._diagonal()
-        self._landmarks = data[:: max(1, len(data) // _LANDMARKS)]
-
-    def _diagonal(self) -> float:
-        return float(np.linalg.norm(np.ptp(self._positions.data, axis=0)))
-
-    def _beyond(self, positions: NDArray[np.float64]) -> NDArray[np.bool_]:
-        if len(positions) == 1:
-            # Squared distances, and a margin of 1e-9 for their rounding: only a clear case is settled here.
-            nearest = float(np.min(np.sum((self._landmarks - positions) ** 2, axis=1)))
-            if nearest < (1.0 - 1e-9) * self._limit**2:
-                return np.zeros(1, dtype=bool)
-        distance, _ = self._positions.query(positions)
-        return distance > self._limit
-
-    def _kept(self, joints: NDArray[np.float64], outside: NDArray[np.bool_], part: slice) -> NDArray[np.float64]:
-        """``joints`` (n, k) rad, clipped to the training box (its columns ``part``) in the rows ``outside``."""
-        if not outside.any():
-            return joints
-        return np.where(outside[:, None], np.clip(joints, self.joint_low_[part], self.joint_high_[part]), joints)
-
-    def _component_kernels(self) -> Kernels:
-        """The fitted components' fast evaluators (``decomposition._fast``), built on first use."""
-        kernels = self.__dict__.get("_kernels")
-        if kernels is None:
-            kernels = self.__dict__["_kernels"] = Kernels()
-        return kernels
-
-    def __getstate__(self) -> dict[str, Any]:
-        # The kernels are rebuilt on the first query: a pickle stays the size of the fitted learner.
-        state = dict(super().__getstate__())
-        state.pop("_kernels", None)
-        return state
-
-
-class DirectIK(TrainingRange, PoseRegressor):
+class DirectIK(KernelCache, PoseRegressor):
     """The paper's standard procedure: one regressor learns (X, Omega) -> joints directly.
 
     Parameters
@@ -146,6 +77,8 @@ class DirectIK(TrainingRange, PoseRegressor):
         that learns incrementally.
     movements_ : int
         Movements (samples) the current fit has learned from.
+    training_range_ : TrainingRange
+        What it was trained within: the box of the joints and the tool positions (``outside``).
     joint_low_, joint_high_ : ndarray, shape (6,), rad
         The box of the joints trained on (on-line, of every sample learned from).
 
@@ -207,8 +140,12 @@ class DirectIK(TrainingRange, PoseRegressor):
         self.model_: Any = model
         self.memory_: Memory | None = None if is_incremental(prototype) else self._memory(X, y)
         self.movements_: int = len(X)
-        self._bound(y, X[:, :3], reset=True)
+        self._set_range(TrainingRange.of(y, X[:, :3]))
         return self
+
+    def _set_range(self, training: TrainingRange) -> None:
+        self.training_range_ = training
+        self.joint_low_, self.joint_high_ = training.joint_low, training.joint_high
 
     def fit_records(self, records: Records, **context: Any) -> DirectIK:
         """``fit`` on the poses and joints of a strategy's records (``context`` is not needed)."""
@@ -243,7 +180,7 @@ class DirectIK(TrainingRange, PoseRegressor):
                 memory.fitted()
             self.memory_ = memory
         self.movements_ += len(X)
-        self._bound(y, X[:, :3], reset=False)
+        self._set_range(self.training_range_.extended(y, X[:, :3]))
         return self
 
     def partial_fit_records(self, records: Records) -> DirectIK:
@@ -280,7 +217,7 @@ class DirectIK(TrainingRange, PoseRegressor):
         X = self._validate_query(X)
         hint = check_hint(q_hint, len(X), 6)
         joints = self._component_kernels().ask("estimator", self.model_, self._inputs(X), 6, hint)
-        joints = self._kept(joints, self._beyond(X[:, :3]), slice(0, 6))
+        joints = self.training_range_.clip(joints, self.training_range_.outside(X[:, :3]), slice(0, 6))
         residual = self._self_check(joints, X)
         joints = apply_failure_policy(joints, residual, self.self_check_tolerance, self.on_failure, type(self).__name__)
         return (joints, residual) if return_residual else joints
@@ -305,7 +242,7 @@ class DirectIK(TrainingRange, PoseRegressor):
         True where the position is farther from every training position than half the diagonal of
         their extent (Notes).
         """
-        return self._beyond(self._validate_query(X)[:, :3])
+        return self.training_range_.outside(self._validate_query(X)[:, :3])
 
     def __sklearn_is_fitted__(self) -> bool:
         return hasattr(self, "model_")

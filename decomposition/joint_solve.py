@@ -28,7 +28,9 @@ model stays only as the prior) and the model relearns from the movements that fo
 from __future__ import annotations
 
 import copy
-from typing import TYPE_CHECKING, Any
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -36,16 +38,15 @@ from threadpoolctl import threadpool_limits
 
 from decomposition._base import orientation_features
 from decomposition._component import fit_component
-from decomposition._fitting import COMPONENTS
+from decomposition._fitting import prototypes
 from decomposition.change import ChangeDetector
+from decomposition.cross_point import cross_point_inputs
 from decomposition.linear import REFINE, RIDGE, LeastSquares, LinearDesign, is_linear
 from decomposition.records import Records
+from decomposition.training_range import TrainingRange
 from ik_env import Pose
 
-if TYPE_CHECKING:
-    from decomposition.decomposed import DecomposedIK
-
-__all__ = ["JointLearning", "JointSolve", "solves_jointly"]
+__all__ = ["JointLearning", "JointSolve", "joint_targets", "solves_jointly"]
 
 _SUPPORT = 256  # newest commanded joints that tau's and phi_0's generated pairs are made at
 
@@ -252,50 +253,116 @@ class JointSolve:
         }
 
 
+def joint_targets(pose: Pose, offset: NDArray[np.float64], cross_point: str) -> NDArray[np.float64]:
+    """The position system's targets (n, 3) m: the observed positions when t is estimated with it
+    (``cross_point="estimated"``), else the cross-points (sensed, or X - Omega t at ``offset`` (3,) m)."""
+    if cross_point == "estimated":
+        return pose.position
+    return cross_point_inputs(pose, offset, sensed=cross_point == "sensed")
+
+
+@dataclass(frozen=True)
 class JointLearning:
-    """The joint solve's hooks in ``DecomposedIK``'s ``fit_records`` and ``partial_fit_records``."""
+    """``DecomposedIK``'s fit and on-line update by the joint solve: the parameters they read.
 
-    def _joint_prototypes(self: DecomposedIK) -> dict[str, Any]:
-        return {name: self._prototype(name) for name in COMPONENTS}
+    Parameters
+    ----------
+    prototypes : dict of str to regressor
+        The unfitted regressor of each component.
+    cross_point : {"estimated", "sensed", "nominal"}
+        How t is found (``DecomposedIK.cross_point``): solved with tau's forward model, or fixed.
+    orientation : {"five", "matrix"}
+        phi_0's input.
+    normalize : bool
+        ``DecomposedIK.normalize``: the joint solve needs natural units.
+    change_threshold : float or None
+        The change detector's threshold, in noise standard deviations; None detects nothing.
+    learn_omega0 : bool or "auto"
+        ``DecomposedIK.learn_omega0``: the joint solve is exact, so "auto" keeps learning.
+    """
 
-    def _joint_targets(self: DecomposedIK, pose: Pose, offset: NDArray[np.float64]) -> NDArray[np.float64]:
-        return pose.position if self.cross_point == "estimated" else self._tau_inputs(pose, offset)
+    prototypes: dict[str, Any]
+    cross_point: str
+    orientation: str
+    normalize: bool
+    change_threshold: float | None
+    learn_omega0: bool | str
 
-    def _fit_jointly(
-        self: DecomposedIK, records: Records, theta0: NDArray[np.float64], offset: NDArray[np.float64]
+    @classmethod
+    def of(cls, params: Mapping[str, Any]) -> JointLearning:
+        """The joint solve of ``DecomposedIK``'s parameters (``get_params``)."""
+        names = ("cross_point", "orientation", "normalize", "change_threshold", "learn_omega0")
+        return cls(prototypes(params), *(params[name] for name in names))
+
+    def fit(
+        self, records: Records, *, theta0: NDArray[np.float64], offset: NDArray[np.float64]
     ) -> dict[str, Any] | None:
-        """The fitted attributes by the joint solve, or None where it does not apply (:func:`solves_jointly`)."""
-        prototypes = self._joint_prototypes()
-        if getattr(self, "residual", False) or not solves_jointly(prototypes, self.normalize, records):
+        """The fitted attributes by the joint solve, or None where it does not apply (:func:`solves_jointly`).
+
+        Parameters
+        ----------
+        records : Records
+        theta0 : ndarray, shape (3,), rad
+        offset : ndarray, shape (3,), m
+            t, or where its estimate starts (``cross_point="estimated"``).
+
+        Returns
+        -------
+        dict or None
+            By attribute name: the components, ``tool_offset_``, ``solve_``, ``changes_``, ``consistency_``.
+        """
+        if not solves_jointly(self.prototypes, self.normalize, records):
             return None
         solve = JointSolve.start(
-            prototypes,
+            self.prototypes,
             records.joints,
             records.pose.rotation,
-            self._joint_targets(records.pose, offset),
+            joint_targets(records.pose, offset, self.cross_point),
             theta0=theta0,
             offset=offset,
             estimate_offset=self.cross_point == "estimated",
         )
-        fitted = solve.fitted(prototypes["tau"], prototypes["phi0"], self.orientation)
+        fitted = solve.fitted(self.prototypes["tau"], self.prototypes["phi0"], self.orientation)
         return {**fitted, "solve_": solve, "changes_": [], "consistency_": []}
 
-    def _learn_jointly(self: DecomposedIK, records: Records) -> bool:
-        """Learn new records by the joint solve if the fit used it; returns whether it did."""
-        if getattr(self, "solve_", None) is None:
-            return False
-        solve = copy.deepcopy(self.solve_)  # all or nothing: kept only once the components are refitted
+    def learn(
+        self, solve: JointSolve, records: Records, offset: NDArray[np.float64], movements: int, training: TrainingRange
+    ) -> dict[str, Any]:
+        """The fitted attributes after new records are learned by the joint solve; nothing given is changed.
+
+        Parameters
+        ----------
+        solve : JointSolve
+            ``DecomposedIK.solve_``.
+        records : Records
+        offset : ndarray, shape (3,), m
+            The current t.
+        movements : int
+            Movements learned before these (``changes_`` counts from 0).
+        training : TrainingRange
+            ``DecomposedIK.training_range_``.
+
+        Returns
+        -------
+        dict
+            By attribute name: the components, ``tool_offset_``, ``solve_`` (a new one), ``changes_``,
+            ``movements_`` and ``training_range_`` (with the records' cross-points at the new t).
+        """
+        solve = copy.deepcopy(solve)  # all or nothing: kept only once the components are refitted
         solve.learn(
             records.joints,
             records.pose.rotation,
-            self._joint_targets(records.pose, self.tool_offset_),
-            first=self.movements_,
+            joint_targets(records.pose, offset, self.cross_point),
+            first=movements,
             threshold=self.change_threshold,
-            learn_omega0=self.learn_omega0 is not False,  # "auto": the joint solve is exact, keep learning
+            learn_omega0=self.learn_omega0 is not False,
         )
-        prototypes = self._joint_prototypes()
-        fitted = solve.fitted(prototypes["tau"], prototypes["phi0"], self.orientation)
-        self.__dict__.update(fitted, solve_=solve, changes_=list(solve.changes))
-        self.movements_ += len(records)
-        self._bound(records.joints, self._tau_inputs(records.pose, self.tool_offset_), reset=False)
-        return True
+        fitted = solve.fitted(self.prototypes["tau"], self.prototypes["phi0"], self.orientation)
+        cross = cross_point_inputs(records.pose, fitted["tool_offset_"], sensed=self.cross_point == "sensed")
+        return {
+            **fitted,
+            "solve_": solve,
+            "changes_": list(solve.changes),
+            "movements_": movements + len(records),
+            "training_range_": training.extended(records.joints, cross),
+        }

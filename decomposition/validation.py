@@ -13,7 +13,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from ik_env import real_array
 
-__all__ = ["ROTATION_TOLERANCE", "check_hint", "check_rotations", "refuse_non_real", "validated_rows", "vector"]
+__all__ = [
+    "ROTATION_TOLERANCE",
+    "check_hint",
+    "check_rotations",
+    "refuse_non_real",
+    "sensed_cross_points",
+    "validated_rows",
+    "vector",
+]
 
 ROTATION_TOLERANCE = 1e-6
 """A pose's rotation block must be orthonormal to this (max |R^T R - I|, |det R - 1|), as the env's targets."""
@@ -25,6 +33,14 @@ def vector(name: str, value: Any, length: int) -> NDArray[np.float64]:
     if array.shape != (length,) or not np.all(np.isfinite(array)):
         raise ValueError(f"{name} must be a finite array of shape ({length},), got {value!r}")
     return array
+
+
+def sensed_cross_points(value: ArrayLike, n: int) -> NDArray[np.float64]:
+    """Sensed cross-points as a finite float (n, 3) array, m, or a ValueError naming ``cross_points``."""
+    cross = np.asarray(value, dtype=np.float64)
+    if cross.shape != (n, 3) or not np.all(np.isfinite(cross)):
+        raise ValueError(f"cross_points must be finite with shape ({n}, 3) in m, got shape {cross.shape}")
+    return cross
 
 
 def validated_rows(estimator: Any, X: Any) -> NDArray[np.float64] | None:

@@ -34,6 +34,7 @@ from decomposition.residual import NominalComponent, Residual
 from decomposition.self_check import SelfCheckError, SelfCheckWarning, pose_misfit
 from decomposition.strategies import SAMPLINGS, STRATEGIES, Plan, Stage, Strategy
 from decomposition.training import minimum_movements, train
+from decomposition.training_range import TrainingRange
 from decomposition.wrist import WristOffsetWarning, wrist_residual, wrist_warning
 
 __version__ = _version("puma-ik-decomposition")
@@ -55,6 +56,7 @@ __all__ = [
     "SelfCheckWarning",
     "Stage",
     "Strategy",
+    "TrainingRange",
     "WristOffsetWarning",
     "check_omega0",
     "clone_regressor",

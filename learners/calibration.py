@@ -7,24 +7,22 @@ calibrated model, started from the nominal arm's closed form where it has one.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from numbers import Integral, Real
 from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import least_squares
-from scipy.spatial import cKDTree
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.utils import Tags
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from decomposition import Records
+from decomposition import Records, TrainingRange
 from decomposition.self_check import pose_misfit
 from decomposition.validation import check_hint, check_rotations, refuse_non_real, validated_rows
-from ik_env import ArmGeometry, ChainGeometry, as_joints, forward_kinematics, frames, geodesic_angle
-from ik_env.closed_form import OPWStructure, homogeneous, invert, opw_structure
-from learners._error_model import PARAMETER_NAMES, ErrorModel, hat, identifiable, residuals
+from ik_env import ArmGeometry, ChainGeometry, as_joints, forward_kinematics, geodesic_angle
+from ik_env.closed_form import OPWStructure
+from learners._calibrated_model import bounded_refinement, closed_form_starts, features, features_and_jacobian, identify
+from learners._error_model import PARAMETER_NAMES
 from learners._search import NumericInterval, levenberg_marquardt, multi_start_search
 
 __all__ = ["PARAMETER_NAMES", "CalibratedIK"]
@@ -32,9 +30,6 @@ __all__ = ["PARAMETER_NAMES", "CalibratedIK"]
 # An IK answer whose residual (m: position, and length_scale times the rotation matrix) is below
 # this is exact: float64 rounding over a 2 m arm leaves 1e-15.
 _SOLVED = 1e-10
-# Closed-form answers corrected for the calibrated model's difference before the searches: each
-# correction divides the pose error by about 10 (bent gripper, shifted encoders).
-_CORRECTIONS = 2
 # An answer counts as on the training data's branch inside their joint box widened by this fraction
 # of its width on each side: a dozen random samples fall short of their workspace's edges.
 _MARGIN = 0.25
@@ -43,43 +38,6 @@ _INSET = 0.01
 # Training samples whose joints lie this far apart (rad, Euclidean over the six) start separate
 # searches: closer ones fall in the same basin.
 _APART = 0.3
-# A pose is outside the training data when its position is farther from every training position
-# than this fraction of the diagonal of their extent; on-line, a position nearer a kept one than this
-# fraction is not kept. ``decomposition.DirectIK``'s rule (its Notes), so both flag the same poses.
-_OUTSIDE_DISTANCE = 0.5
-_KEEP_APART = 0.02
-
-
-@dataclass(frozen=True)
-class _TrainingRange:
-    """What a ``CalibratedIK`` was trained within: the box of its training joints and its training positions.
-
-    A value: learning more makes a new one (:meth:`extended`), so a failed update leaves the old.
-    """
-
-    joint_low: NDArray[np.float64]
-    joint_high: NDArray[np.float64]
-    positions: cKDTree
-
-    @classmethod
-    def of(cls, joints: NDArray[np.float64], positions: NDArray[np.float64]) -> _TrainingRange:
-        """The range of training joints (n, 6) rad and tool positions (n, 3) m."""
-        return cls(joints.min(axis=0), joints.max(axis=0), cKDTree(positions))
-
-    def extended(self, joints: NDArray[np.float64], positions: NDArray[np.float64]) -> _TrainingRange:
-        """This range and new training joints (n, 6) and positions (n, 3), the positions near kept ones left out."""
-        distance, _ = self.positions.query(positions)
-        far = positions[distance > _KEEP_APART * self._diagonal()]
-        box = np.vstack([self.joint_low, self.joint_high, joints])
-        return _TrainingRange(box.min(axis=0), box.max(axis=0), cKDTree(np.vstack([self.positions.data, far])))
-
-    def outside(self, positions: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """Whether each position (n, 3) m is farther from every training position than half their diagonal."""
-        distance, _ = self.positions.query(positions)
-        return distance > _OUTSIDE_DISTANCE * self._diagonal()
-
-    def _diagonal(self) -> float:
-        return float(np.linalg.norm(np.ptp(self.positions.data, axis=0)))
 
 
 class CalibratedIK(RegressorMixin, BaseEstimator):
@@ -141,9 +99,9 @@ class CalibratedIK(RegressorMixin, BaseEstimator):
         The nominal arm's closed form when ``closed_form`` and it is an OPW arm.
     movements_ : int
         Samples (movements) learned from.
-    joint_low_, joint_high_ : ndarray, shape (6,), rad
-        The box of the training joints (:meth:`outside` as for ``DirectIK``; answers are not
-        clipped to it: the model holds beyond the training data, the joint limits bound).
+    training_range_, joint_low_, joint_high_ : decomposition.TrainingRange, ndarray (6,) rad
+        The training joints' box and positions (:meth:`outside` as for ``DirectIK``); answers are
+        not clipped to the box: the model holds beyond the training data, the joint limits bound.
 
     Notes
     -----
@@ -243,7 +201,7 @@ class CalibratedIK(RegressorMixin, BaseEstimator):
         self._validate_params()
         X, y = self._validate_training(X, y, reset=True)
         fitted = self._identify(X, y, start=np.zeros(48))
-        self._set(fitted, _TrainingRange.of(y, X[:, :3]), movements=len(X))
+        self._set(fitted, TrainingRange.of(y, X[:, :3]), movements=len(X))
         return self
 
     def fit_records(self, records: Records, **context: Any) -> CalibratedIK:
@@ -260,18 +218,22 @@ class CalibratedIK(RegressorMixin, BaseEstimator):
         self._validate_params()
         X, y = self._validate_training(X, y, reset=False)
         fitted = self._identify(np.vstack([self._X, X]), np.vstack([self._joints, y]), start=self.parameters_)
-        self._set(fitted, self._range.extended(y, X[:, :3]), movements=self.movements_ + len(X))
+        self._set(fitted, self.training_range_.extended(y, X[:, :3]), movements=self.movements_ + len(X))
         return self
 
     def partial_fit_records(self, records: Records) -> CalibratedIK:
         """``partial_fit`` on the poses and joints of a strategy's records (``decomposition.train`` on-line)."""
         return self.partial_fit(records.pose.to_array(), records.joints)
 
-    def _set(self, fitted: dict[str, Any], training: _TrainingRange, movements: int) -> None:
+    def _identify(self, X: NDArray, y: NDArray, start: NDArray) -> dict[str, Any]:
+        settings = {name: getattr(self, name) for name in ("length_scale", "rcond", "closed_form")}
+        return identify(self.nominal, X, y, start, **settings)
+
+    def _set(self, fitted: dict[str, Any], training: TrainingRange, movements: int) -> None:
         """Set every fitted attribute at once, when nothing is left that can fail."""
         vars(self).update(
             fitted,
-            _range=training,
+            training_range_=training,
             joint_low_=training.joint_low,
             joint_high_=training.joint_high,
             movements_=movements,
@@ -301,61 +263,6 @@ class CalibratedIK(RegressorMixin, BaseEstimator):
         check_rotations(rows)
         return rows
 
-    def _identify(self, X: NDArray, y: NDArray, start: NDArray) -> dict[str, Any]:
-        """The identifiability analysis and the fit on X (n, 12), y (n, 6): every attribute they set, by name.
-
-        Changes nothing of ``self``: the caller sets them all at once, once nothing else can fail.
-        """
-        model = ErrorModel(self.nominal)
-        L = float(self.length_scale)
-        _, J0 = residuals(model, np.zeros(48), X, y, L)
-        norms = np.linalg.norm(J0, axis=0)
-        scale = np.where(norms > 0.0, norms, 1.0)
-        kept, singular = identifiable(J0 / scale, float(self.rcond))
-        kept_singular = np.linalg.svd(J0[:, kept] / scale[kept], compute_uv=False)
-
-        def full(z: NDArray) -> NDArray:
-            p = np.zeros(48)
-            p[kept] = z / scale[kept]
-            return p
-
-        solution = least_squares(
-            lambda z: residuals(model, full(z), X, y, L)[0],
-            start[kept] * scale[kept],
-            jac=lambda z: residuals(model, full(z), X, y, L)[1][:, kept] / scale[kept],
-            method="lm",  # kept columns are independent, so there are at least as many residuals
-            xtol=1e-15,
-            ftol=1e-15,
-            gtol=1e-15,
-        )
-        p = full(solution.x)
-        residual, J = residuals(model, p, X, y, L)
-        covariance = _covariance(J[:, kept] / scale[kept], residual) / np.outer(scale[kept], scale[kept])
-        errors = np.zeros(48)
-        errors[kept] = np.sqrt(np.diag(covariance))
-        pairs = residual.reshape(-1, 2, 3)
-
-        return {
-            "parameters_": np.asarray(p, dtype=np.float64),
-            "standard_errors_": errors,
-            "identifiable_": np.isin(np.arange(48), kept),
-            "identified_": {PARAMETER_NAMES[j]: (float(p[j]), float(errors[j])) for j in kept},
-            "rank_": len(kept),
-            "condition_number_": float(kept_singular[0] / kept_singular[-1]),
-            "singular_values_": np.concatenate([singular, np.zeros(48 - len(singular))]),
-            "position_rms_": float(np.sqrt(np.mean(np.sum(pairs[:, 0] ** 2, axis=1)))),
-            "orientation_rms_": float(np.sqrt(np.mean(np.sum(pairs[:, 1] ** 2, axis=1)))) / L,
-            "calibrated_geometry_": model.geometry(p, self.nominal),
-            "closed_form_": opw_structure(self.nominal) if self.closed_form else None,
-            "_model": model,
-            "_covariance": covariance,
-            "_estimated": kept,
-            "_X": X.copy(),
-            "_joints": y.copy(),
-            "_tree": cKDTree(self._features(X)),
-            "_joint_tree": cKDTree(y),
-        }
-
     # --- the calibrated model -----------------------------------------------------------------
     def pose_covariance(self, joints: ArrayLike) -> NDArray[np.float64]:
         """Covariance of the calibrated model's tool pose at ``joints`` from the parameters' uncertainty.
@@ -376,21 +283,8 @@ class CalibratedIK(RegressorMixin, BaseEstimator):
         G = J[:, :, self._estimated]
         return G @ self._covariance @ np.swapaxes(G, 1, 2)
 
-    def _features(self, X: NDArray) -> NDArray[np.float64]:
-        """What IK matches, (n, 12) m: the position, and length_scale times the rotation row-major."""
-        return np.hstack([X[:, :3], float(self.length_scale) * X[:, 3:]])
-
     def _forward(self, q: NDArray) -> tuple[NDArray, NDArray]:
-        """The calibrated model's features (B, 12) at joints q (B, 6) and their Jacobian (B, 12, 6)."""
-        T = frames(self.calibrated_geometry_, q)
-        end = T[:, 6]
-        position, rotation = end[:, :3, 3], end[:, :3, :3]
-        axes, origins = T[:, :6, :3, 2], T[:, :6, :3, 3]
-        jacobian = np.empty((len(q), 12, 6))
-        jacobian[:, :3] = np.swapaxes(np.cross(axes, position[:, None] - origins), 1, 2)
-        turned = hat(axes) @ rotation[:, None]  # d R / d q_i = [axis_i] R
-        jacobian[:, 3:] = float(self.length_scale) * np.moveaxis(turned.reshape(len(q), 6, 9), 1, 2)
-        return self._features(np.hstack([position, rotation.reshape(-1, 9)])), jacobian
+        return features_and_jacobian(self.calibrated_geometry_, q, float(self.length_scale))
 
     # --- answering ------------------------------------------------------------------------------
     def predict(
@@ -420,7 +314,7 @@ class CalibratedIK(RegressorMixin, BaseEstimator):
         """
         X = self._validate_query(X)
         hint = check_hint(q_hint, len(X), 6)
-        targets = self._features(X)
+        targets = features(X, float(self.length_scale))
         low, high = self.nominal.joint_limits[:, 0], self.nominal.joint_limits[:, 1]
         # A start beyond a limit begins just inside it: one on the limit stops at a minimum there.
         inset = _INSET * (high - low)
@@ -467,13 +361,8 @@ class CalibratedIK(RegressorMixin, BaseEstimator):
 
         first = usable = None
         if self.closed_form_ is not None:
-            solutions = self._closed_form_starts(X, low, high)
-            # A solution beyond a joint limit in every turn starts once from each side of the gap.
-            other = np.where(solutions > high, solutions - 2.0 * np.pi, solutions)
-            other = np.where(solutions < low, solutions + 2.0 * np.pi, other)
-            differs = np.any(other != solutions, axis=2)
-            usable = np.concatenate([np.ones(differs.shape, dtype=bool), differs], axis=1)
-            first = np.clip(np.concatenate([solutions, other], axis=1), low + inset, high - inset)
+            model = (self.closed_form_, self.nominal, self.calibrated_geometry_)
+            first, usable = closed_form_starts(*model, self.training_range_, self._joint_tree, X, low, high, inset)
         best, best_cost = multi_start_search(
             self._forward,
             targets,
@@ -489,56 +378,8 @@ class CalibratedIK(RegressorMixin, BaseEstimator):
             first_usable=usable,
             **self._lm(),
         )
-        for row in np.flatnonzero(np.sqrt(best_cost) > _SOLVED):
-            # The batched search only clips its steps at the joint limits, which can stall it on one:
-            # a trust-region solve that treats the limits as bounds, from the best answer.
-            solution = least_squares(
-                lambda v, target=targets[row]: self._forward(v[None])[0][0] - target,
-                best[row],
-                jac=lambda v: self._forward(v[None])[1][0],
-                bounds=(low, high),
-                xtol=1e-15,
-                ftol=1e-15,
-                gtol=1e-15,
-            )
-            if 2.0 * solution.cost < best_cost[row]:
-                best[row] = solution.x
-        return best
-
-    def _closed_form_starts(self, X: NDArray, low: NDArray, high: NDArray) -> NDArray[np.float64]:
-        """The nominal arm's eight solutions of each pose (n, 8, 6), those like the training joints first.
-
-        Each angle is moved by whole turns to the one nearest the middle of the training box, or, if
-        that is beyond a joint limit, to the next inside. Solutions reachable and inside the limits
-        come first, then those inside the training box (or least beyond it), then those nearest a
-        training sample's joints: the training data's configuration branch. The others still start
-        searches, later: the calibrated arm may reach what the nominal one does not.
-        """
-        n, branch = len(X), np.arange(8)
-        goal = homogeneous(X[:, :3], X[:, 3:].reshape(-1, 3, 3))[:, None]
-        solutions, reachable = self.closed_form_.solve(X[:, :3], X[:, 3:].reshape(-1, 3, 3))
-        for _ in range(_CORRECTIONS):
-            # Ask the nominal arm, on each branch, for the pose that puts the calibrated one at X if
-            # their tool-side difference stayed as at the last answer: a Newton step on the branch.
-            q = solutions.reshape(-1, 6)
-            nominal, calibrated = (forward_kinematics(g, q) for g in (self.nominal, self.calibrated_geometry_))
-            difference = invert(homogeneous(nominal.position, nominal.rotation)) @ homogeneous(
-                calibrated.position, calibrated.rotation
-            )
-            asked = (goal @ invert(difference).reshape(n, 8, 4, 4)).reshape(-1, 4, 4)
-            every, every_reachable = self.closed_form_.solve(asked[:, :3, 3], asked[:, :3, :3])
-            solutions = every.reshape(n, 8, 8, 6)[:, branch, branch]
-            reachable = every_reachable.reshape(n, 8, 8)[:, branch, branch]
-        middle = (self.joint_low_ + self.joint_high_) / 2.0
-        turned = solutions + 2.0 * np.pi * np.round((middle - solutions) / (2.0 * np.pi))
-        turned = np.where((turned > high) & (turned - 2.0 * np.pi >= low), turned - 2.0 * np.pi, turned)
-        turned = np.where((turned < low) & (turned + 2.0 * np.pi <= high), turned + 2.0 * np.pi, turned)
-        inside = np.all((turned >= low) & (turned <= high), axis=2)
-        beyond = np.sum(np.maximum(self.joint_low_ - turned, 0.0) + np.maximum(turned - self.joint_high_, 0.0), axis=2)
-        nearest, _ = self._joint_tree.query(turned.reshape(-1, 6))
-        # Lexicographic: unreachable or beyond the limits, then beyond the training box, then the nearest.
-        key = np.lexsort((nearest.reshape(beyond.shape), beyond, ~(reachable & inside)), axis=-1)
-        return np.take_along_axis(turned, key[:, :, None], axis=1)
+        # The batched search only clips its steps at the joint limits, which can stall it on one.
+        return bounded_refinement(self._forward, targets, best, best_cost, low, high, solved=_SOLVED)
 
     def outside(self, X: ArrayLike) -> NDArray[np.bool_]:
         """Whether each pose (n, 12) lies outside what the learner was trained on, shape (n,).
@@ -547,7 +388,7 @@ class CalibratedIK(RegressorMixin, BaseEstimator):
         their extent (on-line, of every sample learned from), as for ``decomposition.DirectIK``.
         The answers are not clipped for it: the calibrated model holds beyond its training data.
         """
-        return self._range.outside(self._validate_query(X)[:, :3])
+        return self.training_range_.outside(self._validate_query(X)[:, :3])
 
     def __sklearn_is_fitted__(self) -> bool:
         return hasattr(self, "parameters_")
@@ -557,13 +398,3 @@ class CalibratedIK(RegressorMixin, BaseEstimator):
         tags.target_tags.single_output = False
         tags.target_tags.multi_output = True
         return tags
-
-
-def _covariance(J: NDArray, residual: NDArray) -> NDArray[np.float64]:
-    """``sigma^2 (J^T J)^-1`` with sigma^2 the residual variance; NaN without spare equations."""
-    dof = J.shape[0] - J.shape[1]
-    if dof <= 0:
-        return np.full((J.shape[1], J.shape[1]), np.nan)
-    _, s, Vt = np.linalg.svd(J, full_matrices=False)
-    variance = float(residual @ residual) / dof
-    return variance * (Vt.T / s**2) @ Vt

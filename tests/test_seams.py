@@ -29,9 +29,22 @@ def test_no_driver_reaches_into_an_estimator():
     assert offending == []
 
 
-def test_decomposition_modules_stay_small():
-    sizes = {p.name: len(p.read_text().splitlines()) for p in (ROOT / "decomposition").glob("*.py")}
+def test_decomposition_modules_and_the_calibration_stay_small():
+    paths = [*(ROOT / "decomposition").glob("*.py"), ROOT / "learners" / "calibration.py"]
+    sizes = {str(p.relative_to(ROOT)): len(p.read_text().splitlines()) for p in paths}
     assert max(sizes.values()) <= 400, sizes
+
+
+def test_no_module_is_a_mixin_of_a_concrete_class():
+    """No ``self: SomeClass`` annotations and no TYPE_CHECKING imports of the project's modules (import circles)."""
+    offending = []
+    for folder in ("decomposition", "learners"):
+        for path in (ROOT / folder).rglob("*.py"):
+            text = path.read_text()
+            offending += [f"{path.name}: self-typed" for _ in re.finditer(r"\(self: [A-Z]", text)]
+            if re.search(r"if TYPE_CHECKING:\n(\s+.*\n)*?\s+from (decomposition|learners|ik_env|comparison)", text):
+                offending.append(f"{path.name}: TYPE_CHECKING import")
+    assert offending == []
 
 
 @pytest.fixture(scope="module")

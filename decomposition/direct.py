@@ -132,7 +132,19 @@ class DirectIK(KernelCache, PoseRegressor):
         return Memory({"X": X, "y": y, "learn": np.ones(len(X), dtype=bool)}, locate="y", roles={"learn": slice(0, 6)})
 
     def fit(self, X: ArrayLike, y: ArrayLike) -> DirectIK:
-        """Learn poses X (n, 12) -> joints y (n, 6) rad; forgets what was learned before."""
+        """Learn poses X (n, 12) -> joints y (n, 6) rad; forgets what was learned before.
+
+        Parameters
+        ----------
+        X : array-like, shape (n, 12)
+            Observed poses: position (m), then rotation row-major.
+        y : array-like, shape (n, 6), rad
+            The joints that produced them.
+
+        Returns
+        -------
+        self
+        """
         self._check_params()
         X, y = self._validate_training(X, y, reset=True)
         prototype = default_regressor(self.estimator)
@@ -148,7 +160,18 @@ class DirectIK(KernelCache, PoseRegressor):
         self.joint_low_, self.joint_high_ = training.joint_low, training.joint_high
 
     def fit_records(self, records: Records, **context: Any) -> DirectIK:
-        """``fit`` on the poses and joints of a strategy's records (``context`` is not needed)."""
+        """``fit`` on the poses and joints of a strategy's records.
+
+        Parameters
+        ----------
+        records : Records
+        **context
+            What ``train`` hands a decomposition (references, nominal geometry): not needed.
+
+        Returns
+        -------
+        self
+        """
         return self.fit(records.pose.to_array(), records.joints)
 
     def partial_fit(self, X: ArrayLike, y: ArrayLike) -> DirectIK:
@@ -156,6 +179,17 @@ class DirectIK(KernelCache, PoseRegressor):
 
         The first call is ``fit``. A regressor with ``partial_fit`` is updated with the new
         samples; any other is refitted on the memory once ``refit_every`` of it is new.
+
+        Parameters
+        ----------
+        X : array-like, shape (n, 12)
+            Observed poses: position (m), then rotation row-major.
+        y : array-like, shape (n, 6), rad
+            The joints that produced them.
+
+        Returns
+        -------
+        self
         """
         if not hasattr(self, "model_"):
             return self.fit(X, y)
@@ -184,7 +218,16 @@ class DirectIK(KernelCache, PoseRegressor):
         return self
 
     def partial_fit_records(self, records: Records) -> DirectIK:
-        """``partial_fit`` on the poses and joints of a strategy's records."""
+        """``partial_fit`` on the poses and joints of a strategy's records.
+
+        Parameters
+        ----------
+        records : Records
+
+        Returns
+        -------
+        self
+        """
         return self.partial_fit(records.pose.to_array(), records.joints)
 
     def predict(
@@ -241,6 +284,15 @@ class DirectIK(KernelCache, PoseRegressor):
 
         True where the position is farther from every training position than half the diagonal of
         their extent (Notes).
+
+        Parameters
+        ----------
+        X : array-like, shape (n, 12)
+            Poses: position (m), then rotation row-major.
+
+        Returns
+        -------
+        ndarray of bool, shape (n,)
         """
         return self.training_range_.outside(self._validate_query(X)[:, :3])
 

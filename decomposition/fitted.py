@@ -91,11 +91,36 @@ class FittedDecomposition:
     kernels: Kernels
 
     def ask(self, name: str, X: NDArray[np.float64], width: int, hint: NDArray | None = None) -> NDArray[np.float64]:
-        """Component ``name``'s answer (n, width) for inputs X (n, d_in), or a ValueError naming it."""
+        """Component ``name``'s answer for inputs X, or a ValueError naming it.
+
+        Parameters
+        ----------
+        name : {"tau", "omega0", "phi0", "phi0_inverse"}
+        X : ndarray, shape (n, 3) or (n, 5 or 9)
+            Validated inputs: cross-points (m), arm or wrist joints (rad), orientation features.
+        width : int
+            The answer's columns: 3 (joints, rad) or 9 (a rotation, row-major).
+        hint : ndarray, shape (n, width), optional
+            Where a component that searches starts.
+
+        Returns
+        -------
+        ndarray, shape (n, width)
+        """
         return self.kernels.ask(name, getattr(self, name), X, width, hint)
 
     def rotation_to_reference(self, theta: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Omega_0(theta) (n, 3, 3), projected onto SO(3), for arm joints theta (n, 3) rad."""
+        """Omega_0(theta), projected onto SO(3).
+
+        Parameters
+        ----------
+        theta : ndarray, shape (n, 3), rad
+            Arm joints.
+
+        Returns
+        -------
+        ndarray, shape (n, 3, 3)
+        """
         return project_to_so3(self.ask("omega0", theta, 9))
 
     def consistency(
@@ -105,9 +130,21 @@ class FittedDecomposition:
         rotation: NDArray[np.float64],
         omega0: NDArray[np.float64] | None = None,
     ) -> NDArray[np.float64]:
-        """Angle (n,) rad between phi_0^-1(nu) and Omega_0(theta) Omega for answers (theta, nu) (n, 3) rad
-        to orientations (n, 3, 3): zero for an answer the components agree on. ``omega0`` (n, 3, 3):
-        Omega_0(theta) where already known."""
+        """Angle between phi_0^-1(nu) and Omega_0(theta) Omega: zero for an answer the components agree on.
+
+        Parameters
+        ----------
+        theta, nu : ndarray, shape (n, 3), rad
+            Answers.
+        rotation : ndarray, shape (n, 3, 3)
+            The orientations Omega they answer.
+        omega0 : ndarray, shape (n, 3, 3), optional
+            Omega_0(theta) where already known.
+
+        Returns
+        -------
+        ndarray, shape (n,), rad
+        """
         if omega0 is None:
             omega0 = self.rotation_to_reference(theta)
         reference = project_to_so3(self.ask("phi0_inverse", nu, 9))
@@ -116,7 +153,20 @@ class FittedDecomposition:
     def completed(
         self, theta: NDArray[np.float64], rotation: NDArray[np.float64], omega0: NDArray[np.float64] | None = None
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """phi_0's answer (n, 3) rad for arm joints theta (n, 3) rad and orientations (n, 3, 3), and Omega_0(theta)."""
+        """phi_0's answer for arm joints theta and orientations, and Omega_0(theta).
+
+        Parameters
+        ----------
+        theta : ndarray, shape (n, 3), rad
+        rotation : ndarray, shape (n, 3, 3)
+        omega0 : ndarray, shape (n, 3, 3), optional
+            Omega_0(theta) where already known.
+
+        Returns
+        -------
+        nu : ndarray, shape (n, 3), rad
+        omega0 : ndarray, shape (n, 3, 3)
+        """
         if omega0 is None:
             omega0 = self.rotation_to_reference(theta)
         return self.ask("phi0", orientation_features(omega0 @ rotation, self.orientation), 3), omega0
@@ -135,7 +185,22 @@ class FittedDecomposition:
         Omega_0(theta)^T phi_0^-1(nu), so its misfit ``angle`` is the components' ``consistency``;
         the position is tau's forward model at theta (the cross-point) plus that orientation times
         t. ``residual`` is ``pose_misfit`` of both: NaN where tau has no forward model
-        (``forward_model``). ``omega0`` (n, 3, 3): Omega_0(theta) where already known.
+        (``forward_model``).
+
+        Parameters
+        ----------
+        theta, nu : ndarray, shape (n, 3), rad
+            Answers.
+        position : ndarray, shape (n, 3), m
+        rotation : ndarray, shape (n, 3, 3)
+            The poses they answer.
+        omega0 : ndarray, shape (n, 3, 3), optional
+            Omega_0(theta) where already known.
+
+        Returns
+        -------
+        residual : ndarray, shape (n,), m
+        angle : ndarray, shape (n,), rad
         """
         if omega0 is None:
             omega0 = self.rotation_to_reference(theta)

@@ -290,7 +290,17 @@ class JointLearning:
 
     @classmethod
     def of(cls, params: Mapping[str, Any]) -> JointLearning:
-        """The joint solve of ``DecomposedIK``'s parameters (``get_params``)."""
+        """The joint solve of ``DecomposedIK``'s parameters.
+
+        Parameters
+        ----------
+        params : mapping
+            ``DecomposedIK.get_params(deep=False)``: read by name.
+
+        Returns
+        -------
+        JointLearning
+        """
         names = ("cross_point", "orientation", "normalize", "change_threshold", "learn_omega0")
         return cls(prototypes(params), *(params[name] for name in names))
 

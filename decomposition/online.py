@@ -175,7 +175,19 @@ class OnlineLearning:
 
     @classmethod
     def of(cls, params: Mapping[str, Any], components: Components) -> OnlineLearning:
-        """The on-line update of ``DecomposedIK``'s parameters (``get_params``), with its ``components``."""
+        """The on-line update of ``DecomposedIK``'s parameters.
+
+        Parameters
+        ----------
+        params : mapping
+            ``DecomposedIK.get_params(deep=False)``: read by name.
+        components : Components
+            The components' regressors, residual ones about the fitted theta_0 and nominal arm.
+
+        Returns
+        -------
+        OnlineLearning
+        """
         return cls(
             components,
             Omega0Schedule(params["learn_omega0"], params["omega0_tolerance"]),

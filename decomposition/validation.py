@@ -28,7 +28,20 @@ ROTATION_TOLERANCE = 1e-6
 
 
 def vector(name: str, value: Any, length: int) -> NDArray[np.float64]:
-    """``value`` as a finite float (length,) array, or a ValueError naming ``name``."""
+    """``value`` as a finite float array, or a ValueError naming ``name``.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the error.
+    value : array-like, shape (length,)
+        In the caller's units (rad for references).
+    length : int
+
+    Returns
+    -------
+    ndarray, shape (length,)
+    """
     array = np.asarray(value, dtype=np.float64)
     if array.shape != (length,) or not np.all(np.isfinite(array)):
         raise ValueError(f"{name} must be a finite array of shape ({length},), got {value!r}")
@@ -36,7 +49,18 @@ def vector(name: str, value: Any, length: int) -> NDArray[np.float64]:
 
 
 def sensed_cross_points(value: ArrayLike, n: int) -> NDArray[np.float64]:
-    """Sensed cross-points as a finite float (n, 3) array, m, or a ValueError naming ``cross_points``."""
+    """Sensed cross-points as a finite float array, or a ValueError naming ``cross_points``.
+
+    Parameters
+    ----------
+    value : array-like, shape (n, 3), m
+    n : int
+        The number of samples they belong to.
+
+    Returns
+    -------
+    ndarray, shape (n, 3), m
+    """
     cross = np.asarray(value, dtype=np.float64)
     if cross.shape != (n, 3) or not np.all(np.isfinite(cross)):
         raise ValueError(f"cross_points must be finite with shape ({n}, 3) in m, got shape {cross.shape}")

@@ -41,7 +41,7 @@ def test_no_module_is_a_mixin_of_a_concrete_class():
     for folder in ("decomposition", "learners"):
         for path in (ROOT / folder).rglob("*.py"):
             text = path.read_text()
-            offending += [f"{path.name}: self-typed" for _ in re.finditer(r"\(self: [A-Z]", text)]
+            offending += [f"{path.name}: self-typed" for _ in re.finditer(r"(?<!lambda )\bself: [A-Z]", text)]
             if re.search(r"if TYPE_CHECKING:\n(\s+.*\n)*?\s+from (decomposition|learners|ik_env|comparison)", text):
                 offending.append(f"{path.name}: TYPE_CHECKING import")
     assert offending == []

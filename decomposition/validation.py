@@ -13,18 +13,58 @@ from numpy.typing import ArrayLike, NDArray
 
 from ik_env import real_array
 
-__all__ = ["ROTATION_TOLERANCE", "check_hint", "check_rotations", "refuse_non_real", "validated_rows", "vector"]
+__all__ = [
+    "ROTATION_TOLERANCE",
+    "check_hint",
+    "check_rotations",
+    "refuse_non_real",
+    "sensed_cross_points",
+    "validated_rows",
+    "vector",
+]
 
 ROTATION_TOLERANCE = 1e-6
 """A pose's rotation block must be orthonormal to this (max |R^T R - I|, |det R - 1|), as the env's targets."""
 
 
 def vector(name: str, value: Any, length: int) -> NDArray[np.float64]:
-    """``value`` as a finite float (length,) array, or a ValueError naming ``name``."""
+    """``value`` as a finite float array, or a ValueError naming ``name``.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the error.
+    value : array-like, shape (length,)
+        In the caller's units (rad for references).
+    length : int
+
+    Returns
+    -------
+    ndarray, shape (length,)
+    """
     array = np.asarray(value, dtype=np.float64)
     if array.shape != (length,) or not np.all(np.isfinite(array)):
         raise ValueError(f"{name} must be a finite array of shape ({length},), got {value!r}")
     return array
+
+
+def sensed_cross_points(value: ArrayLike, n: int) -> NDArray[np.float64]:
+    """Sensed cross-points as a finite float array, or a ValueError naming ``cross_points``.
+
+    Parameters
+    ----------
+    value : array-like, shape (n, 3), m
+    n : int
+        The number of samples they belong to.
+
+    Returns
+    -------
+    ndarray, shape (n, 3), m
+    """
+    cross = np.asarray(value, dtype=np.float64)
+    if cross.shape != (n, 3) or not np.all(np.isfinite(cross)):
+        raise ValueError(f"cross_points must be finite with shape ({n}, 3) in m, got shape {cross.shape}")
+    return cross
 
 
 def validated_rows(estimator: Any, X: Any) -> NDArray[np.float64] | None:

@@ -1,5 +1,6 @@
 """The seams between strategies, estimators and robots: public methods only, sklearn parts, any robot."""
 
+import ast
 import pathlib
 import re
 
@@ -29,19 +30,52 @@ def test_no_driver_reaches_into_an_estimator():
     assert offending == []
 
 
-def test_decomposition_modules_stay_small():
-    sizes = {p.name: len(p.read_text().splitlines()) for p in (ROOT / "decomposition").glob("*.py")}
+def test_decomposition_modules_and_the_calibration_stay_small():
+    paths = [*(ROOT / "decomposition").glob("*.py"), ROOT / "learners" / "calibration.py"]
+    sizes = {str(p.relative_to(ROOT)): len(p.read_text().splitlines()) for p in paths}
     assert max(sizes.values()) <= 400, sizes
 
 
-# strict: once learners/calibration.py is split, the xfail fails and this mark goes.
-_CALIBRATION_UNSPLIT = pytest.mark.xfail(strict=True, reason="learners/calibration.py is still to be split (issue 21)")
-
-
-@pytest.mark.parametrize("package", ["ik_env", pytest.param("learners", marks=_CALIBRATION_UNSPLIT), "comparison"])
+@pytest.mark.parametrize("package", ["ik_env", "learners", "comparison"])
 def test_the_other_core_modules_stay_small(package):
     sizes = {str(p.relative_to(ROOT)): len(p.read_text().splitlines()) for p in (ROOT / package).rglob("*.py")}
     assert {name: size for name, size in sizes.items() if size > 400} == {}
+
+
+_PROJECT = ("ik_env", "decomposition", "learners", "comparison")
+
+
+def _type_checking_imports(tree: ast.Module) -> list[str]:
+    """The project modules imported under ``if TYPE_CHECKING:`` (an import circle kept out of sight)."""
+    names = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and isinstance(node.test, ast.Name) and node.test.id == "TYPE_CHECKING":
+            for inner in ast.walk(node):
+                module = inner.module if isinstance(inner, ast.ImportFrom) else None
+                if isinstance(inner, ast.Import):
+                    module = inner.names[0].name
+                if module and module.split(".")[0] in _PROJECT:
+                    names.append(module)
+    return names
+
+
+def test_no_module_is_a_mixin_of_a_concrete_class():
+    """No ``self: SomeClass`` annotations and no TYPE_CHECKING imports of the project's modules (import circles)."""
+    offending = []
+    for folder in _PROJECT:
+        for path in (ROOT / folder).rglob("*.py"):
+            text = path.read_text()
+            offending += [f"{path.name}: self-typed" for _ in re.finditer(r"(?<!lambda )\bself: [A-Z]", text)]
+            offending += [f"{path.name}: TYPE_CHECKING import of {m}" for m in _type_checking_imports(ast.parse(text))]
+    assert offending == []
+
+
+def test_the_mixin_check_finds_what_it_looks_for():
+    tree = ast.parse(
+        "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    x = 1\n    from decomposition.decomposed import D\n"
+    )
+    assert _type_checking_imports(tree) == ["decomposition.decomposed"]
+    assert _type_checking_imports(ast.parse("if TYPE_CHECKING:\n    import numpy\n")) == []
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,8 @@ a checkout without them does): ``abb``, ``abb_experimental``, ``fanuc``, ``fanuc
     nice -n 10 python benchmarks/bench_ros_arms.py DIR --cache CACHE --out docs/results/ros-arms
 
 ``--per-family N`` keeps the first N spherical-wrist arms of each repository for the learning
-part; ``--skip-learning`` stops after loading.
+part; ``--skip-learning`` stops after loading; ``--resume`` keeps the files a stopped run of the
+same settings wrote to ``--out`` and measures the rest.
 
 1. Expansion: every top-level xacro (a file directly in a package's ``urdf/`` folder that
    instantiates something, not only defines macros and properties) is expanded in-process by
@@ -30,8 +31,12 @@ part; ``--skip-learning`` stops after loading.
    at 100 and 400 movements and by the fully overlapped one at 400, and
    ``learners.CalibratedIK(nominal)`` by the standard strategy at 100 and 400 movements; then
    ``decomposition.evaluate(ik, env, n_queries=200)`` (success: within 1 mm and 0.01 rad, and
-   inside the limits). Where ``predict`` accepts ``return_residual``, the answers that miss the
-   tolerance while their residual claims at most 1e-3 m ("silent wrong answers") are counted.
+   inside the limits). Where ``predict`` accepts ``return_residual``, its self-check is held
+   against the robot: answers more than 1 mm or 0.01 rad off while their residual claims at most
+   1e-3 m ("silent wrong answers", each one's query index kept), off and flagged (residual above
+   it), right but flagged (false alarms). ``learn_one`` and ``learn_runs`` take anything
+   ``gym.make("ArmIK-v0", robot=...)`` takes: ``bench_catalogue_trust.py`` runs the same on the
+   catalogue.
 
 Writes ``results.json`` (every file: expansion, loading, checks, learning, or the exception)
 and ``table.md`` to ``--out``.
@@ -387,11 +392,16 @@ def _supports_residual(ik: Any) -> bool:
         return False
 
 
-def learn_one(arm: ChainGeometry, workspace: str, run: str) -> dict[str, Any]:
-    """Train one learner on a fresh env of ``arm`` and evaluate it; the numbers, or the exception."""
+def learn_one(robot: Any, workspace: str, run: str) -> dict[str, Any]:
+    """Train one learner on a fresh ``gym.make("ArmIK-v0", robot=robot, workspace=workspace)`` and evaluate it.
+
+    ``robot`` is anything the env takes (a catalogue name, a description, a URDF path); the learners
+    get the env's nominal geometry. The numbers, or the exception.
+    """
     kind, strategy, movements = RUNS[run]
-    env = gym.make("ArmIK-v0", robot=arm, workspace=workspace)
+    env = gym.make("ArmIK-v0", robot=robot, workspace=workspace)
     try:
+        arm = env.unwrapped.robot.nominal_geometry
         env.reset(seed=TRAIN_SEED)
         ik = exact_decomposition(arm.joint_limits) if kind == "exact" else CalibratedIK(arm)
         start = time.perf_counter()
@@ -401,7 +411,6 @@ def learn_one(arm: ChainGeometry, workspace: str, run: str) -> dict[str, Any]:
             fitted = time.perf_counter()
             probe = _ResidualProbe(ik) if _supports_residual(ik) else ik
             result = evaluate(probe, env, n_queries=QUERIES, random_state=QUERY_SEED)
-        wrong = ~result.success
         record = {
             "movements": int(result.movements),
             "success_pct": 100.0 * result.success_rate,
@@ -410,13 +419,17 @@ def learn_one(arm: ChainGeometry, workspace: str, run: str) -> dict[str, Any]:
             "orientation_mean_rad": float(result.orientation_rad.mean()),
             "orientation_max_rad": float(result.orientation_rad.max()),
             "outside_limits": result.n_outside_limits,
+            "wrong": int(np.sum(_off(result))),
             "silent_wrong": None,
+            "flagged_wrong": None,
+            "false_alarms": None,
+            "unchecked": None,
             "train_s": fitted - start,
             "evaluate_s": time.perf_counter() - fitted,
             "warnings": sorted({f"{w.category.__name__}: {str(w.message)[:160]}" for w in caught}),
         }
         if isinstance(probe, _ResidualProbe):
-            record["silent_wrong"] = int(np.sum(wrong & (probe.residual <= RESIDUAL_CLAIM)))
+            record.update(trust(result, probe.residual))
         return record
     except Exception as error:  # one failure must not stop the survey
         stack = traceback.extract_tb(error.__traceback__)[-3:]
@@ -426,15 +439,55 @@ def learn_one(arm: ChainGeometry, workspace: str, run: str) -> dict[str, Any]:
         env.close()
 
 
+def _off(result: Any) -> np.ndarray:
+    """Answers (n,) more than 1 mm or 0.01 rad from their query on the robot (the limits aside)."""
+    return (result.position_mm > TOLERANCE[0]) | (result.orientation_rad > TOLERANCE[1])
+
+
+def trust(result: Any, residual: np.ndarray) -> dict[str, Any]:
+    """The self-check against the robot: silent and flagged wrong answers, false alarms, the silent ones' details.
+
+    Wrong: more than 1 mm or 0.01 rad off on the robot. Silent: wrong while the residual claims
+    at most ``RESIDUAL_CLAIM``. Flagged: wrong and the residual above it. False alarm: right and
+    the residual above it. Unchecked: NaN residuals (no forward model).
+    """
+    off = _off(result)
+    claimed = residual <= RESIDUAL_CLAIM  # NaN compares False: an unchecked answer claims nothing
+    flagged = residual > RESIDUAL_CLAIM
+    silent = np.flatnonzero(off & claimed)
+    outside = result.outside_limits if result.outside_limits is not None else np.zeros(len(off), dtype=bool)
+    return {
+        "silent_wrong": len(silent),
+        "flagged_wrong": int(np.sum(off & flagged)),
+        "false_alarms": int(np.sum(~off & flagged)),
+        "unchecked": int(np.sum(np.isnan(residual))),
+        "outside_limits_claimed": int(np.sum(outside & claimed)),
+        "residual_max_m": float(np.nanmax(residual)) if np.any(~np.isnan(residual)) else None,
+        "silent_details": [
+            {
+                "query": int(i),
+                "position_mm": float(result.position_mm[i]),
+                "orientation_rad": float(result.orientation_rad[i]),
+                "residual_m": float(residual[i]),
+                "outside_limits": bool(outside[i]),
+            }
+            for i in silent[:20]
+        ],
+    }
+
+
+def learn_runs(robot: Any) -> dict[str, Any]:
+    """``learn_one`` for every workspace of ``WORKSPACES`` and run of ``RUNS``, keyed ``workspace/run``."""
+    return {f"{workspace}/{run}": learn_one(robot, workspace, run) for workspace in WORKSPACES for run in RUNS}
+
+
 def learn(urdf: Path) -> dict[str, Any]:
     """Every workspace and run of ``RUNS`` on one spherical-wrist arm."""
     arm = load_urdf(urdf)
     box, clearance = reference_box(arm)
     arm = load_urdf(urdf, reference=box)
     record: dict[str, Any] = {"reference_deg": np.round(np.degrees(box), 2).tolist(), "reference_clearance": clearance}
-    for workspace in WORKSPACES:
-        for run in RUNS:
-            record[f"{workspace}/{run}"] = learn_one(arm, workspace, run)
+    record.update(learn_runs(arm))
     return record
 
 
@@ -445,11 +498,75 @@ def _cell(run: dict[str, Any] | None) -> str:
     if "error" in run:
         return "error"
     silent = "n/a" if run["silent_wrong"] is None else str(run["silent_wrong"])
+    flagged = "n/a" if run.get("flagged_wrong") is None else str(run["flagged_wrong"])
     outside = f", {run['outside_limits']} out" if run["outside_limits"] else ""
     return (
         f"{run['success_pct']:.1f}% / {run['position_max_mm']:.3g} mm / {run['orientation_max_rad']:.3g} rad / "
-        f"{silent}{outside}"
+        f"{silent} / {flagged}{outside}"
     )
+
+
+COUNTS = ("wrong", "silent_wrong", "flagged_wrong", "false_alarms", "unchecked")
+
+
+def totals(arms: list[tuple[str, dict[str, Any]]]) -> dict[str, dict[str, Any]]:
+    """Per ``workspace/run``, over the arms ``(label, learning)``: answers, successes, worst errors, counts."""
+    out: dict[str, dict[str, Any]] = {}
+    for workspace in WORKSPACES:
+        for run in RUNS:
+            key = f"{workspace}/{run}"
+            runs = [(label, learning[key]) for label, learning in arms if key in learning]
+            good = [(label, r) for label, r in runs if "error" not in r]
+            total: dict[str, Any] = {"arms": len(runs), "errors": len(runs) - len(good)}
+            if good:
+                worst_p = max(good, key=lambda item: item[1]["position_max_mm"])
+                worst_o = max(good, key=lambda item: item[1]["orientation_max_rad"])
+                total.update(
+                    answers=QUERIES * len(good),
+                    success_pct=sum(r["success_pct"] for _, r in good) / len(good),
+                    arms_all_right=sum(1 for _, r in good if r["success_pct"] == 100.0),
+                    position_max_mm=worst_p[1]["position_max_mm"],
+                    position_max_arm=worst_p[0],
+                    orientation_max_rad=worst_o[1]["orientation_max_rad"],
+                    orientation_max_arm=worst_o[0],
+                    outside_limits=sum(r["outside_limits"] for _, r in good),
+                )
+                for name in COUNTS:
+                    values = [r.get(name) for _, r in good]
+                    total[name] = None if any(v is None for v in values) else sum(values)
+            out[key] = total
+    return out
+
+
+def totals_table(summary: dict[str, dict[str, Any]]) -> list[str]:
+    """Markdown lines: one row per ``workspace/run`` of ``totals``."""
+    lines = [
+        "| workspace | run | arms | answers | success | arms at 100% | worst position (mm, arm) | "
+        "worst orientation (rad, arm) | wrong | silent wrong | flagged wrong | false alarms | outside limits |",
+        "|" + "---|" * 13,
+    ]
+    for key, t in summary.items():
+        workspace, run = key.split("/")
+        if "answers" not in t:
+            lines.append(f"| {workspace} | `{run}` | {t['arms']} | errors: {t['errors']} |" + " |" * 9)
+            continue
+        count = {name: "n/a" if t[name] is None else str(t[name]) for name in COUNTS}
+        lines.append(
+            f"| {workspace} | `{run}` | {t['arms']} | {t['answers']} | {t['success_pct']:.2f}% | "
+            f"{t['arms_all_right']} | "
+            f"{t['position_max_mm']:.3g} (`{t['position_max_arm']}`) | "
+            f"{t['orientation_max_rad']:.3g} (`{t['orientation_max_arm']}`) | {count['wrong']} | "
+            f"{count['silent_wrong']} | {count['flagged_wrong']} | {count['false_alarms']} | {t['outside_limits']} |"
+        )
+    return lines
+
+
+CELL_LEGEND = (
+    "each cell is success (within 1 mm and 0.01 rad, inside the limits) / worst position / worst orientation / "
+    "silent wrong answers (more than 1 mm or 0.01 rad off on the robot while the self-check residual of "
+    "`predict(X, return_residual=True)` is at most 1e-3 m) / flagged wrong answers (off, and the residual above "
+    "1e-3 m), then answers outside the limits if any"
+)
 
 
 def table(results: dict[str, Any]) -> str:
@@ -471,15 +588,37 @@ def table(results: dict[str, Any]) -> str:
         *(f"| refused: {name} | {count} |" for name, count in sorted(refusals.items())),
         *(f"| expansion failed: {name} | {count} |" for name, count in sorted(failures.items())),
         "",
-        "Learning, spherical-wrist arms: each cell is success (within 1 mm and 0.01 rad, inside the limits) / "
-        "worst position / worst orientation / silent wrong answers (missed the tolerance, residual <= 1e-3 m; n/a: "
-        "`predict` has no `return_residual`), then answers outside the limits if any. "
+        f"Learning, spherical-wrist arms: {CELL_LEGEND}. "
         f"{QUERIES} queries (seed {QUERY_SEED}), training seed {TRAIN_SEED}. Runs: "
         + "; ".join(f"`{name}` {kind} {strategy} {n}" for name, (kind, strategy, n) in RUNS.items())
         + ". FK: largest difference from yourdfpy's scene FK at "
         f"{FK_SAMPLES} random joint vectors (mm / rad).",
         "",
     ]
+    checks = [entry["fk_check"] for entry in files if "position_mm" in entry.get("fk_check", {})]
+    if checks:
+        lines += [
+            f"FK check over the {len(checks)} loaded chains: at most "
+            f"{max(c['position_mm'] for c in checks):.1e} mm and {max(c['orientation_rad'] for c in checks):.1e} rad.",
+            "",
+        ]
+    learned = [
+        (f"{e['repository']}/{e['arm']}", e["learning"])
+        for e in files
+        if "error" not in e.get("learning", {"error": 1})
+    ]
+    if learned:
+        spherical = sum(1 for entry in files if entry.get("outcome") == "loaded-spherical")
+        subset = results.get("per_family")
+        lines += [
+            f"Totals over the {len(learned)} spherical-wrist arms learned (of {spherical} loaded"
+            + (f"; the first {subset} of each repository" if subset else "")
+            + "): success is the mean over the arms; silent wrong answers are off on the robot while the self-check "
+            "passes, flagged ones are off and flagged, false alarms are right and flagged.",
+            "",
+            *totals_table(totals(learned)),
+            "",
+        ]
     header = ["arm", "source", "outcome", "wrist offset (mm)", "FK check (mm / rad)", "workspace", *RUNS]
     lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for entry in files:
@@ -560,6 +699,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--per-family", type=int, default=None, help="learn on the first N spherical arms a repository")
     parser.add_argument("--skip-learning", action="store_true")
     parser.add_argument("--commits", type=Path, help="JSON repository -> commit, for checkouts without .git")
+    parser.add_argument(
+        "--resume", action="store_true", help="keep the files of --out's results.json measured with the same settings"
+    )
     args = parser.parse_args(argv)
     args.packages, args.cache = args.packages.resolve(), args.cache.resolve()  # absolute: scrubbed from the results
     args.cache.mkdir(parents=True, exist_ok=True)
@@ -572,12 +714,26 @@ def main(argv: list[str] | None = None) -> None:
         "find": install_find(find_packages(args.packages)),
         "commits": {name: commits.get(name) or _commit(args.packages / name) for name in REPOSITORIES},
         "runs": {name: list(spec) for name, spec in RUNS.items()},
+        "per_family": args.per_family,
         "files": [],
     }
+    done: dict[tuple[str, str], dict[str, Any]] = {}
+    previous = args.out / "results.json"
+    if args.resume and previous.is_file():
+        old = json.loads(previous.read_text())
+        same = all(old.get(key) == results[key] for key in ("xacro_version", "find", "commits", "runs", "per_family"))
+        if not same:
+            parser.error(f"--resume: {previous} was measured with other settings (xacro, commits, runs, --per-family)")
+        done = {(entry["repository"], entry["path"]): entry for entry in old["files"]}
     learned: Counter[str] = Counter()
     folders = {str(args.cache): "CACHE", str(args.packages): "DIR"}
     for repository, path in top_level_xacros(args.packages):
         relative = path.relative_to(args.packages / repository).as_posix()
+        if (repository, relative) in done:
+            entry = done[(repository, relative)]
+            learned[repository] += "learning" in entry
+            results["files"].append(entry)
+            continue
         entry: dict[str, Any] = {"arm": path.stem, "repository": repository, "path": relative}
         start = time.perf_counter()
         urdf, error = expand(path, args.cache, f"{repository}/{relative}")

@@ -22,9 +22,11 @@ from importlib.metadata import version as _version
 
 from learners.calibration import PARAMETER_NAMES, CalibratedIK
 from learners.kinematic import InverseByForward, KinematicBasis, forward_jacobian
+from learners.measurements import MeasurementLog, read_log, write_log
 from learners.policy import PolicyIK
 from learners.psom import PSOM, LocalPSOM, grid_layout, lagrange_basis
 from learners.recommended import exact_decomposition, exact_direct, residual_decomposition
+from learners.registration import ResidualGP, TrackerCalibration, export_calibration
 
 __version__ = _version("puma-ik-decomposition")
 
@@ -35,11 +37,17 @@ __all__ = [
     "InverseByForward",
     "KinematicBasis",
     "LocalPSOM",
+    "MeasurementLog",
     "PolicyIK",
+    "ResidualGP",
+    "TrackerCalibration",
     "exact_decomposition",
     "exact_direct",
+    "export_calibration",
     "forward_jacobian",
     "grid_layout",
     "lagrange_basis",
+    "read_log",
     "residual_decomposition",
+    "write_log",
 ]

@@ -244,8 +244,12 @@ def main(argv: list[str] | None = None) -> None:
         runs the others).
     """
     options = build_parser().parse_args(argv)
-    # The learners experiment needs a user's learner; the others cover the default 1-NN.
-    names = [n for n in EXPERIMENTS if n != "learners"] if options.experiment == "all" else [options.experiment]
+    # The learners experiment needs a user's learner, measurements a user's log; the others need nothing.
+    names = (
+        [n for n in EXPERIMENTS if n not in ("learners", "measurements")]
+        if options.experiment == "all"
+        else [options.experiment]
+    )
     plans = []
     for name in names:  # every experiment is checked before the first starts
         try:

@@ -10,6 +10,7 @@ from comparison.experiments import (
     calibration,
     exact,
     learners,
+    measurements,
     paper_nn,
     paper_psom,
     relearn,
@@ -21,7 +22,8 @@ from comparison.experiments import (
 EXPERIMENTS: dict[str, Experiment] = {
     experiment.NAME: experiment
     for experiment in map(
-        check_experiment, (paper_nn, paper_psom, strategies, relearn, learners, rl, exact, robots, calibration)
+        check_experiment,
+        (paper_nn, paper_psom, strategies, relearn, learners, rl, exact, robots, calibration, measurements),
     )
 }
 

@@ -15,6 +15,7 @@ nav:
   - Robots: robots.md
   - The decomposition: decomposition.md
   - Learners: learners.md
+  - Logged measurements: measurements.md
   - Comparisons and results: results.md
   - Guarantees: guarantees.md
   - API reference:

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import sys
 import tempfile
 import time
@@ -80,8 +79,9 @@ def main(argv: list[str] | None = None) -> None:
             ik_compare([*command, "--no-progress", "--jobs", options.jobs])
             seconds = time.perf_counter() - start
             produced = Path(tmp) / name / "measurements"
-            for file in ("results.md", "results.json"):
-                shutil.copy(produced / file, options.out / f"{name}-{file}")
+            for file in ("results.md", "results.json"):  # with the file names only, not this machine's paths
+                text = (produced / file).read_text().replace(str(csv), csv.name)
+                (options.out / f"{name}-{file}").write_text(text.replace(str(options.urdf), options.urdf.name))
             shown = ["ik-compare", "measurements", "irb120.csv", "--robot", "irb120_3_58.urdf", *extra]
             record["runs"][name] = {"command": " ".join(shown), "seconds": round(seconds, 1)}
         nominal = load_urdf(options.urdf)

@@ -160,7 +160,7 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
     subset = rows[0]["subset"]
     n_train = sorted({r["training_poses"] for r in rows})
     lines = [
-        f"# Cross-validated calibration of `{Path(rows[0]['file']).name}` on `{rows[0]['robot']}`",
+        f"# Cross-validated calibration of `{Path(rows[0]['file']).name}` on `{Path(rows[0]['robot']).name}`",
         "",
         f"{folds}-fold cross-validation, {seeds} split(s) (`np.random.default_rng(seed)`, seeds 0 to {seeds - 1})"
         + (f", each on {subset} poses drawn from the log" if subset else "")

@@ -24,9 +24,11 @@ from learners.adaptive import AdaptiveIK
 from learners.calibration import PARAMETER_NAMES, CalibratedIK
 from learners.compliance import compliance_columns
 from learners.kinematic import InverseByForward, KinematicBasis, forward_jacobian
+from learners.measurements import MeasurementLog, read_log, write_log
 from learners.policy import PolicyIK
 from learners.psom import PSOM, LocalPSOM, grid_layout, lagrange_basis
 from learners.recommended import exact_decomposition, exact_direct, residual_decomposition
+from learners.registration import ResidualGP, TrackerCalibration, export_calibration
 
 __version__ = _version("puma-ik-decomposition")
 
@@ -38,12 +40,18 @@ __all__ = [
     "InverseByForward",
     "KinematicBasis",
     "LocalPSOM",
+    "MeasurementLog",
     "PolicyIK",
+    "ResidualGP",
+    "TrackerCalibration",
     "compliance_columns",
     "exact_decomposition",
     "exact_direct",
+    "export_calibration",
     "forward_jacobian",
     "grid_layout",
     "lagrange_basis",
+    "read_log",
     "residual_decomposition",
+    "write_log",
 ]

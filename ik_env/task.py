@@ -146,7 +146,7 @@ class IKTask:
             The goal is the true pose of these joints, which must lie inside the joint limits.
         target_pose : array-like, shape (12,), optional
             The goal itself; its rotation must be proper (orthonormal within 1e-6, det +1) and its
-        position within ``1.01 MAX_REACH`` m of the base (:data:`ik_env.geometry.MAX_REACH`).
+            position within ``1.01 MAX_REACH`` m of the base (:data:`ik_env.geometry.MAX_REACH`).
 
         Returns
         -------

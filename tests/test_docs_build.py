@@ -122,3 +122,10 @@ def test_roles_render_as_links_or_as_code(tmp_path):
     assert "<code>LIMIT</code> and" in page
     assert '<span title="missing"><code>missing</code></span>' in page
     assert '<span title="stop"><code>stop</code></span>' in page
+
+
+def test_the_project_site_builds_in_strict_mode(tmp_path):
+    # The real site, every page and the API reference: a docstring griffe misreads (a continuation
+    # line indented as a new parameter) or a broken link fails here, not only at release.
+    build(load_config(config_file=str(ROOT / "mkdocs.yml"), site_dir=str(tmp_path / "site")))
+    assert (tmp_path / "site" / "api" / "learners" / "index.html").exists()

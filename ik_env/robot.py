@@ -20,6 +20,7 @@ from ik_env.kinematics import Pose, as_joints, forward_kinematics, rotation_from
 from ik_env.schedule import perturbed_geometry, validate_schedule
 from ik_env.seeding import as_generator
 from ik_env.simulation import BulletArm
+from ik_env.urdf import masses_for
 from ik_env.workspace import Workspace, make_workspace
 
 # as_generator and validate_schedule moved to their own modules; importable from here as before.
@@ -113,11 +114,13 @@ class SimulatedRobot:
         self.nominal_geometry: ArmGeometry = nominal_geometry
         self.workspace: Workspace = make_workspace(workspace, nominal_geometry)
         self.schedule: tuple[tuple[int, Perturbation], ...] = validate_schedule(perturbations)
+        arm_mass = float(np.sum((masses_for(nominal_geometry) if masses is None else masses).mass))
         total = Perturbation()
         for entry, (index, perturbation) in enumerate(self.schedule):
             # Checked now, not at movement ``index`` in the middle of a batch.
             total = total + perturbation
-            perturbed_geometry(nominal_geometry, total, f"perturbations (sorted) entry {entry} at movement {index}")
+            what = f"perturbations (sorted) entry {entry} at movement {index}"
+            perturbed_geometry(nominal_geometry, total, what, arm_mass)
         self.position_noise: float = float(position_noise)
         self.orientation_noise: float = float(orientation_noise)
         self.cross_point_sensor: bool = bool(cross_point_sensor)
@@ -162,7 +165,7 @@ class SimulatedRobot:
         self._last = (Pose(home.position, home.rotation, home.cross_point if self.cross_point_sensor else None), 0)
 
     def _set_perturbation(self, total: Perturbation) -> None:
-        geometry = perturbed_geometry(self.nominal_geometry, total, "perturbation")
+        geometry = perturbed_geometry(self.nominal_geometry, total, "perturbation", float(np.sum(self.masses.mass)))
         payload = float(total.payload)
         # The payload sits at the tool point inside the body: a new mass, or a moved tool under one, reloads it.
         moved_payload = payload and not np.array_equal(geometry.tool_translation, self.geometry.tool_translation)

@@ -11,10 +11,15 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from ik_env.errors import MAX_THERMAL_GROWTH
+from ik_env.errors import GRAVITY, MAX_THERMAL_GROWTH
 from ik_env.geometry import ArmGeometry, Perturbation
 
-__all__ = ["perturbed_geometry", "validate_schedule"]
+__all__ = ["MAX_SAG", "perturbed_geometry", "validate_schedule"]
+
+MAX_SAG = 0.1
+"""rad: the bound of the joints' sag under gravity a perturbation may make (compliance times the
+torque of payload and links at full reach). A real arm sags by 1e-4 rad or less; beyond this the
+one-step deflection model (``SimulatedRobot.true_joints``) no longer holds."""
 
 
 def validate_schedule(perturbations: Iterable[tuple[int, Perturbation]] | None) -> tuple[tuple[int, Perturbation], ...]:
@@ -64,11 +69,13 @@ def validate_schedule(perturbations: Iterable[tuple[int, Perturbation]] | None) 
     return tuple(sorted(schedule, key=lambda entry: entry[0]))
 
 
-def perturbed_geometry(nominal: ArmGeometry, total: Perturbation, what: str) -> ArmGeometry:
+def perturbed_geometry(nominal: ArmGeometry, total: Perturbation, what: str, arm_mass: float = 0.0) -> ArmGeometry:
     """``nominal.perturbed(total)``; its ``ValueError`` is raised again, saying ``what`` caused it.
 
     The non-geometric totals are checked too: compliance and payload >= 0, the thermal growth
-    within :data:`ik_env.errors.MAX_THERMAL_GROWTH`.
+    within :data:`ik_env.errors.MAX_THERMAL_GROWTH`, and the sag they make together bounded:
+    the largest compliance times gravity times the payload and ``arm_mass`` at the arm's reach,
+    an upper bound of any joint's deflection, at most :data:`MAX_SAG`.
 
     Parameters
     ----------
@@ -78,6 +85,8 @@ def perturbed_geometry(nominal: ArmGeometry, total: Perturbation, what: str) -> 
         The total perturbation in force: every entry of a schedule up to one movement, summed.
     what : str
         What made ``total``, for the message: ``"perturbation"``, or a schedule's entry.
+    arm_mass : float, kg
+        The moving links' total mass, for the sag bound.
 
     Returns
     -------
@@ -102,6 +111,16 @@ def perturbed_geometry(nominal: ArmGeometry, total: Perturbation, what: str) -> 
             f"{MAX_THERMAL_GROWTH:g} in magnitude (micrometres per metre are 1e-6)"
         )
     try:
-        return nominal.perturbed(total)
+        geometry = nominal.perturbed(total)
     except ValueError as error:
         raise ValueError(f"{what} would make an invalid geometry: {error}") from error
+    compliance = float(np.max(total.joint_compliance))
+    sag = compliance * GRAVITY * (float(total.payload) + arm_mass) * geometry.reach
+    if sag > MAX_SAG:
+        raise ValueError(
+            f"{what} would let the joints sag by up to {sag:.3g} rad under gravity (joint_compliance up to "
+            f"{compliance:g} rad/(N m), payload {float(total.payload):g} kg and {arm_mass:.3g} kg of links at "
+            f"{geometry.reach:.3g} m); expected at most {MAX_SAG:g} rad: real arms have compliances of 1e-6 to "
+            "1e-4 rad/(N m) (stiffness 1e4 to 1e6 N m/rad)"
+        )
+    return geometry

@@ -47,7 +47,8 @@ def test_gymnasiums_checker_passes_through_gym_make(env_id):
 
 
 def test_observations_stay_in_the_space_after_the_largest_legal_perturbation():
-    # Every length of the PUMA at the 100 m bound, the largest thermal growth, payload, compliance and noise.
+    # Every length of the PUMA at the 100 m bound, the largest thermal growth, payload and noise (with any
+    # compliance the payload's sag at that reach would pass MAX_SAG; the sag turns joints, it moves no bound).
     largest = Perturbation(
         a=ik_env.geometry.MAX_LENGTH - PUMA560.a,
         d=ik_env.geometry.MAX_LENGTH - PUMA560.d,
@@ -55,7 +56,6 @@ def test_observations_stay_in_the_space_after_the_largest_legal_perturbation():
         origin_translation=np.full((6, 3), ik_env.geometry.MAX_LENGTH),
         thermal_growth=ik_env.errors.MAX_THERMAL_GROWTH,
         payload=ik_env.geometry.MAX_PAYLOAD,
-        joint_compliance=np.full(6, ik_env.geometry.MAX_JOINT_COMPLIANCE),
     )
     env = gym.make(
         "PumaIKReach-v0",

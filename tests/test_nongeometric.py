@@ -152,12 +152,27 @@ def test_bad_nongeometric_input_names_the_argument(kwargs, error, match):
         Perturbation(**kwargs)
 
 
-def test_the_largest_legal_payload_and_compliance_are_accepted_and_their_sums_bounded():
+def test_the_largest_legal_payload_and_compliance_are_values_and_their_sums_bounded():
     largest = Perturbation(payload=MAX_PAYLOAD, joint_compliance=np.full(6, MAX_JOINT_COMPLIANCE))
     with pytest.raises(ValueError, match="payload"):
         largest + Perturbation(payload=1.0)  # totals are sums: a schedule cannot pass the bound either
-    with pytest.raises(ValueError, match="joint_compliance"):
-        SimulatedRobot(perturbations=[(0, largest), (5, Perturbation(joint_compliance=[1e-5] * 6))])
+    with pytest.raises(ValueError, match=r"joint_compliance\[0\]"):
+        largest + Perturbation(joint_compliance=[1e-5] * 6)
+
+
+def test_a_sag_beyond_the_bound_is_refused_before_anything_moves():
+    # Both at their bounds, the PUMA's joints would turn by tens of radians: refused, with the numbers.
+    largest = Perturbation(payload=MAX_PAYLOAD, joint_compliance=np.full(6, MAX_JOINT_COMPLIANCE))
+    with pytest.raises(ValueError, match=r"sag by up to \d+(\.\d+)? rad under gravity"):
+        SimulatedRobot(perturbations=[(0, largest)])
+    robot = SimulatedRobot(workspace="paper-psom")
+    before = robot.move(CENTRE).position
+    with pytest.raises(ValueError, match="expected at most 0.1 rad"):
+        robot.perturb(largest)
+    np.testing.assert_array_equal(robot.move(CENTRE).position, before)
+    # The calibration experiment's stiff arm with 5 kg is far inside (about 0.03 rad by the bound).
+    robot.perturb(Perturbation(joint_compliance=[1e-5, 1e-5, 1e-5, 5e-5, 5e-5, 5e-5], payload=5.0))
+    robot.close()
 
 
 @pytest.mark.parametrize(

@@ -23,6 +23,7 @@ from comparison.reporting import Report, group, markdown_table
 from ik_env import ArmGeometry, resolve_robot
 from learners.measurements import MeasurementLog, read_log
 from learners.registration import ResidualGP, TrackerCalibration, held_out_errors
+from learners.tracker_adaptive import AdaptiveTracker
 
 NAME = "measurements"
 HELP = "k-fold cross-validated calibration of a measurement log: nominal, calibrated, a GP on the residuals"
@@ -36,10 +37,14 @@ SETUPS: dict[str, Setup] = {
     "calibrated + GP": lambda nominal, target, seed: ResidualGP(
         TrackerCalibration(nominal, target=target), n_restarts=0, random_state=seed
     ),
+    "elasto-geometric": lambda nominal, target, seed: AdaptiveTracker(nominal, correction=False),
+    "adaptive": lambda nominal, target, seed: AdaptiveTracker(nominal),
 }
 """The set-ups compared: name -> ``(nominal, target, seed) -> unfitted estimator``; registration is
 estimated inside each (the nominal arm's on the training folds for ``"nominal"``); the GP's marginal
-likelihood is maximised once, from the kernel's default hyperparameters."""
+likelihood is maximised once, from the kernel's default hyperparameters. ``FRAMED`` set-ups need a
+tool frame (full poses, or three points): on a log of one or two points they are not run."""
+FRAMED = ("elasto-geometric", "adaptive")
 
 _STATISTICS = ("mean", "p95", "max")
 
@@ -95,7 +100,7 @@ def specs(options: Namespace) -> list[dict[str, Any]]:
         targets = (options.target,)
     runs = [
         {"file": str(file), "robot": str(options.robot), "target": target, "folds": options.folds, "fold": fold}
-        | {"subset": options.subset, "seed": seed}
+        | {"subset": options.subset, "seed": seed, "framed": log.kind == "pose" or log.n_points == 3}
         for seed in range(options.seeds)
         for target in targets
         for fold in range(options.folds)
@@ -112,6 +117,8 @@ def run(spec: dict[str, Any]) -> dict[str, Any]:
     training, test = log.subset(train), log.subset(held_out)
     result: dict[str, Any] = {"training_poses": len(train), "held_out_poses": len(held_out)}
     for name, make in SETUPS.items():
+        if name in FRAMED and not spec.get("framed", False):
+            continue
         model = make(nominal, spec["target"], spec["seed"]).fit(training)
         for quantity, values in held_out_errors(model, test, spec["target"]).items():
             unit, scale = ("mm", 1e3) if quantity == "position" else ("rad", 1.0)
@@ -127,7 +134,7 @@ def run(spec: dict[str, Any]) -> dict[str, Any]:
 
 def check_result(spec: dict[str, Any], result: dict[str, Any]) -> None:
     """``ValueError`` when ``result`` lacks a set-up's held-out position error (a run of another version)."""
-    for name in SETUPS:
+    for name in (name for name in SETUPS if spec.get("framed", False) or name not in FRAMED):
         key = f"{name}: position_mean_mm"
         if not isinstance(result.get(key), int | float):
             raise ValueError(f"result lacks {key!r} (a real number)")
@@ -145,7 +152,7 @@ def summary(rows: list[dict[str, Any]]) -> dict[str, dict[str, dict[str, float]]
     out: dict[str, dict[str, dict[str, float]]] = {}
     for (target,), cell in group(rows, "target").items():
         out[target] = {}
-        for name in SETUPS:
+        for name in (name for name in SETUPS if f"{name}: parameters" in cell[0]):
             entry = {}
             for key in [k for k in cell[0] if k.startswith(f"{name}: ")]:
                 values = np.array([r[key] for r in cell], dtype=float)
@@ -165,7 +172,8 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
         f"{folds}-fold cross-validation, {seeds} split(s) (`np.random.default_rng(seed)`, seeds 0 to {seeds - 1})"
         + (f", each on {subset} poses drawn from the log" if subset else "")
         + f"; {n_train[0]}-{n_train[-1]} training poses per fold. Each set-up is fitted on the training folds "
-        "(tracker registration, flange points or tool, geometry, GP hyperparameters by marginal likelihood) and "
+        "(tracker registration, flange points or tool, geometry, GP hyperparameters by marginal likelihood, the "
+        "adaptive layers' penalties by cross-validation inside the training folds) and "
         "scored on the held-out fold. Cells: mean over the folds of the fold's statistic ± its standard "
         "deviation over the folds. Position in mm (points: the mean over the points of each point's error; pose: "
         "the tool frame's origin), orientation in rad (the tool frame; for points, that of the triad).",
@@ -183,6 +191,7 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
                 f"{np.mean([r[f'{name}: parameters'] for r in cell]):.0f}",
             ]
             for name in SETUPS
+            if f"{name}: parameters" in cell[0]  # the framed set-ups run on poses and triads only
         ]
         what = "the measured points (positions only)" if target == "points" else "full tool poses"
         lines += [f"## Fitted on {what} (`--target {target}`)", "", markdown_table(header, table), ""]

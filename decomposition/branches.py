@@ -7,7 +7,7 @@ misses the pose by millimetres (one query in a few hundred on ``paper-psom``). T
 the robot, in the decomposition's own consistency: the reference orientation phi_0^-1(nu) should
 equal Omega_0(theta) Omega. In a wide workspace (``"full"``) tau's search can also end in another
 basin, a configuration whose cross-point misses the query's by centimetres; that shows in tau's own
-forward model. Where an answer's self-check (``FittedDecomposition.misfit``: both, as one residual
+forward model. Where an answer's self-check (``FittedDecomposition.check``: both, as one residual
 in metres) exceeds ``decomposition.self_check.TOLERANCE`` (1 mm, or :data:`TOLERANCE` rad), tau
 searches again from each of the nominal arm's closed-form configurations for that cross-point
 (given as hints), where the nominal arm has a closed form (``ik_env.opw_structure``), then from
@@ -65,7 +65,18 @@ def _searches(component: Any) -> bool:
 
 
 def box_starts(low: NDArray[np.float64], high: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Arm configurations (8, 3) rad spread over the box ``low``..``high`` (3,) rad: its eight octants' centres."""
+    """Arm configurations (8, 3) rad spread over the box ``low``..``high`` (3,) rad: its eight octants' centres.
+
+    Parameters
+    ----------
+    low, high : ndarray, shape (3,), rad
+        The box's corners: the lowest and highest arm joints (theta) trained on.
+
+    Returns
+    -------
+    ndarray, shape (8, 3), rad
+        The centres of the box's eight octants, each a start of tau's second search.
+    """
     corners = np.array(np.meshgrid([0.25, 0.75], [0.25, 0.75], [0.25, 0.75], indexing="ij")).reshape(3, -1).T
     return low + corners * (high - low)
 
@@ -162,10 +173,20 @@ def answer(
     hint : ndarray, shape (n, 6), rad, or None
         Where tau's and phi_0's searches start.
     outside : ndarray of bool, shape (n,)
-        Queries outside the training data: ``clip`` (joints (n, k), outside, columns) bounds
-        their theta before Omega_0 is asked and their nu after; they are not searched again.
+        Queries outside the training data: ``clip`` bounds their theta before Omega_0 is asked
+        and their nu after; they are not searched again.
+    clip : callable
+        ``clip(joints, outside, columns)``: joints (n, k) rad with the rows ``outside`` bounded,
+        ``columns`` the slice of the six joints they are (the estimator's training box).
     starts : ndarray, shape (m, 3), rad
         The second search's starts besides the closed form's (``decomposition.branches``).
+
+    Returns
+    -------
+    joints : ndarray, shape (n, 6), rad
+        theta, then nu; rows ``outside`` the training data bounded by ``clip``.
+    residual : ndarray, shape (n,), m
+        Each answer's self-check (``FittedDecomposition.check``); NaN where tau has no forward model.
     """
     cross = position - rotation @ fitted.tool_offset
     theta_hint, nu_hint = (None, None) if hint is None else (hint[:, :3], hint[:, 3:])

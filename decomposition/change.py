@@ -76,6 +76,13 @@ class ChangeDetector:
             The model's leverage at the movement's joints, for each.
         threshold : float or None
             Fire above this many noise standard deviations; None never fires.
+
+        Returns
+        -------
+        bool
+            True when the detector is armed, the model confident (every leverage below
+            ``MAX_LEVERAGE``) and the standardised residual above ``threshold``; a residual that
+            fires is left out of the noise level.
         """
         spread = np.asarray(mean_square, dtype=np.float64) / (1.0 + np.asarray(leverage, dtype=np.float64))
         confident = bool(np.all(np.asarray(leverage) < MAX_LEVERAGE))

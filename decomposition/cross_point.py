@@ -45,6 +45,17 @@ def nominal_offset(geometry: ArmGeometry) -> NDArray[np.float64]:
 
     The wrist centre seen from the tool frame, negated: ``X* = X - Omega t``. Any arm
     description works (``geometry.wrist_centre_flange`` is constant in the flange frame).
+
+    Parameters
+    ----------
+    geometry : ArmGeometry
+        The arm's description: its wrist centre in the flange frame and its tool (translation, m;
+        rotation vector, rad).
+
+    Returns
+    -------
+    ndarray, shape (3,), m
+        t in the gripper (tool) frame.
     """
     tool_R = rotation_from_rotvec(geometry.tool_rotation)[0]
     return tool_R.T @ (geometry.tool_translation - geometry.wrist_centre_flange)
@@ -74,12 +85,24 @@ def axis_of_rotation_step(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The fixed axis of the rigid motion that took pose (p0, R0) to (p1, R1).
 
+    Parameters
+    ----------
+    p0, p1 : ndarray, shape (3,), m
+        The gripper's positions before and after the step of one joint.
+    R0, R1 : ndarray, shape (3, 3)
+        Its orientations before and after.
+
     Returns
     -------
     point : ndarray, shape (3,), m
         The point of the axis nearest to the midpoint of p0 and p1.
     direction : ndarray, shape (3,)
         Unit direction of the axis.
+
+    Raises
+    ------
+    ValueError
+        When the step did not rotate the gripper (no axis to find).
     """
     R = R1 @ R0.T  # world-frame rotation of the step
     skew = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
@@ -97,7 +120,25 @@ def axis_of_rotation_step(
 def closest_point_between_lines(
     p1: NDArray[np.float64], u1: NDArray[np.float64], p2: NDArray[np.float64], u2: NDArray[np.float64]
 ) -> NDArray[np.float64]:
-    """Midpoint of the shortest segment between lines p1 + s u1 and p2 + t u2 (unit u)."""
+    """Midpoint of the shortest segment between lines p1 + s u1 and p2 + t u2 (unit u).
+
+    Parameters
+    ----------
+    p1, p2 : ndarray, shape (3,), m
+        A point of each line.
+    u1, u2 : ndarray, shape (3,)
+        The lines' unit directions.
+
+    Returns
+    -------
+    ndarray, shape (3,), m
+        The point nearest to both lines (where they cross, if they do).
+
+    Raises
+    ------
+    ValueError
+        When the lines are parallel.
+    """
     w = p1 - p2
     b = np.dot(u1, u2)
     denominator = 1.0 - b * b
@@ -198,7 +239,22 @@ def fixed_arm_residual(position: ArrayLike, rotation: ArrayLike) -> float:
 
 
 def cross_point_inputs(pose: Pose, offset: NDArray[np.float64], *, sensed: bool) -> NDArray[np.float64]:
-    """The cross-points X* (n, 3) m of observed poses: sensed where asked and reported, else X - Omega t."""
+    """The cross-points X* (n, 3) m of observed poses: sensed where asked and reported, else X - Omega t.
+
+    Parameters
+    ----------
+    pose : Pose
+        Observed poses: positions (n, 3) m, rotations (n, 3, 3) and, with a sensor, cross-points (n, 3) m.
+    offset : ndarray, shape (3,), m
+        t in the gripper frame.
+    sensed : bool
+        Use the sensed cross-points where the poses carry them.
+
+    Returns
+    -------
+    ndarray, shape (n, 3), m
+        tau's inputs.
+    """
     if sensed and pose.cross_point is not None:
         return pose.cross_point
     return pose.position - pose.rotation @ offset
@@ -264,12 +320,27 @@ def changed_offset(
 ) -> NDArray[np.float64] | None:
     """A new offset t (3,) m when samples of the arm say it changed, else None.
 
-    The samples (joints (n, 6) rad, positions (n, 3) m, rotations (n, 3, 3)) are fitted by
-    ``X = Phi(theta) C + Omega t`` twice: with t held at ``offset`` and with t free
-    (:func:`offset_from_samples`). A changed tool (a bent gripper, a changed last link) leaves a
-    misfit with the old t that depends on the wrist; t is taken as changed when the RMS misfit with
-    it held exceeds ``factor`` times the free fit's (plus 1e-9 m for rounding). None also when the
-    samples cannot separate t (too few, or the wrist held).
+    The samples are fitted by ``X = Phi(theta) C + Omega t`` twice: with t held at ``offset``
+    and with t free (:func:`offset_from_samples`). A changed tool (a bent gripper, a changed last
+    link) leaves a misfit with the old t that depends on the wrist; t is taken as changed when the
+    RMS misfit with it held exceeds ``factor`` times the free fit's (plus 1e-9 m for rounding).
+
+    Parameters
+    ----------
+    joints : ndarray, shape (n, 6), rad
+    position : ndarray, shape (n, 3), m
+    rotation : ndarray, shape (n, 3, 3)
+        The samples: commanded joints and the observed poses.
+    offset : ndarray, shape (3,), m
+        The current t, in the gripper frame.
+    factor : float
+        How many times the free fit's RMS misfit the held fit's must exceed.
+
+    Returns
+    -------
+    ndarray, shape (3,), m, or None
+        The free fit's t where t changed; None where it did not, or where the samples cannot
+        separate t (too few, or the wrist held).
     """
     basis = trig_basis(np.asarray(joints)[:, :3])
     try:

@@ -13,30 +13,26 @@ Operation (Fig. 7): theta = tau(X - Omega t); nu = phi_0(Omega_0(theta) Omega).
 
 from __future__ import annotations
 
-from numbers import Integral, Real
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from sklearn.utils._param_validation import Interval, StrOptions
 
-from decomposition._base import MEMORY_CONSTRAINTS, REGRESSOR, PoseRegressor, split_poses
+from decomposition._base import PoseRegressor, split_poses
+from decomposition._decomposed_params import CONSTRAINTS, CROSS_POINTS
 from decomposition._fast import KernelCache
-from decomposition._fitting import COMPONENTS, Components
+from decomposition._fitting import COMPONENTS
+from decomposition._update import update_decomposition
 from decomposition.branches import answer, box_starts
 from decomposition.first_fit import fit_decomposition
 from decomposition.fitted import FittedDecomposition
-from decomposition.joint_solve import JointLearning
-from decomposition.online import OnlineLearning
 from decomposition.records import Records
-from decomposition.self_check import FAILURE_POLICIES, TOLERANCE, apply_failure_policy
+from decomposition.self_check import TOLERANCE, apply_failure_policy
 from decomposition.training_range import TrainingRange
 from decomposition.validation import check_hint, sensed_cross_points, vector
 from ik_env import PUMA560, ArmGeometry, Pose
 
 __all__ = ["COMPONENTS", "CROSS_POINTS", "DecomposedIK"]
-
-CROSS_POINTS = ("estimated", "sensed", "nominal")
 
 
 class DecomposedIK(KernelCache, PoseRegressor):
@@ -133,22 +129,7 @@ class DecomposedIK(KernelCache, PoseRegressor):
         The box of the joints trained on; answers to poses ``outside`` are clipped to it (``DirectIK``'s Notes).
     """
 
-    _parameter_constraints: dict = {  # noqa: RUF012 - sklearn's convention
-        **dict.fromkeys(("estimator", *COMPONENTS), REGRESSOR),
-        "cross_point": [StrOptions(set(CROSS_POINTS))],
-        "theta0": [None, "array-like"],
-        "nu_ref": [None, "array-like"],
-        "nominal_geometry": [None, ArmGeometry],
-        "residual": ["boolean"],
-        "learn_omega0": ["boolean", StrOptions({"auto"})],
-        "omega0_tolerance": [Interval(Real, 1, None, closed="neither")],
-        "max_rounds": [Interval(Integral, 1, None, closed="left")],
-        "neighbours": [Interval(Integral, 1, None, closed="left")],
-        **MEMORY_CONSTRAINTS,
-        "change_threshold": [None, Interval(Real, 0, None, closed="neither")],
-        "on_failure": [StrOptions(set(FAILURE_POLICIES))],
-        "self_check_tolerance": [Interval(Real, 0, None, closed="neither")],
-    }
+    _parameter_constraints: dict = CONSTRAINTS  # sklearn's convention (``decomposition._decomposed_params``)
 
     def __init__(
         self,
@@ -203,7 +184,20 @@ class DecomposedIK(KernelCache, PoseRegressor):
 
     # --- what strategies ask before they move the robot ------------------------------------------
     def references(self, default: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """theta_0 and nu' (3,) rad: the parameters where given, else the halves of ``default`` (6,) rad."""
+        """theta_0 and nu' (3,) rad: the parameters where given, else the halves of ``default`` (6,) rad.
+
+        Parameters
+        ----------
+        default : array-like, shape (6,), rad
+            Stands in for ``theta0`` and ``nu_ref`` where they are None (``train``: the workspace centre).
+
+        Returns
+        -------
+        theta0 : ndarray, shape (3,), rad
+            The arm configuration the strategies hold while the wrist moves (Omega_0 is I there).
+        nu_ref : ndarray, shape (3,), rad
+            The wrist configuration nu' held while the arm moves.
+        """
         default = vector("default", default, 6)
         theta0 = default[:3] if self.theta0 is None else vector("theta0", self.theta0, 3)
         nu_ref = default[3:] if self.nu_ref is None else vector("nu_ref", self.nu_ref, 3)
@@ -248,6 +242,10 @@ class DecomposedIK(KernelCache, PoseRegressor):
             joint box.
         nominal_geometry : ArmGeometry, optional
             The robot's nominal geometry, for ``cross_point="nominal"``.
+
+        Returns
+        -------
+        self
         """
         self._check_params()
         if not isinstance(records, Records):
@@ -301,22 +299,8 @@ class DecomposedIK(KernelCache, PoseRegressor):
             return self.fit_records(records)
         self._check_params()
         self._validate_training(records.pose.to_array(), records.joints, reset=False)
-        params = self.get_params(deep=False)
-        if self.solve_ is not None:  # Omega_0 and phi_0^-1 linear: decomposition.joint_solve
-            joint = JointLearning.of(params)
-            changes = joint.learn(self.solve_, records, self.tool_offset_, self.movements_, self.training_range_)
-        else:
-            online = OnlineLearning.of(params, Components.of(params, self.theta0_, self.nominal_geometry_))
-            changes = online.learn(
-                self.fitted_decomposition(),
-                records,
-                memory=self.memory_,
-                consistency=self.consistency_,
-                history=self.omega0_residual_,
-                events=self.omega0_events_,
-                movements=self.movements_,
-                training=self.training_range_,
-            )
+        # By the joint solve where the fit used it (``solve_``), else by the label solver's on-line learning.
+        changes = update_decomposition(self.get_params(deep=False), vars(self), self.fitted_decomposition(), records)
         self._assign(changes)
         return self
 
@@ -344,7 +328,13 @@ class DecomposedIK(KernelCache, PoseRegressor):
         return hasattr(self, "tau_")
 
     def fitted_decomposition(self) -> FittedDecomposition:
-        """What the fit has learned, as a value: the components, t, theta_0 and the nominal arm."""
+        """What the fit has learned, as a value: the components, t, theta_0 and the nominal arm.
+
+        Returns
+        -------
+        FittedDecomposition
+            The fitted components themselves, not copies: it answers as the estimator does now.
+        """
         return FittedDecomposition(
             **{name: getattr(self, f"{name}_") for name in COMPONENTS},
             tool_offset=self.tool_offset_,
@@ -392,9 +382,17 @@ class DecomposedIK(KernelCache, PoseRegressor):
     def outside(self, X: ArrayLike) -> NDArray[np.bool_]:
         """Whether each pose (n, 12) lies outside what the learner was trained on, shape (n,).
 
-        True where the cross-point X - Omega t, tau's input, is farther from every one tau was
-        trained on than half the diagonal of their extent (``DirectIK``'s Notes). The orientation
-        is not judged: which ones are reachable depends on theta.
+        Parameters
+        ----------
+        X : array-like, shape (n, 12)
+            Poses: position (m), then rotation row-major.
+
+        Returns
+        -------
+        ndarray of bool, shape (n,)
+            True where the cross-point X - Omega t, tau's input, is farther from every one tau was
+            trained on than half the diagonal of their extent (``DirectIK``'s Notes). The
+            orientation is not judged: which ones are reachable depends on theta.
         """
         position, rotation = split_poses(self._validate_query(X))
         return self.training_range_.outside(position - rotation @ self.tool_offset_)

@@ -77,7 +77,15 @@ class Evaluation:
         return float(self.orientation_rad.std())
 
     def as_dict(self) -> dict[str, float]:
-        """Mean and standard deviation of both errors (mm, rad), the paper's figures."""
+        """Mean and standard deviation of both errors (mm, rad), the paper's figures.
+
+        Returns
+        -------
+        dict of str to float
+            ``movements``; ``position_mean_mm``, ``position_sd_mm``; ``orientation_mean_rad``,
+            ``orientation_sd_rad``; ``outside_limits`` (a count); ``success_rate`` (a fraction);
+            ``tolerance_mm``, ``tolerance_rad``.
+        """
         return {
             "movements": self.movements,
             "position_mean_mm": self.position_mean,

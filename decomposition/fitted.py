@@ -36,6 +36,18 @@ def forward_model(component: Any) -> Forward | None:
     ``forward_``), bare or standardised by ``DecomposedIK`` (``TransformedTargetRegressor`` and a
     ``Pipeline`` of ``StandardScaler`` s around it); None for any other (a nearest-neighbour table has
     no forward model).
+
+    Parameters
+    ----------
+    component : fitted estimator
+        A fitted inverse component (``DecomposedIK.tau_``, ``phi0_``) or ``DirectIK``'s regressor.
+
+    Returns
+    -------
+    callable or None
+        ``forward(Y)``: ndarray, shape (n, d_out) -> ndarray, shape (n, d_in), the component's
+        outputs (joints, rad) to the inputs it inverts (a cross-point in m, orientation features,
+        a pose), undoing the standardisation; None where the component has no such forward model.
     """
     output_scaler = input_scalers = None
     if type(component) is TransformedTargetRegressor:

@@ -39,9 +39,10 @@ from threadpoolctl import threadpool_limits
 from decomposition._base import orientation_features
 from decomposition._component import fit_component
 from decomposition._fitting import prototypes
+from decomposition._joint_layout import bases, condition_rows, rotation_coefficients, solve_given_omega0, systems
 from decomposition.change import ChangeDetector
 from decomposition.cross_point import cross_point_inputs
-from decomposition.linear import REFINE, RIDGE, LeastSquares, LinearDesign, is_linear
+from decomposition.linear import REFINE, LeastSquares, LinearDesign, is_linear
 from decomposition.records import Records
 from decomposition.training_range import TrainingRange
 from ik_env import Pose
@@ -56,6 +57,18 @@ def solves_jointly(prototypes: dict[str, Any], normalize: bool, records: Records
 
     Omega_0 and phi_0^-1 must be linear (:func:`is_linear`) in natural units (``normalize``
     off), and every record must teach every component (fully overlapped movements).
+
+    Parameters
+    ----------
+    prototypes : dict of str to regressor
+        The unfitted regressor of each component, by name (``"tau"``, ``"omega0"``, ...).
+    normalize : bool
+        ``DecomposedIK.normalize``.
+    records : Records
+
+    Returns
+    -------
+    bool
     """
     linear = all(is_linear(prototypes[name]) for name in ("omega0", "phi0_inverse"))
     return linear and not normalize and bool((records.tau & records.omega0 & records.nu).all())
@@ -99,17 +112,9 @@ class JointSolve:
         estimate_offset: bool,
     ) -> None:
         self.omega0, self.phi0_inverse, self.forward = designs
-        rn, rt, rf = self.phi0_inverse.size, self.omega0.size, self.forward.size
-        anchor = np.zeros((3, 3 * (rn + rt)))
-        for k in range(3):  # row k of Omega_0(theta_0) . x_r = I[r, k]
-            anchor[k, 3 * rn + k * rt : 3 * rn + (k + 1) * rt] = self.omega0.basis(theta0[None])[0]
-        self.rotation = LeastSquares(np.zeros((3 * (rn + rt), 3)), constraint=(anchor, np.eye(3)))
         self.estimate_offset = estimate_offset
         self.offset = np.asarray(offset, dtype=np.float64)
-        prior = np.zeros((3 * rf + 3 * estimate_offset, 1))
-        if estimate_offset:
-            prior[3 * rf :, 0] = self.offset
-        self.position = LeastSquares(prior)
+        self.rotation, self.position = systems(designs, theta0, self.offset, estimate_offset)
         self.detector = ChangeDetector()
         self.changes = []
         self.support = np.empty((0, 6))
@@ -128,20 +133,30 @@ class JointSolve:
     ) -> JointSolve:
         """Solve from a batch of movements: joints (n, 6) rad, rotations (n, 3, 3), targets (n, 3) m.
 
-        ``targets`` are the observed positions when ``estimate_offset`` (t is solved for, from
-        ``offset``), else the cross-points (sensed, or X - Omega t with t = ``offset``).
         tau's forward model takes the basis of ``tau``'s ``forward_estimator`` where that is
         linear, else Omega_0's.
+
+        Parameters
+        ----------
+        prototypes : dict of str to regressor
+            The unfitted regressor of each component; Omega_0's and phi_0^-1's linear.
+        joints : ndarray, shape (n, 6), rad
+            The commanded joints; their box preconditions the bases.
+        rotation : ndarray, shape (n, 3, 3)
+        targets : ndarray, shape (n, 3), m
+            Observed positions when ``estimate_offset``, else cross-points (:func:`joint_targets`).
+        theta0 : ndarray, shape (3,), rad
+            Where Omega_0 is the identity (the constraint).
+        offset : ndarray, shape (3,), m
+            t when it is fixed; where its estimate starts (the prior) when ``estimate_offset``.
+        estimate_offset : bool
+            Solve for t with tau's forward model.
+
+        Returns
+        -------
+        JointSolve
         """
-        forward = getattr(prototypes["tau"], "forward_estimator", None)
-        forward = forward if forward is not None and is_linear(forward) else prototypes["omega0"]
-        low, high = joints.min(axis=0), joints.max(axis=0)
-        designs = (
-            LinearDesign(prototypes["omega0"], low[:3], high[:3]),
-            LinearDesign(prototypes["phi0_inverse"], low[3:], high[3:]),
-            LinearDesign(forward, low[:3], high[:3]),
-        )
-        solve = cls(designs, theta0, offset, estimate_offset)
+        solve = cls(bases(prototypes, joints), theta0, offset, estimate_offset)
         D, P = solve._rows(joints, rotation)
         solve.rotation.add_batch(D.reshape(-1, D.shape[2]), None)
         solve.position.add_batch(P.reshape(-1, P.shape[2]), targets.reshape(-1, 1))
@@ -149,30 +164,14 @@ class JointSolve:
         return solve
 
     def _rows(self, joints: NDArray, rotation: NDArray) -> tuple[NDArray, NDArray]:
-        """Rows of both systems for n movements: (n, 3, rotation unknowns), (n, 3, position unknowns)."""
-        n = len(joints)
-        bt, bn, bf = (self.omega0.basis(joints[:, :3]), self.phi0_inverse.basis(joints[:, 3:]),
-                      self.forward.basis(joints[:, :3]))  # fmt: skip
-        rn, rt, rf = bn.shape[1], bt.shape[1], bf.shape[1]
-        D = np.zeros((n, 3, 3 * (rn + rt)))
-        P = np.zeros((n, 3, 3 * rf + 3 * self.estimate_offset))
-        for c in range(3):
-            D[:, c, c * rn : (c + 1) * rn] = -bn
-            P[:, c, c * rf : (c + 1) * rf] = bf
-        D[:, :, 3 * rn :] = (np.swapaxes(rotation, 1, 2)[:, :, :, None] * bt[:, None, None, :]).reshape(n, 3, 3 * rt)
-        if self.estimate_offset:
-            P[:, :, 3 * rf :] = rotation
-        return D, P
+        designs = (self.omega0, self.phi0_inverse, self.forward)
+        return condition_rows(designs, joints, rotation, self.estimate_offset)
 
     def _solve_rotation(self, learn_omega0: bool) -> None:
         if learn_omega0:
             self.rotation.solve()
-            return
-        # Omega_0 suspended: its rows stay, phi_0^-1's are solved given them.
-        system, split = self.rotation, 3 * self.phi0_inverse.size
-        information = system.information[:split, :split] + RIDGE * np.eye(split)
-        rhs = RIDGE * system.solution[:split] - system.information[:split, split:] @ system.solution[split:]
-        system.solution = np.vstack([np.linalg.solve(information, rhs), system.solution[split:]])
+        else:
+            solve_given_omega0(self.rotation, 3 * self.phi0_inverse.size)
 
     # Matrices of ~162: threads only add overhead, and contend on a busy machine.
     @threadpool_limits.wrap(limits=1)
@@ -234,11 +233,15 @@ class JointSolve:
             newest commanded joints (``support``).
         orientation : {"five", "matrix"}
             phi_0's input.
+
+        Returns
+        -------
+        dict of str to object
+            ``omega0_``, ``phi0_inverse_`` (linear regressors from the solution), ``tau_``, ``phi0_``
+            (fitted clones of ``tau``, ``phi0``) and ``tool_offset_`` (ndarray, shape (3,), m).
         """
         rn, rt, rf = self.phi0_inverse.size, self.omega0.size, self.forward.size
-        solution = self.rotation.solution
-        omega0 = solution[3 * rn :].reshape(3, rt, 3).transpose(2, 0, 1).reshape(9, rt)
-        phi0_inverse = solution[: 3 * rn].reshape(3, rn, 3).transpose(2, 0, 1).reshape(9, rn)
+        omega0, phi0_inverse = rotation_coefficients(self.rotation.solution, rn, rt)
         position = self.position.solution[:, 0]
         forward = position[: 3 * rf].reshape(3, rf)
         theta, nu = self.support[:, :3], self.support[:, 3:]
@@ -254,8 +257,22 @@ class JointSolve:
 
 
 def joint_targets(pose: Pose, offset: NDArray[np.float64], cross_point: str) -> NDArray[np.float64]:
-    """The position system's targets (n, 3) m: the observed positions when t is estimated with it
-    (``cross_point="estimated"``), else the cross-points (sensed, or X - Omega t at ``offset`` (3,) m)."""
+    """The position system's targets (n, 3) m: observed positions, or cross-points when t is not estimated.
+
+    Parameters
+    ----------
+    pose : Pose
+        The observed poses.
+    offset : ndarray, shape (3,), m
+        t, for X - Omega t.
+    cross_point : {"estimated", "sensed", "nominal"}
+        "estimated": t is solved with the position system, whose targets are the positions;
+        otherwise the cross-points (sensed ones for "sensed", else X - Omega t).
+
+    Returns
+    -------
+    ndarray, shape (n, 3), m
+    """
     if cross_point == "estimated":
         return pose.position
     return cross_point_inputs(pose, offset, sensed=cross_point == "sensed")

@@ -45,6 +45,15 @@ def is_linear(estimator: Any) -> bool:
     as the last step of a ``Pipeline`` of transformers (``make_pipeline(KinematicBasis(),
     LinearRegression())``): its prediction is the transformers' features times a coefficient
     matrix, plus an intercept, whatever the data.
+
+    Parameters
+    ----------
+    estimator : regressor
+        A component's prototype (unfitted or fitted).
+
+    Returns
+    -------
+    bool
     """
     final = _final(estimator)
     return isinstance(final, LinearRegression) and not final.positive
@@ -96,11 +105,34 @@ class LinearDesign:
         return np.hstack([features, np.ones((len(X), 1))]) if self.intercept else features
 
     def basis(self, X: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Preconditioned features of inputs X (n, d), shape (n, size)."""
+        """Preconditioned features of inputs X (n, d), shape (n, size).
+
+        Parameters
+        ----------
+        X : ndarray, shape (n, d)
+            Inputs, in the units of the box (rad for joints).
+
+        Returns
+        -------
+        ndarray, shape (n, size)
+            The transformers' features (and the intercept's column) times the preconditioner W.
+        """
         return self._raw(X) @ self.whitening
 
     def estimator(self, coef: NDArray[np.float64]) -> Any:
-        """The prototype, fitted: predicting ``basis(X) @ coef.T`` for coefficients (d_out, size)."""
+        """The prototype, fitted: predicting ``basis(X) @ coef.T`` for coefficients (d_out, size).
+
+        Parameters
+        ----------
+        coef : ndarray, shape (d_out, size)
+            Coefficients of the preconditioned features, one row per output.
+
+        Returns
+        -------
+        regressor
+            A clone of the prototype's ``LinearRegression`` with ``coef_`` and ``intercept_`` set,
+            behind copies of the fitted transformers where the prototype is a ``Pipeline``.
+        """
         raw = coef @ self.whitening.T
         final = clone(_final(self.prototype))
         final.coef_ = raw[:, : self.width].copy()
@@ -137,7 +169,13 @@ class LeastSquares:
         self.refresh()
 
     def refresh(self, rounds: int = 1) -> None:
-        """Refactorise P from the normal matrix, then take ``rounds`` proximal steps."""
+        """Refactorise P from the normal matrix, then take ``rounds`` proximal steps.
+
+        Parameters
+        ----------
+        rounds : int
+            Proximal steps (:meth:`solve`) after the refactorisation; 0 leaves the solution as it is.
+        """
         regularised = self.information + RIDGE * np.eye(len(self.information))
         if self.constraint is not None:
             regularised += self.constraint[0].T @ self.constraint[0]
@@ -161,11 +199,36 @@ class LeastSquares:
         self.solution = solution
 
     def gain(self, D: NDArray[np.float64]) -> NDArray[np.float64]:
-        """P D^T (size, m) for m new rows D (m, size)."""
+        """P D^T (size, m) for m new rows D (m, size).
+
+        Parameters
+        ----------
+        D : ndarray, shape (m, size)
+            A movement's rows of the design.
+
+        Returns
+        -------
+        ndarray, shape (size, m)
+            For :meth:`leverage` and :meth:`add`.
+        """
         return self.inverse @ D.T
 
     def leverage(self, D: NDArray[np.float64], gain: NDArray[np.float64]) -> float:
-        """Mean variance factor of the rows' predictions, trace(D P_c D^T) / m (P_c: constrained)."""
+        """Mean variance factor of the rows' predictions, trace(D P_c D^T) / m (P_c: constrained).
+
+        Parameters
+        ----------
+        D : ndarray, shape (m, size)
+            A movement's rows of the design.
+        gain : ndarray, shape (size, m)
+            :meth:`gain` of D.
+
+        Returns
+        -------
+        float
+            How uncertain the current solution is at those rows, in units of the noise variance
+            (``decomposition.change``).
+        """
         total = np.trace(D @ gain)
         if self.constraint is not None:
             dpe = D @ self._pe
@@ -173,7 +236,17 @@ class LeastSquares:
         return float(total) / len(D)
 
     def add_batch(self, D: NDArray[np.float64], Y: NDArray[np.float64] | None, rounds: int = REFINE) -> None:
-        """Learn many rows D (m, size) (targets Y (m, columns) or 0) at once, then refactorise."""
+        """Learn many rows D (m, size) (targets Y (m, columns) or 0) at once, then refactorise.
+
+        Parameters
+        ----------
+        D : ndarray, shape (m, size)
+            The rows of the design.
+        Y : ndarray, shape (m, columns), or None
+            Their targets; None for a homogeneous system (targets 0).
+        rounds : int
+            Proximal steps after the refactorisation.
+        """
         self.information += D.T @ D
         if Y is not None:
             self.moment += D.T @ Y
@@ -183,10 +256,20 @@ class LeastSquares:
     def add(self, D: NDArray[np.float64], Y: NDArray[np.float64] | None, gain: NDArray[np.float64]) -> None:
         """Learn rows D (m, size) with targets Y (m, columns), or 0 for a homogeneous system.
 
-        ``gain`` is :meth:`gain` of D before. While the rows learned do not yet outnumber the
-        unknowns, P holds 1 / RIDGE where they determine nothing, and until they are twice as
-        many it is ill-conditioned: the Woodbury update would cancel its large entries to a few
-        digits, so P is refactorised at every movement instead (after a change, for ~100 of them).
+        While the rows learned do not yet outnumber the unknowns, P holds 1 / RIDGE where they
+        determine nothing, and until they are twice as many it is ill-conditioned: the Woodbury
+        update would cancel its large entries to a few digits, so P is refactorised at every
+        movement instead (after a change, for ~100 of them). The solution is not updated: call
+        :meth:`solve`.
+
+        Parameters
+        ----------
+        D : ndarray, shape (m, size)
+            One movement's rows of the design.
+        Y : ndarray, shape (m, columns), or None
+            Their targets; None for a homogeneous system (targets 0).
+        gain : ndarray, shape (size, m)
+            :meth:`gain` of D, computed before this call.
         """
         self.information += D.T @ D
         if Y is not None:

@@ -29,13 +29,37 @@ class RecordLearner(Protocol):
     ) -> Any:
         """Learn from ``records``, forgetting what was learned before; returns the learner.
 
-        ``reference`` (6,) rad: the (theta_0, nu') the strategy's movements held, where it held
-        any; ``nominal_geometry``: the robot's nominal description. A learner may ignore both.
+        A learner may ignore ``reference`` and ``nominal_geometry``.
+
+        Parameters
+        ----------
+        records : Records
+            The strategy's observed movements (joints, poses and their roles).
+        reference : array-like, shape (6,), rad, optional
+            The (theta_0, nu') the strategy's movements held, where it held any.
+        nominal_geometry : ArmGeometry, optional
+            The robot's nominal description.
+
+        Returns
+        -------
+        self
+            The learner itself, fitted.
         """
         ...
 
     def partial_fit_records(self, records: Records) -> Any:
-        """Learn from new ``records`` on-line, keeping what was learned; returns the learner."""
+        """Learn from new ``records`` on-line, keeping what was learned; returns the learner.
+
+        Parameters
+        ----------
+        records : Records
+            The new movements observed since the last fit.
+
+        Returns
+        -------
+        self
+            The learner itself, updated.
+        """
         ...
 
 
@@ -47,5 +71,18 @@ class DecompositionLearner(RecordLearner, Protocol):
     """How it finds the cross-point: "estimated" (the strategies spend three movements on it), "sensed", "nominal"."""
 
     def references(self, default: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """theta_0 and nu' (3,) rad, given the workspace centre ``default`` (6,) rad."""
+        """theta_0 and nu' (3,) rad, given the workspace centre ``default`` (6,) rad.
+
+        Parameters
+        ----------
+        default : array-like, shape (6,), rad
+            The workspace centre, used where the learner has no references of its own.
+
+        Returns
+        -------
+        theta0 : ndarray, shape (3,), rad
+            The arm configuration the strategies hold while the wrist moves.
+        nu_ref : ndarray, shape (3,), rad
+            The wrist configuration nu' held while the arm moves.
+        """
         ...

@@ -79,10 +79,24 @@ class Records:
         Parameters
         ----------
         joints : array-like, shape (n, 6), rad
+            The commanded joints.
         pose : Pose
             n observations.
         teaches : sequence of {"tau", "omega0", "nu"}
+            The components every one of the movements teaches (``ROLES``).
         held : {"none", "arm", "wrist"}, or an array of them, shape (n,)
+            Which joints each movement held at their reference (``HELD``).
+
+        Returns
+        -------
+        Records
+            n records.
+
+        Raises
+        ------
+        ValueError
+            For a ``pose`` that is not an ``ik_env.Pose`` of n observations, an unknown role,
+            or an unknown ``held``.
         """
         q = as_joints(joints, "joints")
         if not isinstance(pose, Pose) or len(pose) != len(q):
@@ -96,7 +110,23 @@ class Records:
 
     @classmethod
     def concatenate(cls, parts: Sequence[Records]) -> Records:
-        """One set of records from several, in order."""
+        """One set of records from several, in order.
+
+        Parameters
+        ----------
+        parts : sequence of Records
+            At least one.
+
+        Returns
+        -------
+        Records
+            Every part's records, in order; with sensed cross-points only where every part has them.
+
+        Raises
+        ------
+        ValueError
+            For no parts.
+        """
         if not parts:
             raise ValueError("concatenate needs at least one Records")
         crosses = [part.pose.cross_point for part in parts]
@@ -124,7 +154,20 @@ class Records:
         return len(self.joints)
 
     def check_held(self, theta0: NDArray[np.float64], nu_ref: NDArray[np.float64]) -> None:
-        """Raise ``ValueError`` unless the movements marked held are at theta_0 (arm) and nu' (wrist)."""
+        """Raise ``ValueError`` unless the movements marked held are at theta_0 (arm) and nu' (wrist).
+
+        Parameters
+        ----------
+        theta0 : ndarray, shape (3,), rad
+            The arm configuration the movements with ``held == "arm"`` must have (to 1e-12 rad).
+        nu_ref : ndarray, shape (3,), rad
+            The wrist configuration the movements with ``held == "wrist"`` must have.
+
+        Raises
+        ------
+        ValueError
+            Naming the reference a held movement is not at.
+        """
         for held, part, value, name in (("arm", slice(0, 3), theta0, "theta0"), ("wrist", slice(3, 6), nu_ref, "nu'")):
             rows = self.held == held
             if rows.any() and not np.allclose(self.joints[rows, part], value, rtol=0, atol=1e-12):
@@ -272,7 +315,17 @@ class Memory:
         columns[role][np.unique(neighbours[disagreement > factor * scale[:, None]])] = False
 
     def refit_due(self, refit_every: float) -> bool:
-        """Whether the records added since the last fit reach ``refit_every`` of those kept."""
+        """Whether the records added since the last fit reach ``refit_every`` of those kept.
+
+        Parameters
+        ----------
+        refit_every : float
+            The fraction of the records kept (``len(self)``) that must be new.
+
+        Returns
+        -------
+        bool
+        """
         return self.since_fit >= refit_every * len(self)
 
     def fitted(self) -> None:

@@ -29,7 +29,6 @@ that the nominal's forward kinematics misses by far more than a change of the ar
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -40,30 +39,17 @@ from decomposition._base import orientation_features
 from decomposition._component import check_output, check_regressor, clone_regressor, fit_component
 from decomposition.cross_point import nominal_offset
 from decomposition.linear import is_linear
-from decomposition.records import Records
+from decomposition.nominal_misfit import NOMINAL_TOLERANCE, NominalMisfit, check_nominal
 from ik_env import (
     ArmGeometry,
     OPWStructure,
     cross_point,
     forward_kinematics,
-    geodesic_angle,
     opw_structure,
     project_to_so3,
 )
 
 __all__ = ["NOMINAL_TOLERANCE", "NominalComponent", "NominalMisfit", "Residual", "check_nominal", "residual_prototype"]
-
-NOMINAL_TOLERANCE = (0.2, 0.5)
-"""Median misfits (m, rad) of the nominal arm's poses beyond which it is taken for another arm.
-
-Measured at 300 joints drawn from ``paper-psom``, ``paper-nn`` and the joint limits of the PUMA
-560: the calibration experiment's changes (``comparison.experiments.calibration.KINDS``) give
-at most 37 mm and 0.12 rad median alone, the four geometric ones together 79 mm and 0.15 rad
-median (122 mm and 0.25 rad at worst); the arms of ``ik_env.ROBOTS`` taken for one another
-(the PUMA 560 and the KUKA KR 6 R700 as nominals) 550 mm and 1.57 rad median at least. Either
-median above its bound refuses: 2.5 and 3.4 times the largest change, 2.7 and 3.1 times below
-the nearest other arm.
-"""
 
 # A geometry's closed form is measured from its chain (about 1 ms); descriptions are frozen and hashable.
 closed_form = functools.lru_cache(maxsize=16)(opw_structure)
@@ -72,72 +58,6 @@ KINDS = ("tau", "omega0", "phi0", "phi0_inverse", "tau_forward", "phi0_forward")
 _FORWARD_OF = {"tau": "tau_forward", "phi0": "phi0_forward"}  # the inverse kinds' forward functions
 # Errors name the component whose regressor the user gave (a forward kind is an inverse's forward_estimator).
 _COMPONENT = {"tau_forward": "tau's forward_estimator", "phi0_forward": "phi0's forward_estimator"}
-
-
-@dataclass(frozen=True)
-class NominalMisfit:
-    """How far the nominal arm's forward kinematics at the records' joints is from their observed poses.
-
-    Attributes
-    ----------
-    position_median, position_max : float, m
-    orientation_median, orientation_max : float, rad
-        The geodesic angle between the nominal and the observed rotation.
-    """
-
-    position_median: float
-    position_max: float
-    orientation_median: float
-    orientation_max: float
-
-
-def check_nominal(
-    records: Records, nominal: ArmGeometry, *, tolerance: tuple[float, float] = NOMINAL_TOLERANCE
-) -> NominalMisfit:
-    """The nominal arm's misfit to the records, or a ValueError when it is another arm's.
-
-    Parameters
-    ----------
-    records : Records
-        Movements: the joints commanded and the poses observed.
-    nominal : ArmGeometry
-        The nominal description that residual learning starts from.
-    tolerance : (float, float), m and rad
-        Bounds on the median position and orientation misfits (:data:`NOMINAL_TOLERANCE`).
-
-    Returns
-    -------
-    NominalMisfit
-
-    Raises
-    ------
-    ValueError
-        When either median misfit exceeds its bound: no change of this arm explains the
-        records, and a correction learned from them would answer far off.
-    """
-    if not isinstance(records, Records):
-        raise TypeError(f"records must be decomposition.Records, got {type(records).__name__}")
-    if not isinstance(nominal, ArmGeometry):
-        raise TypeError(f"nominal must be an ik_env.ArmGeometry, got {type(nominal).__name__}")
-    bounds = np.asarray(tolerance, dtype=np.float64)
-    if bounds.shape != (2,) or not np.all(np.isfinite(bounds) & (bounds > 0)):
-        raise ValueError(f"tolerance must be two positive numbers (m, rad), got {tolerance!r}")
-    expected = forward_kinematics(nominal, records.joints)
-    position = np.linalg.norm(records.pose.position - expected.position, axis=1)
-    angle = geodesic_angle(records.pose.rotation, expected.rotation)
-    misfit = NominalMisfit(
-        float(np.median(position)), float(position.max()), float(np.median(angle)), float(angle.max())
-    )
-    if misfit.position_median > tolerance[0] or misfit.orientation_median > tolerance[1]:
-        raise ValueError(
-            f"the nominal arm {nominal.name!r} is not the robot of these records: its forward kinematics at their "
-            f"joints misses the observed poses by {misfit.position_median * 1e3:.0f} mm median "
-            f"({misfit.position_max * 1e3:.0f} mm max) and {misfit.orientation_median:.2f} rad median "
-            f"({misfit.orientation_max:.2f} rad max), beyond the {tolerance[0] * 1e3:.0f} mm and {tolerance[1]:.2g} "
-            "rad median that a change of the arm explains; pass the robot's description as nominal_geometry= "
-            "(an ik_env.ROBOTS entry, or ik_env.DHGeometry / an URDF chain of the arm)"
-        )
-    return misfit
 
 
 def _wrap(angles: NDArray) -> NDArray[np.float64]:
@@ -209,7 +129,23 @@ class NominalComponent:
         return forward_kinematics(self.geometry, np.hstack([theta, nu])).rotation
 
     def forward(self, Y: NDArray[np.float64]) -> NDArray[np.float64]:
-        """An inverse kind's nominal forward function: the input (n, d_in) that gives joints Y (n, 3)."""
+        """An inverse kind's nominal forward function: the input (n, d_in) that gives joints Y (n, 3).
+
+        Parameters
+        ----------
+        Y : ndarray, shape (n, 3), rad
+            Joints: theta for ``tau``, nu for ``phi0``.
+
+        Returns
+        -------
+        ndarray, shape (n, d_in)
+            Cross-points (m) for ``tau``; orientation features at (theta_0, nu) for ``phi0``.
+
+        Raises
+        ------
+        ValueError
+            For a forward kind.
+        """
         if not self.inverse:
             raise ValueError(f"{self.kind} is a forward component: it has no forward function of its own")
         forward = NominalComponent(self.geometry, _FORWARD_OF[self.kind], self.theta0, self.orientation)
@@ -298,7 +234,19 @@ class Residual(RegressorMixin, BaseEstimator):
         return _COMPONENT.get(kind, kind)
 
     def fit(self, X: ArrayLike, y: ArrayLike) -> Residual:
-        """Fit the correction for inputs X (n, d_in) and targets y (n, d_out)."""
+        """Fit the correction for inputs X (n, d_in) and targets y (n, d_out).
+
+        Parameters
+        ----------
+        X : array-like, shape (n, d_in)
+            The component's inputs: cross-points (m), joints (rad) or orientation features.
+        y : array-like, shape (n, d_out)
+            Its targets: joints (rad), rotations (row-major) or a forward model's outputs.
+
+        Returns
+        -------
+        self
+        """
         nominal = self._checked()
         X, Y = np.asarray(X, dtype=np.float64), np.asarray(y, dtype=np.float64)
         Y = Y.reshape(len(Y), -1)
@@ -310,7 +258,19 @@ class Residual(RegressorMixin, BaseEstimator):
         return self
 
     def predict(self, X: ArrayLike) -> NDArray[np.float64]:
-        """The nominal answer, corrected, shape (n, d_out)."""
+        """The nominal answer, corrected, shape (n, d_out).
+
+        Parameters
+        ----------
+        X : array-like, shape (n, d_in)
+            Inputs, as for :meth:`fit`.
+
+        Returns
+        -------
+        ndarray, shape (n, d_out)
+            For an inverse kind, the candidate in the training targets' box (``low_``, ``high_``),
+            or the nearest to it.
+        """
         nominal = self._checked()
         X = np.asarray(X, dtype=np.float64)
         if self.folded_ is not None:
@@ -357,6 +317,31 @@ def residual_prototype(
     model) gets a ``Residual`` forward model, unstandardised (the nominal forward model takes
     the inverse's own outputs); any other is wrapped in ``Residual`` itself, which standardises
     the correction when ``normalize``. Either is fitted without standardisation around it.
+
+    Parameters
+    ----------
+    prototype : regressor
+        The component's regressor.
+    name : {"tau", "omega0", "phi0", "phi0_inverse"}
+    geometry : ArmGeometry
+        The nominal description; tau and phi_0 need one with a closed-form IK.
+    theta0 : array-like, shape (3,), rad
+    orientation : {"five", "matrix"}
+        phi_0's input.
+    normalize : bool
+        Standardise the correction (a ``Residual`` wrapper only).
+
+    Returns
+    -------
+    regressor
+        Unfitted: ``Residual(prototype, ...)``, or a clone of ``prototype`` whose
+        ``forward_estimator`` is a ``Residual``.
+
+    Raises
+    ------
+    ValueError
+        For an inverse learned through a forward model whose ``forward_estimator`` is None,
+        or a nominal arm without a closed form for tau or phi_0.
     """
     check_regressor(prototype, name)
     params = prototype.get_params(deep=False) if hasattr(prototype, "get_params") else {}

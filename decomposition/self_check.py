@@ -52,6 +52,18 @@ def pose_misfit(position_error_m: ArrayLike, angle_rad: ArrayLike) -> NDArray[np
     """The self-check residual (n,) m from position misfits (n,) m and orientation misfits (n,) rad.
 
     NaN in either stays NaN: an unknown part of the pose is not a good one.
+
+    Parameters
+    ----------
+    position_error_m : array-like, shape (n,), m
+        Distances between the positions an answer's model reaches and the queries'.
+    angle_rad : array-like, shape (n,), rad
+        Angles between the orientations it reaches and the queries'.
+
+    Returns
+    -------
+    ndarray, shape (n,), m
+        max(position error, ``ORIENTATION_LENGTH`` * angle), NaN where either is NaN.
     """
     position = np.asarray(position_error_m, dtype=np.float64)
     angle = np.asarray(angle_rad, dtype=np.float64)
@@ -64,9 +76,36 @@ def apply_failure_policy(
 ) -> NDArray[np.float64]:
     """The answers (n, 6) rad after ``policy`` for those whose residual (n,) m exceeds ``tolerance``.
 
-    ``"warn"``: the answers are kept (the most consistent found) and one ``SelfCheckWarning``
-    says how many failed; ``"raise"``: a ``SelfCheckError``; ``"nan"``: their rows become NaN.
     NaN residuals (no forward model) never fail.
+
+    Parameters
+    ----------
+    joints : ndarray, shape (n, 6), rad
+        The answers.
+    residual : ndarray, shape (n,), m
+        Their self-checks (:func:`pose_misfit`).
+    tolerance : float, m
+        The residual above which an answer fails.
+    policy : {"warn", "raise", "nan"}
+        ``"warn"``: the answers are kept (the most consistent found) and one ``SelfCheckWarning``
+        says how many failed; ``"raise"``: a ``SelfCheckError``; ``"nan"``: their rows become NaN.
+    owner : str
+        The estimator's name, which the message starts with.
+
+    Returns
+    -------
+    ndarray, shape (n, 6), rad
+        ``joints`` itself, or (``"nan"``, some failed) a copy with the failed rows NaN.
+
+    Raises
+    ------
+    SelfCheckError
+        With ``policy="raise"``, when some answer fails.
+
+    Warns
+    -----
+    SelfCheckWarning
+        With ``policy="warn"``, once, when some answer fails.
     """
     failed = residual > tolerance
     if not failed.any():

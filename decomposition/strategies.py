@@ -138,19 +138,69 @@ class Strategy:
     takes_joints: ClassVar[bool] = False
 
     def accepts(self, ik: object) -> bool:
-        """Whether the strategy trains ``ik`` (it implements ``learner``)."""
+        """Whether the strategy trains ``ik`` (it implements ``learner``).
+
+        Parameters
+        ----------
+        ik : object
+            The learner ``train`` was given.
+
+        Returns
+        -------
+        bool
+            False for a learner of the wrong kind (``train`` then names the strategies that take it).
+        """
         return isinstance(ik, self.learner)
 
     def minimum(self, cross_point: str, sampling: str) -> int:
-        """The smallest budget the strategy can run on, fresh."""
+        """The smallest budget the strategy can run on, fresh.
+
+        Parameters
+        ----------
+        cross_point : {"estimated", "sensed", "nominal"}
+            The learner's cross-point source: "estimated" costs the strategies of the
+            decomposition three movements at theta_0.
+        sampling : {"random", "grid"}
+            A grid needs at least two nodes along each of its axes.
+
+        Returns
+        -------
+        int
+            Movements, for a learner that is not fitted yet (a continued one needs one).
+        """
         raise NotImplementedError
 
     def continues(self, fitted: bool, sampling: str) -> bool:
-        """Whether, called on a fitted learner, the strategy continues from its state (on-line)."""
+        """Whether, called on a fitted learner, the strategy continues from its state (on-line).
+
+        Parameters
+        ----------
+        fitted : bool
+            Whether the learner is fitted already.
+        sampling : {"random", "grid"}
+
+        Returns
+        -------
+        bool
+            True to hand every movement to ``partial_fit_records``; False to start afresh with
+            ``fit_records``.
+        """
         return False
 
     def stages(self, plan: Plan) -> Iterator[Stage]:
-        """The movements to make, at most ``plan.budget`` in all, drawn from ``plan.rng`` as they are needed."""
+        """The movements to make, at most ``plan.budget`` in all, drawn from ``plan.rng`` as they are needed.
+
+        Parameters
+        ----------
+        plan : Plan
+            The workspace, budget, sampling, references and cross-point source, fixed by ``train``.
+
+        Yields
+        ------
+        Stage
+            In order: the joints (m, 6) rad to command, what they teach and hold, and whether to
+            collect, fit or update once they are observed.
+        """
         raise NotImplementedError
 
 

@@ -28,7 +28,26 @@ def _strategy(name: Any) -> Strategy:
 
 
 def minimum_movements(strategy: str, cross_point: str = "estimated", sampling: str = "random") -> int:
-    """The smallest budget ``strategy`` can start from with this cross-point source and sampling."""
+    """The smallest budget ``strategy`` can start from with this cross-point source and sampling.
+
+    Parameters
+    ----------
+    strategy : {"independent", "partially-overlapped", "fully-overlapped", "standard"}
+    cross_point : {"estimated", "sensed", "nominal"}
+        The learner's cross-point source (``DecomposedIK.cross_point``): "estimated" spends three
+        movements at theta_0.
+    sampling : {"random", "grid"}
+
+    Returns
+    -------
+    int
+        Movements ``train`` needs at least for a learner that is not fitted yet.
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``strategy``.
+    """
     return _strategy(strategy).minimum(cross_point, sampling)
 
 

@@ -74,6 +74,18 @@ def validated_rows(estimator: Any, X: Any) -> NDArray[np.float64] | None:
     without feature names: scikit-learn's checks cost about 0.2 ms a call, most of a single
     query's answer, and would return the array itself. Anything else (lists, frames, other
     dtypes, NaN) returns None, for ``validate_data`` to convert or to refuse with its own error.
+
+    Parameters
+    ----------
+    estimator : estimator
+        The fitted estimator the rows are a query of (its ``n_features_in_``).
+    X : object
+        The query, as the user gave it: poses (n, 12) for the IK estimators.
+
+    Returns
+    -------
+    ndarray, shape (n, n_features_in_), or None
+        ``X`` itself (not a copy) when it passes, else None.
     """
     if (
         type(X) is np.ndarray
@@ -90,6 +102,21 @@ def validated_rows(estimator: Any, X: Any) -> NDArray[np.float64] | None:
 
 def check_hint(q_hint: Any, n: int, width: int) -> NDArray[np.float64] | None:
     """``q_hint`` as a finite float (n, width) array of joint angles (rad), or None when None.
+
+    Parameters
+    ----------
+    q_hint : array-like, shape (n, width) or (width,) when n is 1, rad, or None
+        A guess of each query's answer, as the user gave it.
+    n : int
+        The number of queries.
+    width : int
+        The number of joints per answer (6 for a whole arm).
+
+    Returns
+    -------
+    ndarray, shape (n, width), rad, or None
+        ``q_hint`` itself where it is a float64 array of that shape already, else a new array;
+        None for None.
 
     Raises
     ------
@@ -120,6 +147,20 @@ def refuse_non_real(value: ArrayLike, name: str, expected: str) -> None:
     """Strings, bools and dates convert to floats silently: refuse them by name.
 
     Complex numbers are left to scikit-learn's validation, whose ValueError is the convention.
+
+    Parameters
+    ----------
+    value : array-like or None
+        The argument as the user gave it; None passes.
+    name : str
+        The argument's name, for the error.
+    expected : str
+        What it should be, in words (for instance "poses of shape (n, 12)"), for the error.
+
+    Raises
+    ------
+    TypeError
+        For strings, bools, dates and any other values whose array is not of numbers (nor None).
     """
     if value is not None and np.asarray(value).dtype.kind not in "iufc":
         real_array(value, name, expected)
@@ -127,6 +168,15 @@ def refuse_non_real(value: ArrayLike, name: str, expected: str) -> None:
 
 def check_rotations(X: NDArray[np.float64], name: str = "X", tolerance: float = ROTATION_TOLERANCE) -> None:
     """Refuse pose rows (n, 12) whose rotation block (columns 3-11, row-major) is no rotation matrix.
+
+    Parameters
+    ----------
+    X : ndarray, shape (n, 12)
+        Poses: position (m), then the rotation row-major, already validated as finite floats.
+    name : str
+        The argument's name, for the error.
+    tolerance : float
+        The largest max |R^T R - I| and |det R - 1| accepted.
 
     Raises
     ------

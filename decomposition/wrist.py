@@ -171,10 +171,22 @@ def check_wrist(records: Records, nominal: ArmGeometry) -> float | None:
     (:func:`wrist_misfit`: what the noise estimated from the same records does not explain)
     above its bound, 1 mm or more where few movements leave it uncertain, does.
 
+    Parameters
+    ----------
+    records : Records
+        The learner's movements; those with ``held == "arm"`` are measured.
+    nominal : ArmGeometry
+        The robot's nominal description (its ``wrist_offset``, m).
+
     Returns
     -------
     float or None, m
         :func:`wrist_residual` of the records.
+
+    Warns
+    -----
+    WristOffsetWarning
+        When the description or the measured systematic misfit says the wrist is not spherical.
     """
     misfit = wrist_misfit(records)
     described = float(nominal.wrist_offset)

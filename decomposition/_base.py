@@ -11,10 +11,9 @@ from sklearn.base import BaseEstimator, MetaEstimatorMixin, RegressorMixin
 from sklearn.neighbors import KNeighborsRegressor
 from sklearn.utils import Tags
 from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
-from sklearn.utils.validation import check_is_fitted, validate_data
 
 from decomposition._component import regressor_tags
-from decomposition.validation import check_rotations, refuse_non_real, validated_rows
+from decomposition.validation import pose_queries, pose_training_data
 from ik_env import orientation_five
 
 __all__ = ["ORIENTATIONS", "PoseRegressor", "default_regressor", "orientation_features", "split_poses"]
@@ -63,26 +62,10 @@ class PoseRegressor(RegressorMixin, MetaEstimatorMixin, BaseEstimator):
     def _validate_training(
         self, X: ArrayLike, y: ArrayLike, reset: bool
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        refuse_non_real(X, "X", "poses (n, 12)")
-        refuse_non_real(y, "y", "joint angles (n, 6) in rad")
-        X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, reset=reset, dtype=np.float64)
-        if X.shape[1] != 12:
-            raise ValueError(f"X must have 12 columns (position in m, then rotation row-major), got {X.shape[1]}")
-        if y.ndim != 2 or y.shape[1] != 6:
-            raise ValueError(f"y must be joint angles of shape (n, 6) in rad, got shape {y.shape}")
-        check_rotations(X, "X")
-        return X, y
+        return pose_training_data(self, X, y, reset)
 
     def _validate_query(self, X: ArrayLike) -> NDArray[np.float64]:
-        fitted = getattr(self, "__sklearn_is_fitted__", None)
-        if fitted is None or not fitted():
-            check_is_fitted(self)  # raises NotFittedError; asked only then, as it costs 50 us a call
-        rows = validated_rows(self, X)
-        if rows is None:
-            refuse_non_real(X, "X", "poses (n, 12)")
-            rows = validate_data(self, X, reset=False, dtype=np.float64)
-        check_rotations(rows, "X")
-        return rows
+        return pose_queries(self, X)
 
     def score(self, X: ArrayLike, y: ArrayLike, sample_weight: ArrayLike | None = None) -> float:
         """R^2 of the predicted joints, as for any scikit-learn regressor (higher is better).

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from sklearn.utils.validation import check_is_fitted
 
 from decomposition._base import PoseRegressor, split_poses
 from decomposition._decomposed_params import CONSTRAINTS, CROSS_POINTS
@@ -30,7 +31,7 @@ from decomposition.records import Records
 from decomposition.self_check import TOLERANCE, apply_failure_policy
 from decomposition.training_range import TrainingRange
 from decomposition.validation import check_hint, sensed_cross_points, vector
-from ik_env import PUMA560, ArmGeometry, Pose
+from ik_env import PUMA560, ArmGeometry, Pose, as_joints
 
 __all__ = ["COMPONENTS", "CROSS_POINTS", "DecomposedIK"]
 
@@ -335,14 +336,12 @@ class DecomposedIK(KernelCache, PoseRegressor):
         FittedDecomposition
             The fitted components themselves, not copies: it answers as the estimator does now.
         """
-        return FittedDecomposition(
-            **{name: getattr(self, f"{name}_") for name in COMPONENTS},
-            tool_offset=self.tool_offset_,
-            theta0=self.theta0_,
-            nominal=self.nominal_geometry_,
-            orientation=self.orientation,
-            kernels=self._component_kernels(),
-        )
+        check_is_fitted(self)
+        return FittedDecomposition.of(self, self._component_kernels())
+
+    def predict_pose(self, joints: ArrayLike) -> Pose:
+        """The pose (n,) its own forward models predict at joints (n, 6) rad: ``FittedDecomposition.predict_pose``."""
+        return self.fitted_decomposition().predict_pose(as_joints(joints, "joints"))
 
     # --- operation --------------------------------------------------------------------------------
     def predict(

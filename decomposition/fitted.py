@@ -21,8 +21,9 @@ from sklearn.preprocessing import StandardScaler
 
 from decomposition._base import orientation_features
 from decomposition._fast import Kernels
+from decomposition._fitting import COMPONENTS
 from decomposition.self_check import pose_misfit
-from ik_env import ArmGeometry, geodesic_angle, project_to_so3
+from ik_env import ArmGeometry, Pose, geodesic_angle, project_to_so3
 
 __all__ = ["FittedDecomposition", "forward_model"]
 
@@ -101,6 +102,30 @@ class FittedDecomposition:
     nominal: ArmGeometry
     orientation: str
     kernels: Kernels
+
+    @classmethod
+    def of(cls, estimator: Any, kernels: Kernels) -> FittedDecomposition:
+        """The value of a fitted ``DecomposedIK``: its fitted components, t, theta_0 and nominal.
+
+        Parameters
+        ----------
+        estimator : DecomposedIK
+            Fitted; its components themselves are taken, not copies.
+        kernels : Kernels
+            Its compiled single-query kernels.
+
+        Returns
+        -------
+        FittedDecomposition
+        """
+        return cls(
+            **{name: getattr(estimator, f"{name}_") for name in COMPONENTS},
+            tool_offset=estimator.tool_offset_,
+            theta0=estimator.theta0_,
+            nominal=estimator.nominal_geometry_,
+            orientation=estimator.orientation,
+            kernels=kernels,
+        )
 
     def ask(self, name: str, X: NDArray[np.float64], width: int, hint: NDArray | None = None) -> NDArray[np.float64]:
         """Component ``name``'s answer for inputs X, or a ValueError naming it.
@@ -218,9 +243,35 @@ class FittedDecomposition:
             omega0 = self.rotation_to_reference(theta)
         reference = project_to_so3(self.ask("phi0_inverse", nu, 9))
         angle = geodesic_angle(reference, omega0 @ rotation)
-        forward = forward_model(self.tau)
-        if forward is None:
-            return pose_misfit(np.full(len(theta), np.nan), angle), angle
-        reached = np.swapaxes(omega0, 1, 2) @ reference
-        predicted = forward(theta) + reached @ self.tool_offset
+        predicted, _, _ = self._reached(theta, np.swapaxes(omega0, 1, 2) @ reference)
         return pose_misfit(np.linalg.norm(predicted - position, axis=1), angle), angle
+
+    def predict_pose(self, joints: NDArray[np.float64]) -> Pose:
+        """The pose the decomposition's own forward models predict at ``joints`` (n, 6) rad.
+
+        The orientation ``Omega_0(theta)^T phi_0^-1(nu)``; the position tau's forward model at
+        theta (the cross-point) plus that orientation times t, NaN where tau has none.
+
+        Parameters
+        ----------
+        joints : ndarray, shape (n, 6), rad
+
+        Returns
+        -------
+        Pose
+            ``position`` (n, 3) m, ``rotation`` (n, 3, 3), ``cross_point`` (n, 3) m.
+        """
+        theta, nu = joints[:, :3], joints[:, 3:]
+        reference = project_to_so3(self.ask("phi0_inverse", nu, 9))
+        position, rotation, cross = self._reached(
+            theta, np.swapaxes(self.rotation_to_reference(theta), 1, 2) @ reference
+        )
+        return Pose(position, rotation, cross)
+
+    def _reached(
+        self, theta: NDArray[np.float64], rotation: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Position (n, 3) m, the rotation (n, 3, 3) given, and the cross-point (n, 3) m, by tau's forward model."""
+        forward = forward_model(self.tau)
+        cross = np.full((len(theta), 3), np.nan) if forward is None else forward(theta)
+        return cross + rotation @ self.tool_offset, rotation, cross

@@ -193,3 +193,74 @@ def check_rotations(X: NDArray[np.float64], name: str = "X", tolerance: float = 
             f"{name}[{row}, 3:] must be a rotation matrix, row-major (orthonormal within {tolerance:g}, det +1), "
             f"got max |R^T R - I| = {drift[row]:.3g} and det {det[row]:.6g}: {np.round(R[row], 6).tolist()}"
         )
+
+
+def pose_training_data(
+    estimator: Any, X: ArrayLike, y: ArrayLike, reset: bool
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Training poses and joints of a pose-to-joints estimator, checked, as float64.
+
+    Parameters
+    ----------
+    estimator : scikit-learn estimator
+        Records ``n_features_in_`` (``reset``) or checks the width against it.
+    X : array-like, shape (n, 12)
+        Poses: position (m), then the rotation row-major; each rotation block proper.
+    y : array-like, shape (n, 6), rad
+        Joints.
+    reset : bool
+        A first fit (True) or more data (False).
+
+    Returns
+    -------
+    X : ndarray, shape (n, 12)
+    y : ndarray, shape (n, 6), rad
+
+    Raises
+    ------
+    ValueError
+        Naming ``X`` or ``y`` and what was expected.
+    """
+    from sklearn.utils.validation import validate_data
+
+    refuse_non_real(X, "X", "poses (n, 12)")
+    refuse_non_real(y, "y", "joint angles (n, 6) in rad")
+    X, y = validate_data(estimator, X, y, multi_output=True, y_numeric=True, reset=reset, dtype=np.float64)
+    if X.shape[1] != 12:
+        raise ValueError(f"X must have 12 columns (position in m, then rotation row-major), got {X.shape[1]}")
+    if y.ndim != 2 or y.shape[1] != 6:
+        raise ValueError(f"y must be joint angles of shape (n, 6) in rad, got shape {y.shape}")
+    check_rotations(X, "X")
+    return X, y
+
+
+def pose_queries(estimator: Any, X: ArrayLike) -> NDArray[np.float64]:
+    """Query poses of a fitted pose-to-joints estimator, checked, as float64.
+
+    Parameters
+    ----------
+    estimator : scikit-learn estimator
+        Fitted (``NotFittedError`` otherwise).
+    X : array-like, shape (n, 12)
+        Poses: position (m), then the rotation row-major; each rotation block proper.
+
+    Returns
+    -------
+    ndarray, shape (n, 12)
+
+    Raises
+    ------
+    ValueError
+        Naming ``X`` and what was expected.
+    """
+    from sklearn.utils.validation import check_is_fitted, validate_data
+
+    fitted = getattr(estimator, "__sklearn_is_fitted__", None)
+    if fitted is None or not fitted():
+        check_is_fitted(estimator)  # raises NotFittedError; asked only then, as it costs 50 us a call
+    rows = validated_rows(estimator, X)
+    if rows is None:
+        refuse_non_real(X, "X", "poses (n, 12)")
+        rows = validate_data(estimator, X, reset=False, dtype=np.float64)
+    check_rotations(rows, "X")
+    return rows

@@ -14,12 +14,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.utils import Tags
-from sklearn.utils.validation import check_is_fitted, validate_data
+from sklearn.utils.validation import check_is_fitted
 
 from decomposition import Records, TrainingRange
 from decomposition.self_check import pose_misfit
-from decomposition.validation import check_hint, check_rotations, refuse_non_real, validated_rows
-from ik_env import ArmGeometry, ChainGeometry, as_joints, forward_kinematics, geodesic_angle
+from decomposition.validation import check_hint, pose_queries, pose_training_data
+from ik_env import ArmGeometry, ChainGeometry, Pose, as_joints, forward_kinematics, geodesic_angle
 from ik_env.closed_form import OPWStructure
 from learners._calibrated_model import bounded_refinement, closed_form_starts, features, features_and_jacobian, identify
 from learners._error_model import PARAMETER_NAMES
@@ -242,26 +242,10 @@ class CalibratedIK(RegressorMixin, BaseEstimator):
     def _validate_training(
         self, X: ArrayLike, y: ArrayLike, reset: bool
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Poses X (n, 12) with rotation blocks and joints y (n, 6) rad as float64, or an error naming the argument."""
-        refuse_non_real(X, "X", "poses (n, 12)")
-        refuse_non_real(y, "y", "joint angles (n, 6) in rad")
-        X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, reset=reset, dtype=np.float64)
-        if X.shape[1] != 12:
-            raise ValueError(f"X must have 12 columns (position in m, then rotation row-major), got {X.shape[1]}")
-        if y.ndim != 2 or y.shape[1] != 6:
-            raise ValueError(f"y must be joint angles of shape (n, 6) in rad, got shape {y.shape}")
-        check_rotations(X)
-        return X, y
+        return pose_training_data(self, X, y, reset)
 
     def _validate_query(self, X: ArrayLike) -> NDArray[np.float64]:
-        """Query poses X (n, 12) with rotation blocks as float64, or an error naming X."""
-        check_is_fitted(self)
-        rows = validated_rows(self, X)
-        if rows is None:
-            refuse_non_real(X, "X", "poses (n, 12)")
-            rows = validate_data(self, X, reset=False, dtype=np.float64)
-        check_rotations(rows)
-        return rows
+        return pose_queries(self, X)
 
     # --- the calibrated model -----------------------------------------------------------------
     def pose_covariance(self, joints: ArrayLike) -> NDArray[np.float64]:
@@ -282,6 +266,11 @@ class CalibratedIK(RegressorMixin, BaseEstimator):
         _, _, J = self._model.pose_jacobian(self.parameters_, q)
         G = J[:, :, self._estimated]
         return G @ self._covariance @ np.swapaxes(G, 1, 2)
+
+    def predict_pose(self, joints: ArrayLike) -> Pose:
+        """The calibrated model's tool pose at ``joints`` (n, 6) rad: ``ik_env.Pose`` (m, rotations)."""
+        check_is_fitted(self)
+        return forward_kinematics(self.calibrated_geometry_, as_joints(joints, "joints"))
 
     def _forward(self, q: NDArray) -> tuple[NDArray, NDArray]:
         return features_and_jacobian(self.calibrated_geometry_, q, float(self.length_scale))

@@ -70,6 +70,29 @@ def test_no_module_is_a_mixin_of_a_concrete_class():
     assert offending == []
 
 
+def _private_imports(tree: ast.Module, package: str) -> list[str]:
+    """Private modules or names of another project package that a module imports."""
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.split(".")[0] in _PROJECT:
+            if node.module.split(".")[0] == package:
+                continue
+            parts = node.module.split(".")[1:]
+            names = [alias.name for alias in node.names]
+            if any(part.startswith("_") for part in parts) or any(name.startswith("_") for name in names):
+                found.append(f"{node.module}: {names}")
+    return found
+
+
+def test_no_package_imports_another_s_private_names():
+    offending = []
+    for package in _PROJECT:
+        for path in (ROOT / package).rglob("*.py"):
+            offending += [f"{path.name}: {i}" for i in _private_imports(ast.parse(path.read_text()), package)]
+    assert offending == []
+    assert _private_imports(ast.parse("from decomposition._base import x\n"), "learners") == ["decomposition._base: ['x']"]
+
+
 def test_the_mixin_check_finds_what_it_looks_for():
     tree = ast.parse(
         "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    x = 1\n    from decomposition.decomposed import D\n"

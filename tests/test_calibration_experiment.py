@@ -45,3 +45,12 @@ def test_calibration_quick_runs_every_learner_and_reports_them(tmp_path):
 def test_an_unknown_learner_is_a_clear_error():
     with pytest.raises(ValueError, match="learner must be one of"):
         calibration.make_learner("kriging")
+
+
+def test_learners_picks_a_subset_and_names_an_unknown_one(tmp_path):
+    main(["calibration", "--quick", "--learners", "adaptive,calibrated", "--out", str(tmp_path), "--no-progress"])
+    rows = json.loads((tmp_path / "calibration" / "results.json").read_text())["rows"]
+    assert {r["learner"] for r in rows} == {"calibrated", "adaptive"}
+    with pytest.raises(SystemExit) as stop:
+        main(["calibration", "--quick", "--learners", "kriging", "--out", str(tmp_path), "--no-progress"])
+    assert stop.value.code == 2

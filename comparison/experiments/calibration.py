@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from argparse import Namespace
+from argparse import ArgumentParser, Namespace
 from typing import Any
 
 import numpy as np
@@ -109,13 +109,32 @@ def make_learner(name: str) -> Any:
     raise ValueError(f"learner must be one of {LEARNERS}, got {name!r}")
 
 
+def add_arguments(parser: ArgumentParser) -> None:
+    """The experiment's own option: ``--learners`` (comma-separated names of ``LEARNERS``; default all)."""
+    parser.add_argument(
+        "--learners",
+        default=",".join(LEARNERS),
+        help="comma-separated learners to run, of: " + ", ".join(LEARNERS) + " (default: all)",
+    )
+
+
+def _learners(options: Namespace) -> tuple[str, ...]:
+    """The learners ``--learners`` names, in ``LEARNERS``' order; ValueError naming an unknown one."""
+    names = [name.strip() for name in str(getattr(options, "learners", ",".join(LEARNERS))).split(",")]
+    unknown = [name for name in names if name not in LEARNERS]
+    if unknown or not names:
+        raise ValueError(f"--learners must name some of {', '.join(LEARNERS)}; got {unknown or names}")
+    return tuple(name for name in LEARNERS if name in names)
+
+
 def specs(options: Namespace) -> list[dict[str, Any]]:
     """One run per (error kind, noise, learner, budget, seed), the budgets each learner can use.
 
     Parameters
     ----------
     options : argparse.Namespace
-        ``quick`` (``QUICK_KINDS``, noise-free, ``QUICK_BUDGETS``) and ``seeds``.
+        ``quick`` (``QUICK_KINDS``, noise-free, ``QUICK_BUDGETS``), ``seeds`` and ``learners``
+        (comma-separated, of ``LEARNERS``).
 
     Returns
     -------
@@ -125,11 +144,12 @@ def specs(options: Namespace) -> list[dict[str, Any]]:
     kinds = QUICK_KINDS if options.quick else tuple(KINDS)
     noises = ("noise-free",) if options.quick else tuple(NOISE)
     budgets = QUICK_BUDGETS if options.quick else BUDGETS
+    learners = _learners(options)
     return [
         {"kind": kind, "noise": noise, "learner": learner, "movements": m, "seed": s}
         for kind in kinds
         for noise in noises
-        for learner in LEARNERS
+        for learner in learners
         for m in budgets
         if m >= minimum_movements(STRATEGY[learner])
         and not (learner == "residual exact" and m > RESIDUAL_EXACT_UP_TO)

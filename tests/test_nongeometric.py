@@ -167,7 +167,7 @@ def test_a_sag_beyond_the_bound_is_refused_before_anything_moves():
         SimulatedRobot(perturbations=[(0, largest)])
     robot = SimulatedRobot(workspace="paper-psom")
     before = robot.move(CENTRE).position
-    with pytest.raises(ValueError, match="expected at most 0.1 rad"):
+    with pytest.raises(ValueError, match=r"expected at most 0\.1 rad"):
         robot.perturb(largest)
     np.testing.assert_array_equal(robot.move(CENTRE).position, before)
     # The calibration experiment's stiff arm with 5 kg is far inside (about 0.03 rad by the bound).

@@ -90,7 +90,8 @@ def test_no_package_imports_another_s_private_names():
         for path in (ROOT / package).rglob("*.py"):
             offending += [f"{path.name}: {i}" for i in _private_imports(ast.parse(path.read_text()), package)]
     assert offending == []
-    assert _private_imports(ast.parse("from decomposition._base import x\n"), "learners") == ["decomposition._base: ['x']"]
+    found = _private_imports(ast.parse("from decomposition._base import x\n"), "learners")
+    assert found == ["decomposition._base: ['x']"]
 
 
 def test_the_mixin_check_finds_what_it_looks_for():

@@ -199,7 +199,7 @@ class CalibratedIK(RegressorMixin, BaseEstimator):
     def fit(self, X: ArrayLike, y: ArrayLike) -> CalibratedIK:
         """Identify the arm from poses X (n, 12) observed at joints y (n, 6) rad; forgets earlier fits."""
         self._validate_params()
-        X, y = self._validate_training(X, y, reset=True)
+        X, y = pose_training_data(self, X, y, reset=True)
         fitted = self._identify(X, y, start=np.zeros(48))
         self._set(fitted, TrainingRange.of(y, X[:, :3]), movements=len(X))
         return self
@@ -216,7 +216,7 @@ class CalibratedIK(RegressorMixin, BaseEstimator):
         if not self.__sklearn_is_fitted__():
             return self.fit(X, y)
         self._validate_params()
-        X, y = self._validate_training(X, y, reset=False)
+        X, y = pose_training_data(self, X, y, reset=False)
         fitted = self._identify(np.vstack([self._X, X]), np.vstack([self._joints, y]), start=self.parameters_)
         self._set(fitted, self.training_range_.extended(y, X[:, :3]), movements=self.movements_ + len(X))
         return self
@@ -238,14 +238,6 @@ class CalibratedIK(RegressorMixin, BaseEstimator):
             joint_high_=training.joint_high,
             movements_=movements,
         )
-
-    def _validate_training(
-        self, X: ArrayLike, y: ArrayLike, reset: bool
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        return pose_training_data(self, X, y, reset)
-
-    def _validate_query(self, X: ArrayLike) -> NDArray[np.float64]:
-        return pose_queries(self, X)
 
     # --- the calibrated model -----------------------------------------------------------------
     def pose_covariance(self, joints: ArrayLike) -> NDArray[np.float64]:
@@ -301,7 +293,7 @@ class CalibratedIK(RegressorMixin, BaseEstimator):
             calibrated model's pose at the answer against the query, the larger of the position
             misfit (m) and 0.1 m/rad times the orientation misfit (rad).
         """
-        X = self._validate_query(X)
+        X = pose_queries(self, X)
         hint = check_hint(q_hint, len(X), 6)
         targets = features(X, float(self.length_scale))
         low, high = self.nominal.joint_limits[:, 0], self.nominal.joint_limits[:, 1]
@@ -377,7 +369,7 @@ class CalibratedIK(RegressorMixin, BaseEstimator):
         their extent (on-line, of every sample learned from), as for ``decomposition.DirectIK``.
         The answers are not clipped for it: the calibrated model holds beyond its training data.
         """
-        return self.training_range_.outside(self._validate_query(X)[:, :3])
+        return self.training_range_.outside(pose_queries(self, X)[:, :3])
 
     def __sklearn_is_fitted__(self) -> bool:
         return hasattr(self, "parameters_")

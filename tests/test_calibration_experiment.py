@@ -48,7 +48,7 @@ def test_an_unknown_learner_is_a_clear_error():
 
 
 def test_learners_picks_a_subset_and_names_an_unknown_one(tmp_path):
-    main(["calibration", "--quick", "--learners", "adaptive,calibrated", "--out", str(tmp_path), "--no-progress"])
+    main(["calibration", "--quick", "--learners", "adaptive", "calibrated", "--out", str(tmp_path), "--no-progress"])
     rows = json.loads((tmp_path / "calibration" / "results.json").read_text())["rows"]
     assert {r["learner"] for r in rows} == {"calibrated", "adaptive"}
     with pytest.raises(SystemExit) as stop:

@@ -110,21 +110,21 @@ def make_learner(name: str) -> Any:
 
 
 def add_arguments(parser: ArgumentParser) -> None:
-    """The experiment's own option: ``--learners`` (comma-separated names of ``LEARNERS``; default all)."""
+    """The experiment's own option: ``--learners`` (names of ``LEARNERS``; default all)."""
     parser.add_argument(
         "--learners",
-        default=",".join(LEARNERS),
-        help="comma-separated learners to run, of: " + ", ".join(LEARNERS) + " (default: all)",
+        nargs="+",
+        choices=LEARNERS,
+        default=None,
+        metavar="LEARNER",
+        help="the learners to run, of: " + "; ".join(LEARNERS) + " (default: all; quote names with spaces)",
     )
 
 
 def _learners(options: Namespace) -> tuple[str, ...]:
-    """The learners ``--learners`` names, in ``LEARNERS``' order; ValueError naming an unknown one."""
-    names = [name.strip() for name in str(getattr(options, "learners", ",".join(LEARNERS))).split(",")]
-    unknown = [name for name in names if name not in LEARNERS]
-    if unknown or not names:
-        raise ValueError(f"--learners must name some of {', '.join(LEARNERS)}; got {unknown or names}")
-    return tuple(name for name in LEARNERS if name in names)
+    """The learners ``--learners`` names, in ``LEARNERS``' order (all when it names none)."""
+    chosen = getattr(options, "learners", None) or LEARNERS
+    return tuple(name for name in LEARNERS if name in chosen)
 
 
 def specs(options: Namespace) -> list[dict[str, Any]]:
@@ -134,7 +134,7 @@ def specs(options: Namespace) -> list[dict[str, Any]]:
     ----------
     options : argparse.Namespace
         ``quick`` (``QUICK_KINDS``, noise-free, ``QUICK_BUDGETS``), ``seeds`` and ``learners``
-        (comma-separated, of ``LEARNERS``).
+        (names of ``LEARNERS``, or None for all).
 
     Returns
     -------

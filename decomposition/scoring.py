@@ -19,6 +19,7 @@ as scikit-learn expects, and -1e-3 means answers 1 mm (or 0.01 rad) off on avera
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from typing import Any
 
@@ -80,13 +81,13 @@ def pose_error_scorer(arm: ArmGeometry | None = None) -> Scorer:
 
 def _self_check(estimator: Any, poses: np.ndarray) -> np.ndarray:
     """The estimator's own residuals (n,) m for its answers to ``poses``."""
-    try:
-        _, residual = estimator.predict(poses, return_residual=True)
-    except TypeError as error:
+    # Asked of the signature, so that a TypeError raised inside predict is not taken for this.
+    if "return_residual" not in inspect.signature(estimator.predict).parameters:
         raise ValueError(
             f"pose_error_scorer(None) needs predict(X, return_residual=True), which "
-            f"{type(estimator).__name__} does not take ({error}); pass the arm's geometry instead"
-        ) from error
+            f"{type(estimator).__name__} does not take; pass the arm's geometry instead"
+        )
+    _, residual = estimator.predict(poses, return_residual=True)
     residual = np.asarray(residual, dtype=np.float64)
     if np.isnan(residual).all():
         raise ValueError(

@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ik_env.closed_form import homogeneous
+
 __all__ = ["MeasurementLog", "triad_frames"]
 
 
@@ -131,7 +133,4 @@ def triad_frames(points: ArrayLike) -> NDArray[np.float64]:
     z = np.cross(x, p[:, 2] - p[:, 0])
     x /= np.linalg.norm(x, axis=1, keepdims=True)
     z /= np.linalg.norm(z, axis=1, keepdims=True)
-    T = np.tile(np.eye(4), (len(p), 1, 1))
-    T[:, :3, :3] = np.stack([x, np.cross(z, x), z], axis=-1)
-    T[:, :3, 3] = p.mean(axis=1)
-    return T
+    return homogeneous(p.mean(axis=1), np.stack([x, np.cross(z, x), z], axis=-1))

@@ -6,7 +6,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-__all__ = ["apply", "inverse", "kabsch", "mean_transform", "rigid"]
+__all__ = ["apply", "kabsch", "mean_transform", "rigid"]
 
 
 def rigid(rotvec: NDArray, translation: NDArray) -> NDArray[np.float64]:
@@ -15,16 +15,6 @@ def rigid(rotvec: NDArray, translation: NDArray) -> NDArray[np.float64]:
     T[:3, :3] = Rotation.from_rotvec(np.array(rotvec, dtype=np.float64)).as_matrix()
     T[:3, 3] = translation
     return T
-
-
-def inverse(T: NDArray) -> NDArray[np.float64]:
-    """The inverses of rigid transforms (..., 4, 4)."""
-    R, t = T[..., :3, :3], T[..., :3, 3]
-    out = np.zeros_like(T)
-    out[..., :3, :3] = np.swapaxes(R, -1, -2)
-    out[..., :3, 3] = -np.einsum("...ji,...j->...i", R, t)
-    out[..., 3, 3] = 1.0
-    return out
 
 
 def apply(T: NDArray, x: NDArray) -> NDArray[np.float64]:

@@ -13,9 +13,10 @@ from sklearn.base import BaseEstimator
 from sklearn.utils.validation import check_is_fitted
 
 from ik_env import ArmGeometry, ChainGeometry, as_joints
+from ik_env.closed_form import homogeneous, invert
 from learners._error_model import PARAMETER_NAMES, ErrorModel
 from learners._measurement_log import MeasurementLog, triad_frames
-from learners._rigid import apply, inverse, rigid
+from learners._rigid import apply, rigid
 from learners._tracker_fit import check_count, identify, register
 
 __all__ = ["TrackerCalibration"]
@@ -134,7 +135,7 @@ class TrackerCalibration(BaseEstimator):
                 equations_per_parameter=self.equations_per_parameter,
             )
             base = np.array(model.base)
-            G = G @ base @ rigid(p[9:12], p[6:9]) @ inverse(base)
+            G = G @ base @ rigid(p[9:12], p[6:9]) @ invert(base)
             p[6:12] = 0.0
         fitted = {
             "tracker_from_base_": G,
@@ -149,14 +150,14 @@ class TrackerCalibration(BaseEstimator):
             fitted["flange_points_"] = local
         else:
             flange = np.array(self.nominal.chain.links[5])
-            fitted["tool_"] = inverse(flange @ self._nominal_tool()) @ model.fixed(p)[6]
+            fitted["tool_"] = invert(flange @ self._nominal_tool()) @ model.fixed(p)[6]
         fitted["calibrated_geometry_"] = self._geometry(model, p)
         vars(self).update(fitted)
         prediction = self._predict_world(q)
         if K:
-            error = np.linalg.norm(apply(inverse(G), log.points) - prediction[2], axis=2)
+            error = np.linalg.norm(apply(invert(G), log.points) - prediction[2], axis=2)
         else:
-            error = np.linalg.norm(apply(inverse(G), log.positions) - prediction[0], axis=1)
+            error = np.linalg.norm(apply(invert(G), log.positions) - prediction[0], axis=1)
         self.position_rms_ = float(np.sqrt(np.mean(error**2)))
         return self
 
@@ -167,7 +168,7 @@ class TrackerCalibration(BaseEstimator):
         """The calibrated arm in its base frame, the flange as nominal and the (measured) tool after it."""
         fixed = model.fixed(p)
         flange = np.array(self.nominal.chain.links[5])
-        tool = inverse(flange) @ fixed[6]
+        tool = invert(flange) @ fixed[6]
         return ChainGeometry(
             origins=np.stack(fixed[:6]),
             axes=np.tile([0.0, 0.0, 1.0], (6, 1)),
@@ -200,7 +201,7 @@ class TrackerCalibration(BaseEstimator):
         check_is_fitted(self)
         log = self._prepared(log)
         P, R, points = self._predict_world(log.joints)
-        back = inverse(self.tracker_from_base_)
+        back = invert(self.tracker_from_base_)
         if points is not None:
             return (apply(back, log.points) - points).reshape(len(log), -1)
         measured = back[:3, :3] @ log.rotations
@@ -237,9 +238,7 @@ class TrackerCalibration(BaseEstimator):
         if correction is not None:
             c = np.asarray(correction, dtype=np.float64).reshape(len(q), 6)
             P, R = P + c[:, :3], Rotation.from_rotvec(c[:, 3:]).as_matrix() @ R
-        T = np.tile(np.eye(4), (len(q), 1, 1))
-        T[:, :3, :3], T[:, :3, 3] = R, P
-        return self.tracker_from_base_ @ T
+        return self.tracker_from_base_ @ homogeneous(P, R)
 
     @property
     def identified_(self) -> dict[str, float]:

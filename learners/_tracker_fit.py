@@ -13,9 +13,10 @@ from numpy.typing import NDArray
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
+from ik_env.closed_form import homogeneous, invert
 from learners._error_model import ErrorModel, hat, identifiable, residuals
 from learners._measurement_log import MeasurementLog
-from learners._rigid import apply, inverse, kabsch, mean_transform, rigid
+from learners._rigid import apply, kabsch, mean_transform, rigid
 
 __all__ = ["check_count", "identify", "register", "stacked"]
 
@@ -44,7 +45,7 @@ def register(model: ErrorModel, log: MeasurementLog, length_scale: float) -> tup
         m = log.points
         G = kabsch(P, m.mean(axis=1))
         for _ in range(_ALTERNATIONS):
-            u = np.einsum("nji,nkj->ki", R, apply(inverse(G), m) - P[:, None]) / len(P)
+            u = np.einsum("nji,nkj->ki", R, apply(invert(G), m) - P[:, None]) / len(P)
             G = kabsch((P[:, None] + np.einsum("nij,kj->nki", R, u)).reshape(-1, 3), m.reshape(-1, 3))
 
         def stack(z: NDArray) -> NDArray:
@@ -54,14 +55,11 @@ def register(model: ErrorModel, log: MeasurementLog, length_scale: float) -> tup
         start = np.concatenate([Rotation.from_matrix(G[:3, :3]).as_rotvec(), G[:3, 3], u.ravel()])
         z = least_squares(stack, start, method="lm", x_scale="jac").x
         return rigid(z[:3], z[3:6]), z[6:].reshape(-1, 3)
-    F = np.tile(np.eye(4), (len(P), 1, 1))
-    F[:, :3, :3], F[:, :3, 3] = R, P
-    T = np.tile(np.eye(4), (len(P), 1, 1))
-    T[:, :3, :3], T[:, :3, 3] = log.rotations, log.positions
+    F, T = homogeneous(P, R), homogeneous(log.positions, log.rotations)
     G = kabsch(P, log.positions)
     for _ in range(_ALTERNATIONS):
-        X = mean_transform(inverse(F) @ inverse(G) @ T)
-        G = mean_transform(T @ inverse(X) @ inverse(F))
+        X = mean_transform(invert(F) @ invert(G) @ T)
+        G = mean_transform(T @ invert(X) @ invert(F))
     L = float(length_scale)
 
     def pose(z: NDArray) -> NDArray:
@@ -82,13 +80,13 @@ def stacked(
     """Residuals and their Jacobian in the base frame over the 48 errors (then the points' 3K coordinates)."""
     q = log.joints
     if log.kind == "pose":
-        back = inverse(G)
+        back = invert(G)
         X = np.hstack([apply(back, log.positions), (back[:3, :3] @ log.rotations).reshape(-1, 9)])
         return residuals(model, p, X, q, float(length_scale))
     P, R, J = model.pose_jacobian(p, q)
     n, K = len(q), len(local)
     lever = np.einsum("nij,kj->nki", R, local)
-    residual = apply(inverse(G), log.points) - (P[:, None] + lever)
+    residual = apply(invert(G), log.points) - (P[:, None] + lever)
     Jp = J[:, None, :3, :] - hat(lever) @ J[:, None, 3:, :]  # (n, K, 3, 48)
     Ju = np.zeros((n, K, 3, 3 * K))
     for k in range(K):

@@ -62,6 +62,7 @@ class _Layers:
     """A fitted model: the calibration and layers 2-3, with the weighted correction they predict."""
 
     calibration: CalibratedIK
+    error_model: ErrorModel
     update: NDArray[np.float64]
     compliance: NDArray[np.float64] | None
     correction: NDArray[np.float64] | None
@@ -71,7 +72,7 @@ class _Layers:
 
     def geometric(self, y: NDArray) -> NDArray[np.float64]:
         """The calibrated parameters' pose Jacobian (n, 6, 48), weighted, zero where not identifiable."""
-        _, _, J = ErrorModel(self.calibration.nominal).pose_jacobian(self.calibration.parameters_, y)
+        _, _, J = self.error_model.pose_jacobian(self.calibration.parameters_, y)
         return _weighted(J * self.calibration.identifiable_, self.length_scale)
 
     def compliance_columns(self, y: NDArray, mass: NDArray) -> NDArray[np.float64]:
@@ -81,7 +82,8 @@ class _Layers:
 
     def delta(self, y: NDArray, mass: NDArray) -> NDArray[np.float64]:
         """The weighted pose correction (n, 6) of the calibrated model at joints y."""
-        delta = self.geometric(y) @ self.update
+        # Without layer 2 the geometry update is zero: no pose Jacobian on the answering path.
+        delta = self.geometric(y) @ self.update if self.update.any() else np.zeros((len(y), 6))
         if self.compliance is not None:
             delta = delta + self.compliance_columns(y, mass) @ self.compliance
         if self.correction is not None:
@@ -201,6 +203,7 @@ class AdaptiveIK(RegressorMixin, BaseEstimator):
         residual = self._residual(calibration.calibrated_geometry_, X, y)
         layers = _Layers(
             calibration,
+            ErrorModel(self.nominal),
             np.zeros(48),
             None,
             None,
@@ -304,8 +307,11 @@ class AdaptiveIK(RegressorMixin, BaseEstimator):
         q = np.atleast_2d(np.asarray(joints, dtype=np.float64))
         if q.ndim != 2 or q.shape[1] != 6:
             raise ValueError(f"joints must be of shape (n, 6) in rad, got shape {np.shape(joints)}")
+        return self._corrected(q, self._layers.delta(q, self._payload(payload, len(q))))
+
+    def _corrected(self, q: NDArray, delta: NDArray) -> Pose:
+        """The calibrated arm's pose at joints q (n, 6) rad moved by the weighted correction delta (n, 6)."""
         base = forward_kinematics(self.calibration_.calibrated_geometry_, q)
-        delta = self._layers.delta(q, self._payload(payload, len(q)))
         turn = rotation_from_rotvec(delta[:, 3:] / self.length_scale)
         return Pose(base.position + delta[:, :3], turn @ base.rotation, base.cross_point)
 
@@ -345,7 +351,7 @@ class AdaptiveIK(RegressorMixin, BaseEstimator):
         for _ in range(_MAX_ITERATIONS):
             delta = self._layers.delta(joints, mass)
             if np.abs(delta - previous).max(initial=0.0) < _SETTLED:
-                break
+                break  # delta is the correction at these joints
             previous = delta
             moved = np.concatenate(
                 [
@@ -355,7 +361,9 @@ class AdaptiveIK(RegressorMixin, BaseEstimator):
                 axis=1,
             )
             joints = calibration.predict(moved, q_hint=joints)
-        reached = self.predict_pose(joints, mass)
+        else:
+            delta = self._layers.delta(joints, mass)
+        reached = self._corrected(joints, delta)
         residual = pose_misfit(
             np.linalg.norm(reached.position - target_position, axis=1),
             geodesic_angle(reached.rotation, target_rotation),

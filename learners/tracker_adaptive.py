@@ -16,6 +16,7 @@ from sklearn.base import BaseEstimator
 from sklearn.utils.validation import check_is_fitted
 
 from ik_env import ArmGeometry, as_joints
+from ik_env.closed_form import homogeneous, invert
 from learners.adaptive import AdaptiveIK
 from learners.measurements import MeasurementLog
 from learners.registration import TrackerCalibration
@@ -25,9 +26,7 @@ __all__ = ["AdaptiveTracker"]
 
 def _frames(poses: MeasurementLog) -> NDArray[np.float64]:
     """A pose log's tool frames (n, 4, 4) m."""
-    T = np.tile(np.eye(4), (len(poses), 1, 1))
-    T[:, :3, :3], T[:, :3, 3] = poses.rotations, poses.positions
-    return T
+    return homogeneous(poses.positions, poses.rotations)
 
 
 class AdaptiveTracker(BaseEstimator):
@@ -79,12 +78,12 @@ class AdaptiveTracker(BaseEstimator):
         """
         poses = log.as_poses()  # raises for fewer than three points, naming the log
         registration = TrackerCalibration(self.nominal, target="pose").fit(poses)
-        base = np.linalg.inv(registration.tracker_from_base_) @ _frames(poses)
+        base = invert(registration.tracker_from_base_) @ _frames(poses)
         X = np.hstack([base[:, :3, 3], base[:, :3, :3].reshape(-1, 9)])
         model = AdaptiveIK(registration.calibrated_geometry_, correction=self.correction).fit(X, poses.joints)
         local = None
         if log.points is not None:
-            inverse = np.linalg.inv(_frames(poses))
+            inverse = invert(_frames(poses))
             local = np.einsum("nij,nkj->nki", inverse[:, :3, :3], log.points) + inverse[:, None, :3, 3]
             local = local.mean(axis=0)
         correction = 0 if model.correction_coef_ is None else int(np.count_nonzero(model.correction_coef_))
@@ -101,9 +100,7 @@ class AdaptiveTracker(BaseEstimator):
         """The tool frame (n, 4, 4) m in the tracker's frame at joints (n, 6) rad."""
         check_is_fitted(self)
         pose = self.model_.predict_pose(as_joints(joints, "joints"))
-        T = np.tile(np.eye(4), (len(pose.position), 1, 1))
-        T[:, :3, :3], T[:, :3, 3] = pose.rotation, pose.position
-        return self.registration_.tracker_from_base_ @ T
+        return self.registration_.tracker_from_base_ @ homogeneous(pose.position, pose.rotation)
 
     def predict_points(self, joints: ArrayLike) -> NDArray[np.float64]:
         """The three measured points (n, 3, 3) m in the tracker's frame, for a log of points."""

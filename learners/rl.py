@@ -54,6 +54,7 @@ def make_agent(algorithm: str, env: Any, *, seed: int, hyperparams: dict[str, An
     """
     import stable_baselines3 as sb3
     import torch
+    from stable_baselines3.common.logger import Logger
     from stable_baselines3.common.noise import NormalActionNoise
     from stable_baselines3.her.her_replay_buffer import HerReplayBuffer
 
@@ -73,4 +74,8 @@ def make_agent(algorithm: str, env: Any, *, seed: int, hyperparams: dict[str, An
     # One thread a run: runs go in parallel processes, and small networks gain nothing from more.
     torch.set_num_threads(1)
     cls = {"sac": sb3.SAC, "sac-her": sb3.SAC, "td3": sb3.TD3, "ppo": sb3.PPO}[algorithm]
-    return cls("MultiInputPolicy", env, seed=seed, device="cpu", verbose=0, **settings, **kwargs)
+    model = cls("MultiInputPolicy", env, seed=seed, device="cpu", verbose=0, **settings, **kwargs)
+    # A logger that writes nowhere: left to itself, every learn() makes an empty SB3-<date> folder in
+    # the temporary directory (stable_baselines3.common.logger.configure), thousands over a study.
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    return model

@@ -2,6 +2,7 @@
 
 import subprocess
 import sys
+import tempfile
 import tomllib
 from argparse import Namespace
 from pathlib import Path
@@ -19,13 +20,15 @@ from learners.rl import ALGORITHMS, hyperparameters, make_agent
 
 
 @pytest.mark.parametrize("algorithm", ALGORITHMS)
-def test_each_agent_trains_and_answers_queries(algorithm):
+def test_each_agent_trains_and_answers_queries(algorithm, tmp_path, monkeypatch):
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # where SB3's default logger makes its folder
     env = gym.make("PumaIK-v0", workspace="paper-nn")
     env.reset(seed=0)
     quick = {"n_steps": 64, "batch_size": 32} if algorithm == "ppo" else {"learning_starts": 50, "batch_size": 32}
     model = make_agent(algorithm, env, seed=0, hyperparams=quick)
     model.learn(total_timesteps=200)
     assert env.unwrapped.robot.movements >= 200  # every step is one counted movement
+    assert list(tmp_path.glob("SB3-*")) == []  # training logged nowhere: no SB3-<date> folder left behind
     probe = gym.make("PumaIK-v0", workspace="paper-nn")
     ik = PolicyIK(model, probe)
     poses = probe.unwrapped.robot.true_pose(

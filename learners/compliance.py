@@ -61,19 +61,19 @@ def compliance_columns(
     T = frames(geometry, q)  # (n, 7, 4, 4): joint i+1 turns about z of T[:, i]; body j rides on T[:, j]
     tool = forward_kinematics(geometry, q).position
     m = np.zeros(n) if payload is None else np.broadcast_to(np.asarray(payload, dtype=np.float64), (n,))
-    columns = []
-    payload_columns = []
-    for i in range(6):
-        axis, origin = T[:, i, :3, 2], T[:, i, :3, 3]
-        jacobian = np.concatenate([np.cross(axis, tool - origin), axis], axis=1)  # (n, 6)
-
-        def torque(lever: NDArray, axis: NDArray = axis) -> NDArray:
-            return np.einsum("nk,nk->n", axis, np.cross(lever, g))
-
-        for j in range(i + 1, 7):
-            R, o = T[:, j, :3, :3], T[:, j, :3, 3]
-            columns.append(jacobian * torque(o - origin)[:, None])
-            columns.extend(jacobian * torque(R[:, :, k])[:, None] for k in range(3))
-        payload_columns.append(jacobian * (m * torque(tool - origin))[:, None])
+    axis, origin = T[:, :6, :3, 2], T[:, :6, :3, 3]  # joint i's, (n, 6, 3)
+    jacobian = np.concatenate([np.cross(axis, tool[:, None] - origin), axis], axis=2)  # (n, joint, 6)
+    # Joint i's torque of a force g at lever L is z_i . (L x g) = L . (g x z_i): one dot per lever.
+    lever_weight = np.cross(g, axis)  # (n, joint, 3)
+    at_origin = np.einsum("nik,nik->ni", origin, lever_weight)
+    body_origin = np.einsum("njk,nik->nij", T[:, 1:, :3, 3], lever_weight) - at_origin[:, :, None]
+    body_moment = np.einsum("njlk,nil->nijk", T[:, 1:, :3, :3], lever_weight)  # (n, joint, body, 3)
+    per_body = np.concatenate([body_origin[..., None], body_moment], axis=3)  # (n, joint i, body j, 4)
+    joint, body = np.triu_indices(6)  # body j rides on frame j + 1 >= i + 1: the pairs j >= i, i first
+    torques = per_body[:, joint, body].reshape(n, -1)  # (n, 84): per pair, mass then the 3 moments
+    payload_torque = m[:, None] * (np.einsum("nk,nik->ni", tool, lever_weight) - at_origin)  # (n, joint)
+    columns = np.concatenate(
+        [jacobian[:, np.repeat(joint, 4)] * torques[..., None], jacobian * payload_torque[..., None]], axis=1
+    )
     # Deflections are -k tau: the sign goes with the columns, so coefficients are k times masses.
-    return -np.stack(columns + payload_columns, axis=2)
+    return -np.swapaxes(columns, 1, 2)

@@ -4,11 +4,12 @@ import warnings
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 from sklearn.base import clone
 
 from decomposition import evaluate, train
-from ik_env import PUMA560, Perturbation, PumaIKEnv
-from learners import AdaptiveIK, CalibratedIK
+from ik_env import PUMA560, ROBOTS, Perturbation, PumaIKEnv, forward_kinematics, frames
+from learners import AdaptiveIK, CalibratedIK, compliance_columns
 
 COMPLIANCE = Perturbation(joint_compliance=[1e-5, 1e-5, 1e-5, 5e-5, 5e-5, 5e-5], payload=5.0)
 ENCODERS = Perturbation(joint_offset=[0.0, 0.01, -0.01, 0.0, 0.02, 0.0])
@@ -94,3 +95,32 @@ def test_layer_2_identifies_periodic_joint_errors_by_harmonic():
     )
     assert evaluate(blind, env, n_queries=100, random_state=5).position_mm.mean() > 1e-3
     env.close()
+
+
+@pytest.mark.parametrize("name", ["puma560", "ur5e"])
+def test_compliance_columns_are_the_first_order_deflection_of_point_masses(name):
+    # An independent oracle: point masses on the bodies, their gravity torques joint by joint, the
+    # joints deflected by -k tau, and the tool pose's change by forward kinematics.
+    geometry = ROBOTS[name]
+    rng = np.random.default_rng(0)
+    q, payload = rng.uniform(-2.0, 2.0, (20, 6)), rng.uniform(0.0, 5.0, 20)
+    mass, centre = rng.uniform(1.0, 10.0, 6), rng.uniform(-0.1, 0.1, (6, 3))  # body j's, in frame j + 1
+    k = rng.uniform(1e-8, 3e-8, 6)  # rad/(N m): deflections of microradians, second order below 1e-12
+    gravity = np.array([0.0, 0.0, -9.81])
+    T, tool = frames(geometry, q), forward_kinematics(geometry, q).position
+    loads = [
+        (m, T[:, j + 1, :3, 3] + T[:, j + 1, :3, :3] @ c) for j, (m, c) in enumerate(zip(mass, centre, strict=True))
+    ]
+    torque = np.zeros((len(q), 6))
+    for i in range(6):
+        axis, origin = T[:, i, :3, 2], T[:, i, :3, 3]
+        for j, (m, point) in enumerate([*loads, (payload, tool)]):
+            if j >= i:  # the bodies beyond joint i, and the payload
+                torque[:, i] += np.einsum("nk,nk->n", axis, np.cross(point - origin, np.outer(m, gravity)))
+    before, after = forward_kinematics(geometry, q), forward_kinematics(geometry, q - k * torque)
+    coef = [k[i] * term for i in range(6) for j in range(i, 6) for term in (mass[j], *(mass[j] * centre[j]))]
+    predicted = compliance_columns(geometry, q, payload, gravity) @ np.concatenate([coef, k])
+    turn = Rotation.from_matrix(after.rotation @ np.swapaxes(before.rotation, 1, 2)).as_rotvec()
+    np.testing.assert_allclose(predicted[:, :3], after.position - before.position, rtol=0, atol=1e-11)
+    np.testing.assert_allclose(predicted[:, 3:], turn, rtol=0, atol=1e-11)
+    assert np.abs(turn).max() > 1e-7  # the deflection is not vanishing

@@ -108,7 +108,8 @@ case "$job" in
         "$VENV/bin/ruff" format --check .
         NO_MKDOCS_2_WARNING=1 "$VENV/bin/mkdocs" build --strict --quiet --site-dir "$(mktemp -d)"
         wheel_smoke
-        exec "$VENV/bin/python" -m pytest "$@"
+        # One worker per core, a test file to a worker (module fixtures are built once); "-n 0" runs serially.
+        exec "$VENV/bin/python" -m pytest -n auto --dist loadfile "$@"
         ;;
     *)
         echo "usage: ./run.sh demo|test [args]" >&2

@@ -32,17 +32,21 @@ def sequential_rows():
     return execute(run, SPECS, jobs=1, backend_name="sequential", progress=False)
 
 
-@pytest.fixture
+# One instance of each for the module: starting Ray or a Dask cluster takes seconds.
+@pytest.fixture(scope="module")
 def local_ray():
     ray.init(num_cpus=2, include_dashboard=False)
     yield
     ray.shutdown()
 
 
-@pytest.fixture
-def local_dask(monkeypatch):
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", cluster.scheduler_address)
+@pytest.fixture(scope="module")
+def local_dask():
+    with (
+        LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        pytest.MonkeyPatch.context() as patch,
+    ):
+        patch.setenv("DASK_SCHEDULER_ADDRESS", cluster.scheduler_address)
         yield
 
 

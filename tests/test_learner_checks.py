@@ -137,7 +137,11 @@ _BAD = [
 ]
 
 
-@pytest.mark.parametrize(("cls", "name", "value"), _BAD, ids=[f"{c.__name__}-{n}-{v!r}" for c, n, v in _BAD])
+# Ids without memory addresses: every process (pytest-xdist's workers) must collect the same names.
+_IDS = [f"{c.__name__}-{n}-{type(v).__name__ + '()' if type(v) is object else repr(v)}" for c, n, v in _BAD]
+
+
+@pytest.mark.parametrize(("cls", "name", "value"), _BAD, ids=_IDS)
 def test_a_bad_parameter_is_rejected_at_fit_naming_it_and_its_value(cls, name, value):
     X, y = _data(cls.__name__)
     estimator = cls(**{name: value})

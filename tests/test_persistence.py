@@ -80,6 +80,8 @@ def learners():
     far = poses.copy()
     far[:, :3] += 2.0 * far[:, :3] / np.linalg.norm(far[:, :3], axis=1, keepdims=True)
     queries = np.vstack([poses, far])
+    # Fewer for the searches that take a second on a query out of reach (every start fails there).
+    few = np.vstack([poses[:8], far[:8]])
     fitted = _components()
     for strategy in STRATEGIES:  # each strategy's result, the default 1-NN learner
         ik = DirectIK() if strategy == "standard" else DecomposedIK()
@@ -94,7 +96,7 @@ def learners():
         ("calibrated", CalibratedIK(PUMA560), "standard", "random", 60),
     ):
         trained = train(ik, env, strategy=strategy, movements=movements, sampling=sampling, random_state=0)
-        fitted[name] = (trained, queries)
+        fitted[name] = (trained, few if name in ("exact-direct", "calibrated") else queries)
     env.close()
     probe = gym.make("PumaIK-v0", workspace="paper-nn")
     probe.reset(seed=0)

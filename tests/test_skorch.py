@@ -16,6 +16,8 @@ torch = pytest.importorskip("torch", reason="torch is not installed (the rl extr
 skorch = pytest.importorskip("skorch", reason="skorch is not installed (pip install skorch)")
 
 to_float32 = partial(np.asarray, dtype=np.float32)
+# Networks this small gain nothing from torch's threads, which contend with the other tests for the cores.
+torch.set_num_threads(1)
 
 
 class MLP(torch.nn.Module):

@@ -3,7 +3,7 @@
 Run (from the repository root)::
 
     nice -n 10 python benchmarks/bench_offset_wrist.py [--arms ur5e ur10e fanuc-crx10ia-l] [--seeds 3] \
-        [--out docs/results/offset-wrist]
+        [--out docs/results/offset-wrist] [--parts ...] [--merge FILE]
 
 Every run learns a robot whose geometry differs from its nominal description by a random
 geometric change (seeded: encoder offsets of sd 0.01 rad, joint-origin shifts of sd 2 mm and
@@ -27,7 +27,10 @@ at 400 queries (200 on-line) drawn uniformly in the box; each answer's self-chec
 4. The spherical-wrist alternative (``--parts spherical``): ``learners.exact_decomposition``
    (``DecomposedIK``, whose cross-point these arms lack) at ``SPHERICAL_BUDGETS``, partially
    overlapped, its ``WristOffsetWarning`` caught and counted.
+5. Sensor noise (``--parts noise``) and 6. latency (``--parts latency``): ``OffsetWristIK``
+   against ``CalibratedIK`` (and the exact direct learner's latency), in ``_offset_wrist_noise``.
 
+``--merge results.json`` keeps the parts of an earlier run that this one does not repeat.
 Writes ``results.json`` and ``results.md`` to ``--out``.
 """
 
@@ -39,15 +42,14 @@ import time
 import warnings
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
+from _offset_wrist_noise import latency, noise, report_lines
+from _offset_wrist_setup import TARGET, change, make_env, measure
 from sklearn.neighbors import KNeighborsRegressor
 
 import ik_env
-from decomposition import DirectIK, OffsetWristIK, SelfCheckWarning, WristOffsetWarning, train
+from decomposition import DirectIK, OffsetWristIK, WristOffsetWarning, train
 from learners import CalibratedIK, exact_decomposition, exact_direct
-
-gym.register_envs(ik_env)
 
 BUDGETS = (40, 60, 80, 100, 150, 200)
 DIRECT_BUDGETS = (200, 800)
@@ -57,49 +59,6 @@ AFTER = 400
 NN_BUDGETS = (100, 200, 400, 600, 800, 1000, 2000)
 NN_DIRECT = 20_000
 SPHERICAL_BUDGETS = (100, 400)
-TARGET = (0.01, 1e-4)  # mm, rad
-
-
-def change(seed: int) -> ik_env.Perturbation:
-    """The random geometric change of seed ``seed``."""
-    rng = np.random.default_rng(seed)
-    return ik_env.Perturbation(
-        joint_offset=rng.normal(0.0, 0.01, 6),
-        origin_translation=rng.normal(0.0, 0.002, (6, 3)),
-        origin_rotation=rng.normal(0.0, 0.003, (6, 3)),
-        tool_translation=[0.01, 0.0, 0.05],
-    )
-
-
-def make_env(arm: str, seed: int) -> gym.Env:
-    env = gym.make("ArmIK-v0", robot=arm, workspace="reference")
-    env.reset(seed=seed)
-    env.unwrapped.robot.perturb(change(seed))
-    return env
-
-
-def measure(ik, env, n_queries: int, seed: int) -> dict[str, float]:
-    """Errors on the true robot and how the self-check holds against them."""
-    robot = env.unwrapped.robot
-    queries = robot.true_pose(robot.workspace.sample(n_queries, np.random.default_rng(50_000 + seed)))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", SelfCheckWarning)
-        try:
-            answers, residual = ik.predict(queries.to_array(), return_residual=True)
-        except TypeError:
-            answers, residual = ik.predict(queries.to_array()), np.full(n_queries, np.nan)
-    reached = robot.true_pose(answers)
-    position = 1000.0 * np.linalg.norm(reached.position - queries.position, axis=1)
-    orientation = ik_env.geodesic_angle(reached.rotation, queries.rotation)
-    wrong = (position > 1.0) | (orientation > 0.01)
-    return {
-        "position_mm": float(position.mean()),
-        "position_max_mm": float(position.max()),
-        "orientation_rad": float(orientation.mean()),
-        "self_check_max_mm": float(1000.0 * np.nanmax(residual)) if np.isfinite(residual).any() else None,
-        "silent_wrong": int(np.sum(wrong & (residual <= 1e-3))),
-        "wrong": int(wrong.sum()),
-    }
 
 
 def exactness(arm: str, seed: int) -> list[dict]:
@@ -279,11 +238,14 @@ def report(results: dict) -> str:
         for arm in results["arms"]:
             for budget in SPHERICAL_BUDGETS:
                 group = [r for r in results["spherical"] if r["arm"] == arm and r["movements"] == budget]
+                if not group:
+                    continue
                 lines.append(
                     f"| {arm} | {budget} | {np.mean([r['position_mm'] for r in group]):.3g} | "
                     f"{np.mean([r['orientation_rad'] for r in group]):.3g} | "
                     f"{sum(r['wrist_warnings'] > 0 for r in group)} of {len(group)} |"
                 )
+    lines += report_lines(results)
     return "\n".join(lines) + "\n"
 
 
@@ -292,26 +254,38 @@ def main() -> None:
     parser.add_argument("--arms", nargs="+", default=["ur5e", "ur10e", "fanuc-crx10ia-l"])
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--out", type=Path, default=Path("docs/results/offset-wrist"))
-    parser.add_argument("--parts", nargs="+", default=["exactness", "online", "nearest_neighbour", "spherical"])
-    parser.add_argument("--merge", type=Path, default=None, help="a results.json whose parts this run adds to")
+    parser.add_argument(
+        "--parts", nargs="+", default=["exactness", "online", "nearest_neighbour", "spherical", "noise", "latency"]
+    )
+    parser.add_argument("--merge", type=Path, default=None, help="a results.json this run adds to (its rows of the parts and arms run again are replaced)")
     args = parser.parse_args()
-    parts = {"exactness": exactness, "online": online, "nearest_neighbour": nearest_neighbour, "spherical": spherical}
+    parts = {
+        "exactness": exactness,
+        "online": online,
+        "nearest_neighbour": nearest_neighbour,
+        "spherical": spherical,
+        "noise": noise,
+        "latency": latency,
+    }
     results: dict = {"arms": args.arms, "seeds": args.seeds}
     if args.merge is not None:
         results = json.loads(args.merge.read_text())
+        results["arms"] = list(dict.fromkeys(results["arms"] + args.arms))
     start = time.perf_counter()
     for part in args.parts:
-        results[part] = []
+        # A merged part keeps its rows of the arms this run does not repeat.
+        results[part] = [r for r in results.get(part, []) if r["arm"] not in args.arms]
         for arm in args.arms:
             for seed in range(args.seeds):
                 outcome = parts[part](arm, seed)
                 results[part] += outcome if isinstance(outcome, list) else [outcome]
-    results["seconds"] = results.get("seconds", 0.0) + time.perf_counter() - start
+    spent = time.perf_counter() - start
+    results["seconds"] = results.get("seconds", 0.0) + spent
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "results.json").write_text(json.dumps(results, indent=1))
     if {"exactness", "online", "nearest_neighbour"} <= set(results):
         (args.out / "results.md").write_text(report(results))
-    print(f"done in {results['seconds']:.0f} s")
+    print(f"done in {spent:.0f} s ({results['seconds']:.0f} s with the merged runs)")
 
 
 if __name__ == "__main__":

@@ -132,12 +132,13 @@ def _urdf_chain(
     tool_rpy: list[float],
     limits_deg: list[list[float]],
     reference_deg: list[list[float]],
+    tool_xyz: list[float] | None = None,
 ) -> ChainGeometry:
-    """A ROS-Industrial arm from its URDF joints (origins with rpy 0, axes) and its tool0 frame (rpy)."""
+    """A ROS-Industrial arm from its URDF joints (origins with rpy 0, axes) and its tool0 frame (rpy, xyz m)."""
     return ChainGeometry(
         origins=np.stack([transform(translation=p) for p in xyz]),
         axes=axes,
-        flange=transform(rotation_from_rpy(tool_rpy)),
+        flange=transform(rotation_from_rpy(tool_rpy), tool_xyz),
         joint_limits=np.radians(limits_deg),
         name=name,
         reference=np.radians(reference_deg),
@@ -164,6 +165,18 @@ ABB_CRB15000 = _urdf_chain(
 )
 """ABB GoFa CRB 15000-5/0.95 (joints of ROS-Industrial's ``abb_crb15000_support``; wrist offset 80 mm)."""
 
+# Its zero folds the forearm down along the upper arm (joint 3 runs -5..355 deg): 90 deg holds it level.
+YASKAWA_HC10 = _urdf_chain(
+    "yaskawa-hc10",
+    xyz=[[0, 0, 0.275], [0, 0, 0], [0, 0, 0.700], [0, 0, -0.500], [0, 0.162, 0], [0, 0, 0]],
+    axes=[[0, 0, 1], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, -1, 0], [0, 0, 1]],
+    tool_rpy=[np.pi, 0.0, 0.0],
+    tool_xyz=[0.0, 0.0, -0.130],
+    limits_deg=[[-180, 180], [-180, 180], [-5, 355], [-180, 180], [-180, 180], [-180, 180]],
+    reference_deg=[[-60, 60], [10, 60], [40, 100], [-90, 90], [25, 110], [-90, 90]],
+)
+"""Yaskawa Motoman HC10 (joints of ROS-Industrial's ``motoman_hc10_support``; wrist offset 162 mm)."""
+
 ROBOTS: Mapping[str, ArmGeometry] = MappingProxyType(
     {
         arm.name: arm
@@ -179,6 +192,7 @@ ROBOTS: Mapping[str, ArmGeometry] = MappingProxyType(
             UR16E,
             FANUC_CRX10IA_L,
             ABB_CRB15000,
+            YASKAWA_HC10,
         )
     }
 )

@@ -78,7 +78,7 @@ def _full(arm, n, seed):
 
 # --- the catalogue against independent kinematics -------------------------------------------------
 # The offset wrists: d5 for the Universal Robots (axes 4 and 6 miss each other by it), the URDF's
-# lateral offset of joint 5 (CRX) or the height of joint 6 above joint 5 (GoFa).
+# lateral offset of joint 5 (CRX, HC10) or the height of joint 6 above joint 5 (GoFa).
 OFFSET_WRISTS = {
     "ur5": 0.09465,
     "ur3e": 0.08535,
@@ -87,6 +87,7 @@ OFFSET_WRISTS = {
     "ur16e": 0.11985,
     "fanuc-crx10ia-l": 0.150,
     "abb-crb15000-5-95": 0.080,
+    "yaskawa-hc10": 0.162,
 }
 
 

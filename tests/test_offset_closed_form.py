@@ -97,14 +97,14 @@ def test_only_arms_of_the_structure_have_it_and_nominal_closed_form_picks_the_ri
             assert isinstance(form, ParallelAxesStructure)
         elif arm.has_cross_point:
             assert isinstance(form, OPWStructure) and parallel_axes_structure(arm) is None
-        else:  # the CRX and the GoFa: axes 2 and 3 parallel, axis 4 normal to them
+        else:  # the CRX, the GoFa and the HC10: axes 2 and 3 parallel, axis 4 normal to them
             assert form is None
     # A tilt of axis 3 breaks the parallels: no closed form rather than a wrong one.
     tilted = ROBOTS["ur5e"].perturbed(Perturbation(alpha=[0.0, 0.01, 0.0, 0.0, 0.0, 0.0]))
     assert parallel_axes_structure(tilted) is None
 
 
-@pytest.mark.parametrize("name", ["fanuc_crx10ia_l", "abb_crb15000_5_95"])
+@pytest.mark.parametrize("name", ["fanuc_crx10ia_l", "abb_crb15000_5_95", "yaskawa_hc10"])
 def test_the_urdf_catalogue_entries_equal_their_ros_industrial_urdf(name, rng):
     """The fixtures are the support packages' xacro macros expanded; yourdfpy reads them in load_urdf."""
     urdf = load_urdf(f"tests/data/{name}_ros_industrial.urdf")
@@ -116,7 +116,7 @@ def test_the_urdf_catalogue_entries_equal_their_ros_industrial_urdf(name, rng):
     np.testing.assert_array_equal(urdf.joint_limits, arm.joint_limits)
 
 
-@pytest.mark.parametrize("name", ["fanuc_crx10ia_l", "abb_crb15000_5_95"])
+@pytest.mark.parametrize("name", ["fanuc_crx10ia_l", "abb_crb15000_5_95", "yaskawa_hc10"])
 def test_the_urdf_entries_agree_with_yourdfpys_scene_graph(name, rng):
     yourdfpy = pytest.importorskip("yourdfpy")
     model = yourdfpy.URDF.load(f"tests/data/{name}_ros_industrial.urdf", build_scene_graph=True, load_meshes=False)

@@ -1,10 +1,10 @@
 """``robots``: every catalogue arm on its reference box, 1-NN decomposed vs standard and the exact decomposition.
 
-Each arm of ``ik_env.ROBOTS`` (the offset-wrist arms included: the UR family, CRX, GoFa) learns on its
+Each arm of ``ik_env.ROBOTS`` (the offset-wrist arms included: the UR family, CRX, GoFa, HC10) learns on its
 ``"reference"`` workspace with three procedures: 1-NN components trained by the partially
 overlapped strategy (``DecomposedIK``), 1-NN over all six joints trained by the standard one
 (``DirectIK``), and the structure-aware ``learners.exact_decomposition`` within the arm's joint
-limits. The arms whose wrist is not spherical (the Universal Robots, the CRX, the GoFa) also
+limits. The arms whose wrist is not spherical (the Universal Robots, the CRX, the GoFa, the HC10) also
 learn with ``decomposition.OffsetWristIK``, exact and with 1-NN halves (``OFFSET_PROCEDURES``),
 where the spherical-wrist learners warn (``WristOffsetWarning``). Precisions are relative to the
 arm's size where they are positions (a share of its reach), so that a 0.7 m and a 2.65 m arm are

@@ -18,9 +18,8 @@ Two ways to learn them:
   direct basis. Fitted by Gauss-Newton on the bilinear product, from any movements (held ones
   or arbitrary ones, on-line too), starting from and pulled towards the nominal arm, so that
   below 54 movements the data's free directions keep the nominal's values. Inverted by
-  Levenberg-Marquardt from the nominal arm's closed-form solutions where it has one
-  (``ik_env.nominal_closed_form``: OPW arms and the UR family), from the best pairs of stored
-  halves, and from ``q_hint``.
+  Levenberg-Marquardt from the nominal arm's closed form where it has one (OPW arms, the UR
+  family), the best pairs of stored halves, the nearest stored movements and ``q_hint``.
 - any regressor: F and G are learned by it (cloned) from the held movements; an answer is the
   pair (theta_i, nu_j) of training halves whose product is nearest the query
   (:class:`decomposition._offset_search.PairSearch`): n_arm + n_wrist movements cover
@@ -41,11 +40,12 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
 from sklearn.base import clone
 from sklearn.utils._param_validation import Interval, StrOptions
 
 from decomposition._base import REGRESSOR, PoseRegressor
-from decomposition._offset_search import WEIGHTS, PairSearch, levenberg_marquardt
+from decomposition._offset_search import WEIGHTS, PairSearch, levenberg_marquardt, pose_features
 from decomposition._product_model import Leverage, ProductModel, homogeneous_blocks, pose_rows
 from decomposition.change import ChangeDetector
 from decomposition.records import Records
@@ -364,7 +364,7 @@ class OffsetWristIK(PoseRegressor):
         return (joints, residual) if return_residual else joints
 
     def _starts(self, targets: NDArray, hint: NDArray | None) -> NDArray[np.float64]:
-        """Search starts (n, s, 6) rad: the hint, the nominal closed form's eight, the best stored pairs."""
+        """Search starts (n, s, 6) rad: the hint, the closed form's eight, stored pairs, stored movements."""
         starts = [] if hint is None else [hint[:, None]]
         if self.closed_form_ is not None:
             solutions, _ = self.closed_form_.solve(targets[:, :, 3], targets[:, :, :3])
@@ -374,6 +374,9 @@ class OffsetWristIK(PoseRegressor):
         search = PairSearch(self.model_.arm_at(theta), self.model_.wrist_at(nu))
         arm, wrist = search.nearest(homogeneous_blocks(targets), k=int(self.n_starts))
         starts.append(np.concatenate([theta[arm], nu[wrist]], axis=2))
+        # And the two stored movements nearest each query: on a noisy fit the pairs' searches can end on far branches.
+        nearest = cKDTree(pose_features(self._poses)).query(pose_features(targets), k=min(2, len(self._poses)))
+        starts.append(self._joints[np.reshape(nearest[1], (len(targets), -1))])
         return np.concatenate(starts, axis=1)
 
     def _search_exact(self, targets: NDArray, hint: NDArray | None) -> tuple[NDArray, NDArray]:

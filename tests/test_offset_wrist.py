@@ -181,3 +181,21 @@ def test_a_failed_on_line_update_leaves_the_learner_unchanged(monkeypatch):
     ik.partial_fit_records(records)
     assert ik.changes_ == [150]  # the same movements, learned: the change is seen at the first of them
     env.close()
+
+
+def test_a_noisy_fit_without_a_closed_form_answers_on_the_datas_branch():
+    """Regression: on the CRX (no closed form) fitted on 800 noisy random movements, the best pairs'
+    searches ended on far branches outside the box, where the fit is off by mm: 11 of 400 answers
+    1-4.9 mm off with self-checks under 0.1 mm. The nearest stored movements start searches too."""
+    env = gym.make(
+        "ArmIK-v0", robot="fanuc-crx10ia-l", workspace="reference", position_noise=1e-4, orientation_noise=1e-3
+    )
+    env.reset(seed=1)
+    robot = env.unwrapped.robot
+    robot.perturb(_change(1))
+    joints = robot.workspace.sample(800, np.random.default_rng(1))
+    ik = OffsetWristIK(nominal=ROBOTS["fanuc-crx10ia-l"]).fit(robot.move(joints).to_array(), joints)
+    position, angle, _ = _errors(ik, env, n=400, seed=50_001)
+    # Measured: 0.046 mm mean, 0.43 mm worst (the noise's floor, as for CalibratedIK's 0.016 mm mean).
+    assert position.max() < 1e-3 and angle.max() < 0.01
+    env.close()

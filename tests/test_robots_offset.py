@@ -12,7 +12,11 @@ def test_offset_procedures_run_only_on_offset_wrist_arms():
     specs = robots.specs(Namespace(quick=False, seeds=1))
     with_offset = {s["robot"] for s in specs if s["procedure"] in robots.OFFSET_PROCEDURES}
     assert with_offset == {name for name, arm in ROBOTS.items() if arm.wrist_offset > 0}
-    assert {"ur5e", "ur10e", "fanuc-crx10ia-l", "abb-crb15000-5-95"} <= with_offset
+    assert {"ur5e", "ur10e", "fanuc-crx10ia-l", "abb-crb15000-5-95", "yaskawa-hc10"} <= with_offset
+    # The 1-NN halves stop at 4000 movements (their pair search grows with them); the others go to 20000.
+    nn = {s["movements"] for s in specs if s["procedure"] == "offset-wrist-nn"}
+    assert max(nn) == robots.OFFSET_NN_LARGEST == 4000 and min(nn) == 40
+    assert max(s["movements"] for s in specs if s["procedure"] == "standard") == 20000
 
 
 @pytest.fixture(scope="module")

@@ -24,6 +24,7 @@ __all__ = [
     "EXACT_BUDGETS",
     "EXACT_TARGET",
     "NN_BUDGETS",
+    "OFFSET_NN_LARGEST",
     "OFFSET_PROCEDURES",
     "PROCEDURES",
     "QUERIES",
@@ -48,6 +49,10 @@ EXACT_TARGET = (0.01, 1e-4)  # mm, rad: what counts as exact, as in the ``exact`
 PROCEDURES = ("decomposed", "standard", "exact")
 OFFSET_PROCEDURES = ("offset-wrist", "offset-wrist-nn")
 """Run on the arms whose wrist is not spherical: ``OffsetWristIK`` exact, and with 1-NN halves."""
+OFFSET_NN_LARGEST = 4000
+"""The largest budget of ``OffsetWristIK`` with 1-NN halves: its pair search costs n_arm tree queries a
+query (about 1.5 min a run at 12000 movements, 200 queries), and ``benchmarks/bench_offset_wrist.py``
+measured it matching the standard's errors at 20000 movements from 600."""
 
 
 def _learner(procedure: str, arm: ArmGeometry) -> tuple[BaseEstimator, str]:
@@ -64,7 +69,7 @@ def _learner(procedure: str, arm: ArmGeometry) -> tuple[BaseEstimator, str]:
 
 
 def specs(options: Namespace) -> list[dict[str, Any]]:
-    """One run per (arm, procedure, budget, seed); `OFFSET_PROCEDURES` only on offset-wrist arms.
+    """One run per (arm, procedure, budget, seed); `OFFSET_PROCEDURES` only on offset-wrist arms (1-NN to 4000).
 
     Parameters
     ----------
@@ -82,7 +87,8 @@ def specs(options: Namespace) -> list[dict[str, Any]]:
         "standard": QUICK_NN_BUDGETS if options.quick else NN_BUDGETS,
         "exact": QUICK_EXACT_BUDGETS if options.quick else EXACT_BUDGETS,
     }
-    budgets["offset-wrist"], budgets["offset-wrist-nn"] = budgets["exact"], budgets["decomposed"]
+    budgets["offset-wrist"] = budgets["exact"]
+    budgets["offset-wrist-nn"] = tuple(m for m in budgets["decomposed"] if m <= OFFSET_NN_LARGEST)
     return [
         {
             "robot": robot,

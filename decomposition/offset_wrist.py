@@ -79,7 +79,7 @@ class OffsetWristIK(PoseRegressor):
     theta0, nu_ref : array-like, shape (3,), rad, or None
         The references the strategies hold (None: the workspace centre's halves).
     memory : int >= 60
-        Exact mode: the newest movements kept and fitted on.
+        Exact mode: the movements kept and fitted on (spread over a fit's records; on-line the newest).
     change_threshold : float > 0 or None
         Exact mode, on-line: forget on a prediction residual above this many noise standard
         deviations (``decomposition.change``); None never forgets.
@@ -236,7 +236,8 @@ class OffsetWristIK(PoseRegressor):
 
     def _fit_exact(self, joints: NDArray, poses: NDArray, nominal: ArmGeometry) -> OffsetWristIK:
         prior = ProductModel.of_geometry(nominal)
-        joints, poses = joints[-self.memory :], poses[-self.memory :]
+        kept = np.unique(np.linspace(0, len(joints) - 1, min(len(joints), self.memory)).astype(int))  # all phases
+        joints, poses = joints[kept], poses[kept]
         model, _ = prior.fitted(joints, poses, WEIGHTS)
         self._describe(nominal)
         self.model_, self.prior_ = model, prior
@@ -254,8 +255,7 @@ class OffsetWristIK(PoseRegressor):
         if not arm_rows.any() or not wrist_rows.any():
             raise ValueError(
                 "OffsetWristIK with a regressor needs movements holding the wrist at nu' and movements holding "
-                f"the arm at theta_0 (strategy='partially-overlapped'); got {int(arm_rows.sum())} and "
-                f"{int(wrist_rows.sum())}"
+                f"the arm at theta_0 (strategy='partially-overlapped'); got {arm_rows.sum()} and {wrist_rows.sum()}"
             )
         centre = np.concatenate([y[wrist_rows][0, :3], y[arm_rows][0, 3:]])  # theta_0 and nu' as held
         theta0, nu_ref = self.references(centre if reference is None else reference)

@@ -199,3 +199,13 @@ def test_a_noisy_fit_without_a_closed_form_answers_on_the_datas_branch():
     # Measured: 0.046 mm mean, 0.43 mm worst (the noise's floor, as for CalibratedIK's 0.016 mm mean).
     assert position.max() < 1e-3 and angle.max() < 0.01
     env.close()
+
+
+def test_a_fit_on_more_movements_than_its_memory_keeps_both_phases_of_the_strategy():
+    """Regression: a fit kept the newest ``memory`` movements, at 4000 movements (memory 1000) only
+    the second phase's (the arm held at theta_0): 4.7 mm off on the UR5e. It keeps them spread now."""
+    env = _env("ur5e", seed=2)
+    ik = train(OffsetWristIK(memory=100), env, strategy="partially-overlapped", movements=300, random_state=2)
+    position, angle, residual = _errors(ik, env)
+    assert position.mean() < 1e-5 and angle.mean() < 1e-4 and residual.max() < 1e-3
+    env.close()

@@ -257,7 +257,12 @@ def main() -> None:
     parser.add_argument(
         "--parts", nargs="+", default=["exactness", "online", "nearest_neighbour", "spherical", "noise", "latency"]
     )
-    parser.add_argument("--merge", type=Path, default=None, help="a results.json this run adds to (its rows of the parts and arms run again are replaced)")
+    parser.add_argument(
+        "--merge",
+        type=Path,
+        default=None,
+        help="a results.json this run adds to (rows of the parts and arms it runs are replaced)",
+    )
     args = parser.parse_args()
     parts = {
         "exactness": exactness,

@@ -181,3 +181,31 @@ def test_a_failed_on_line_update_leaves_the_learner_unchanged(monkeypatch):
     ik.partial_fit_records(records)
     assert ik.changes_ == [150]  # the same movements, learned: the change is seen at the first of them
     env.close()
+
+
+def test_a_noisy_fit_without_a_closed_form_answers_on_the_datas_branch():
+    """Regression: on the CRX (no closed form) fitted on 800 noisy random movements, the best pairs'
+    searches ended on far branches outside the box, where the fit is off by mm: 11 of 400 answers
+    1-4.9 mm off with self-checks under 0.1 mm. The nearest stored movements start searches too."""
+    env = gym.make(
+        "ArmIK-v0", robot="fanuc-crx10ia-l", workspace="reference", position_noise=1e-4, orientation_noise=1e-3
+    )
+    env.reset(seed=1)
+    robot = env.unwrapped.robot
+    robot.perturb(_change(1))
+    joints = robot.workspace.sample(800, np.random.default_rng(1))
+    ik = OffsetWristIK(nominal=ROBOTS["fanuc-crx10ia-l"]).fit(robot.move(joints).to_array(), joints)
+    position, angle, _ = _errors(ik, env, n=400, seed=50_001)
+    # Measured: 0.046 mm mean, 0.43 mm worst (the noise's floor, as for CalibratedIK's 0.016 mm mean).
+    assert position.max() < 1e-3 and angle.max() < 0.01
+    env.close()
+
+
+def test_a_fit_on_more_movements_than_its_memory_keeps_both_phases_of_the_strategy():
+    """Regression: a fit kept the newest ``memory`` movements, at 4000 movements (memory 1000) only
+    the second phase's (the arm held at theta_0): 4.7 mm off on the UR5e. It keeps them spread now."""
+    env = _env("ur5e", seed=2)
+    ik = train(OffsetWristIK(memory=100), env, strategy="partially-overlapped", movements=300, random_state=2)
+    position, angle, residual = _errors(ik, env)
+    assert position.mean() < 1e-5 and angle.mean() < 1e-4 and residual.max() < 1e-3
+    env.close()

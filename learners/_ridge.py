@@ -2,7 +2,11 @@
 
 For ``learners.AdaptiveIK``'s layers: a layer that does not predict held-out samples better than
 none is left out, so that few or noisy samples give the calibrated model and no overfitted
-correction.
+correction. Among several groups of terms (``grouped_free_ridge``) the penalties are those of the
+simplest combination the cross-validation cannot tell from the best (``simplest_within_one_se``):
+with the best one, 12 movements under 0.1 mm sensor noise kept some of the 24 periodic terms and
+lost to calibration by up to 1.24x on held-out poses. ``free_ridge`` (one group: the
+elasto-geometric set-up) keeps the best.
 """
 
 from __future__ import annotations
@@ -13,12 +17,45 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
-__all__ = ["free_ridge", "grouped_free_ridge", "loo_ridge"]
+__all__ = ["free_ridge", "grouped_free_ridge", "loo_ridge", "simplest_within_one_se"]
 
 # Ridge penalties tried, relative to the largest squared singular value of the (unit-norm) columns.
 _PENALTIES = np.logspace(-10, 0, 11)
 # Folds of the grouped cross-validation of layer 2 (samples, not rows, are held out together).
 _FOLDS = 5
+
+
+def simplest_within_one_se(losses: NDArray, complexity: NDArray) -> int:
+    """Index of the simplest candidate not worse than the best by more than one standard error.
+
+    The one-standard-error rule (Hastie, Tibshirani & Friedman, *The Elements of Statistical
+    Learning*, 2nd ed., sec. 7.10: the most parsimonious model whose cross-validated error is
+    within one standard error of the best), with the standard error of each candidate's
+    difference from the best over the held-out samples: every candidate is scored on the same
+    samples, whose noise dominates each loss and cancels in the difference. (The plain standard
+    error of the best's loss, measured on layer 2 with 0.1 mm sensor noise, shrank the compliance
+    terms at 400 movements: 0.042 mm held out against 0.034 with the difference's.)
+
+    Parameters
+    ----------
+    losses : ndarray, shape (candidates, samples)
+        Each candidate's loss on each held-out sample (every sample held out once), at least 2 samples.
+    complexity : ndarray, shape (candidates,)
+        Each candidate's effective number of parameters; smaller is simpler.
+
+    Returns
+    -------
+    int
+        The chosen candidate; among equally simple ones, the one of smaller mean loss.
+    """
+    n = losses.shape[1]
+    if n < 2:
+        raise ValueError(f"losses must hold at least 2 held-out samples to have a standard error, got {n}")
+    mean = losses.mean(axis=1)
+    difference = losses - losses[int(np.argmin(mean))]
+    spread = np.std(difference, axis=1, ddof=1) / np.sqrt(n)
+    within = np.flatnonzero(difference.mean(axis=1) <= spread)
+    return int(within[np.lexsort((mean[within], complexity[within]))[0]])
 
 
 def _svd(M: NDArray) -> tuple[NDArray, NDArray, NDArray]:
@@ -94,13 +131,14 @@ def grouped_free_ridge(
     """``free_ridge`` with a penalty of its own for each block of F's columns (or the block left out).
 
     The same grouped cross-validation, over every combination of the blocks' penalties
-    (``_PENALTIES`` or out): one shared penalty lets a block the data support only weakly cost
-    the fit of another. None when leaving every block out predicts the held-out samples best.
+    (``_PENALTIES`` or out), and the same rule: the simplest combination (effective degrees of
+    freedom) within one standard error of the best. One shared penalty lets a block the data
+    support only weakly cost the fit of another. None when the rule leaves every block out.
     """
     n_groups = int(groups.max()) + 1
     folds = groups % min(_FOLDS, n_groups)
     combos = list(itertools.product(range(len(_PENALTIES) + 1), repeat=len(blocks)))
-    errors = np.zeros(len(combos))
+    losses = np.zeros((len(combos), n_groups))
 
     def normal(rows: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray, list[float]]:
         Q, R = np.linalg.qr(A[rows])
@@ -116,12 +154,27 @@ def grouped_free_ridge(
         for k, combo in enumerate(combos):
             w = _grouped_solve(G, b, blocks, scales, combo)
             u, *_ = np.linalg.lstsq(R, Q.T @ (r[train] - F[train] @ w), rcond=None)
-            errors[k] += float(np.sum((r[test] - A[test] @ u - F[test] @ w) ** 2))
-    best = combos[int(np.argmin(errors))]
+            residual = r[test] - A[test] @ u - F[test] @ w
+            losses[k] += np.bincount(groups[test], weights=residual**2, minlength=n_groups)
+    _, _, G, b, scales = normal(np.ones(len(r), dtype=bool))
+    dof = np.array([_dof(G, blocks, scales, combo) for combo in combos])
+    best = combos[simplest_within_one_se(losses, dof)]
     if all(k == len(_PENALTIES) for k in best):
         return None
-    _, _, G, b, scales = normal(np.ones(len(r), dtype=bool))
     return _grouped_solve(G, b, blocks, scales, best)
+
+
+def _dof(G: NDArray, blocks: list[slice], scales: list[float], combo: tuple[int, ...]) -> float:
+    """Effective degrees of freedom ``tr((G_a + D)^-1 G_a)`` of a combination of the blocks' penalties."""
+    active = [
+        (block, _PENALTIES[k] * s) for block, k, s in zip(blocks, combo, scales, strict=True) if k < len(_PENALTIES)
+    ]
+    if not active:
+        return 0.0
+    index = np.concatenate([np.arange(block.start, block.stop) for block, _ in active])
+    penalty = np.concatenate([np.full(block.stop - block.start, a) for block, a in active])
+    eigen = scipy.linalg.eigh(G[np.ix_(index, index)], np.diag(penalty), eigvals_only=True)
+    return float(np.sum(eigen / (1.0 + eigen)))
 
 
 def loo_ridge(X: NDArray, y: NDArray) -> NDArray[np.float64]:

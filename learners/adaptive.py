@@ -13,8 +13,9 @@ Three layers on one set of (pose, joints) samples:
 
 Layers 2 and 3 are ridge regressions whose penalty is chosen by cross-validation on the training
 samples alone, against leaving the layer out: layer 2 by 5-fold CV over samples (a sample's six
-pose rows held out together, the geometry refitted in each fold), layer 3 by exact leave-one-out
-per output. With few or noisy samples a layer that does not predict held-out samples better than
+pose rows held out together, the geometry refitted in each fold; with both groups, the simplest
+pair of penalties within one standard error of the best), layer 3 by exact leave-one-out per
+output. With few or noisy samples a layer that does not predict held-out samples better than
 none is left out and the model is the calibration's; as samples grow the terms the data support
 come in. Layer 2's geometric update is not penalised: it is the part of the joint least-squares
 fit that calibration would have found with the compliance known. (The evidence of a Bayesian

@@ -4,7 +4,7 @@ Run: ``python benchmarks/bench_adaptive_selection.py --out DIR [--resume]``.
 
 Runs ``comparison.experiments.calibration.run`` (the ``calibration`` experiment's runs: PUMA 560
 on ``paper-psom``, 200 fresh queries, 3 seeds) for ``calibrated``, ``elasto-geometric`` and
-``adaptive`` on the cells where the choice of layer 2's penalties decides the outcome: 6 and 12
+``adaptive`` on the cells where the choice of layer 2's penalties decides the outcome: 6, 12 and 16
 movements on the eight changes, noise-free and with 0.1 mm / 0.001 rad sensor noise, and the
 cells the choice must not spoil (periodic errors noise-free and compliance with 5 kg noisy, at
 400 movements). Each run is saved as it finishes in ``DIR/rows.jsonl`` (``--resume`` skips the
@@ -28,7 +28,7 @@ from comparison.tables import markdown_table
 LEARNERS = ("calibrated", "elasto-geometric", "adaptive")
 KINDS = tuple(k for k in calibration.KINDS if k not in calibration.PAYLOAD_RANGES)
 CELLS = [
-    *((kind, noise, m) for m in (6, 12) for noise in calibration.NOISE for kind in KINDS),
+    *((kind, noise, m) for m in (6, 12, 16) for noise in calibration.NOISE for kind in KINDS),
     ("periodic", "noise-free", 400),
     ("compliance 5 kg", "noisy", 400),
 ]

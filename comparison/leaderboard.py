@@ -95,10 +95,16 @@ def error_at_cap(record: dict[str, Any]) -> float:
 
 
 def _ranked(records: list[tuple[Path, dict[str, Any]]]) -> list[tuple[Path, dict[str, Any]]]:
-    # Lower score first; of equal scores, more cells reached, then the smaller error at the cap.
+    # Lower score first; of scores equal as printed (3 digits: below the seeds' spread), more cells
+    # reached, then the smaller error at the cap. Unrounded, 12.13 before 12.15 ranked a method
+    # above one that is as fast as printed and more precise.
     return sorted(
         records,
-        key=lambda item: (item[1]["score"]["score"], -item[1]["score"]["reached"], error_at_cap(item[1])),
+        key=lambda item: (
+            float(f"{item[1]['score']['score']:.3g}"),
+            -item[1]["score"]["reached"],
+            error_at_cap(item[1]),
+        ),
     )
 
 
@@ -194,8 +200,8 @@ def render_leaderboard(records: list[tuple[Path, dict[str, Any]]], page: Path) -
         "0.1 mm on uniform queries (the seeds' median, interpolated in log-log), a cell it does not reach",
         "counting at the tier's largest budget: lower is better. `> N`: the median cell is not reached",
         "within N movements; `<= N`: reached from the smallest budget run, N. Success: within 1 mm and",
-        "0.01 rad and inside the joint limits, at the tier's largest budget, mean over the cells. Equal",
-        "scores are ranked by the cells reached, then by the error at",
+        "0.01 rad and inside the joint limits, at the tier's largest budget, mean over the cells. Scores",
+        "equal as printed (3 digits) are ranked by the cells reached, then by the error at",
         "the largest budget (the geometric mean over the cells of the uniform queries' mean position error);",
         "methods equal to the printed precision share a rank.",
         "",

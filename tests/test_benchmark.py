@@ -194,6 +194,24 @@ def test_the_leaderboard_ranks_records_and_writes_its_curves(quick_records, tmp_
     assert (tmp_path / "leaderboard" / "quick-puma560-encoder-shift.png").is_file()
 
 
+def test_scores_equal_as_printed_are_ranked_by_the_error_at_the_cap(quick_records, tmp_path):
+    def variant(name, score, scale):
+        record = json.loads(quick_records[0].read_text())
+        record["method"]["name"], record["score"]["score"] = name, score
+        for cell in record["cells"]:
+            for budget in cell["budgets"].values():
+                budget["uniform/position_mean_mm"] *= scale
+        path = tmp_path / f"{name}.json"
+        path.write_text(json.dumps(record))
+        return str(path)
+
+    page = tmp_path / "leaderboard.md"
+    # 12.11 and 12.14 both print as 12.1: the more precise method comes first.
+    main(["leaderboard", variant("coarse", 12.11, 2.0), variant("precise", 12.14, 1.0), "--out", str(page)])
+    text = page.read_text()
+    assert text.index("| 1 | precise |") < text.index("| 2 | coarse |")
+
+
 def test_a_record_of_another_protocol_version_is_refused_and_nothing_written(quick_records, tmp_path, capsys):
     record = json.loads(quick_records[0].read_text())
     record["protocol"] = "adaptive-ik-v0"

@@ -20,7 +20,7 @@ from scipy.spatial import cKDTree
 
 from decomposition.self_check import ORIENTATION_LENGTH
 
-__all__ = ["WEIGHTS", "PairSearch", "levenberg_marquardt", "pose_features"]
+__all__ = ["WEIGHTS", "PairSearch", "StoredStarts", "levenberg_marquardt", "pose_features"]
 
 WEIGHTS = np.array([ORIENTATION_LENGTH] * 3 + [1.0])
 """Weights of the rotation's three columns and the position (m) in every pose distance here."""
@@ -81,6 +81,47 @@ class PairSearch:
             arm_index[start : start + _BATCH] = best
             wrist_index[start : start + _BATCH] = np.take_along_axis(nearest, best, axis=1)
         return arm_index, wrist_index
+
+
+class StoredStarts:
+    """Search starts from stored movements, built once per fit rather than at every query.
+
+    Parameters
+    ----------
+    arm_at, wrist_at : callable
+        The fitted model's halves: joints (m, 3) rad -> transforms (m, 4, 4).
+    joints : ndarray, shape (n, 6), rad
+        The stored movements, oldest first.
+    poses : ndarray, shape (n, 3, 4)
+        Their measured poses, blocks [R | p].
+    candidates : int
+        Distinct halves of each kind the pair search starts from.
+    """
+
+    def __init__(
+        self,
+        arm_at: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+        wrist_at: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+        joints: NDArray[np.float64],
+        poses: NDArray[np.float64],
+        candidates: int,
+    ) -> None:
+        self.theta = np.unique(joints[::-1, :3], axis=0)[:candidates]
+        self.nu = np.unique(joints[::-1, 3:], axis=0)[:candidates]
+        self.pairs = PairSearch(arm_at(self.theta), wrist_at(self.nu))
+        self.joints = joints
+        self.tree = cKDTree(pose_features(poses))
+
+    def starts(self, targets: NDArray[np.float64], k: int) -> NDArray[np.float64]:
+        """Starts (n, k' + 2, 6) rad for targets (n, 4, 4): the k best stored pairs, then the two nearest movements.
+
+        On a noisy fit the pairs' searches can end on far branches; the stored movements nearest
+        each query are the fallback.
+        """
+        arm, wrist = self.pairs.nearest(targets, k=k)
+        paired = np.concatenate([self.theta[arm], self.nu[wrist]], axis=2)
+        _, nearest = self.tree.query(pose_features(targets), k=min(2, len(self.joints)))
+        return np.concatenate([paired, self.joints[np.reshape(nearest, (len(targets), -1))]], axis=1)
 
 
 def levenberg_marquardt(

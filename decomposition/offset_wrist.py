@@ -40,12 +40,11 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import cKDTree
 from sklearn.base import clone
 from sklearn.utils._param_validation import Interval, StrOptions
 
 from decomposition._base import REGRESSOR, PoseRegressor
-from decomposition._offset_search import WEIGHTS, PairSearch, levenberg_marquardt, pose_features
+from decomposition._offset_search import WEIGHTS, PairSearch, StoredStarts, levenberg_marquardt
 from decomposition._product_model import Leverage, ProductModel, homogeneous_blocks, pose_rows
 from decomposition.change import ChangeDetector
 from decomposition.records import Records
@@ -243,6 +242,7 @@ class OffsetWristIK(PoseRegressor):
         self.model_, self.prior_ = model, prior
         self._joints, self._poses = joints.copy(), poses.copy()
         self._leverage = Leverage(model, joints, WEIGHTS)
+        self._stored = StoredStarts(model.arm_at, model.wrist_at, self._joints, self._poses, _CANDIDATES)
         self.detector_ = ChangeDetector()
         self.changes_: list[int] = []
         self.movements_ = len(joints)
@@ -322,8 +322,9 @@ class OffsetWristIK(PoseRegressor):
         kept = np.concatenate([stored_poses, poses[first_kept:]])[-self.memory :]
         model, _ = self.model_.fitted(joints, kept, WEIGHTS)
         leverage_model = Leverage(model, joints, WEIGHTS)
+        stored = StoredStarts(model.arm_at, model.wrist_at, joints, kept, _CANDIDATES)
         self.model_, self._leverage, self.detector_, self.changes_ = model, leverage_model, detector, changes
-        self._joints, self._poses = joints, kept
+        self._joints, self._poses, self._stored = joints, kept, stored
         self.movements_ += len(y)
         return self
 
@@ -369,14 +370,7 @@ class OffsetWristIK(PoseRegressor):
         if self.closed_form_ is not None:
             solutions, _ = self.closed_form_.solve(targets[:, :, 3], targets[:, :, :3])
             starts.append(solutions)
-        theta = np.unique(self._joints[::-1, :3], axis=0)[:_CANDIDATES]
-        nu = np.unique(self._joints[::-1, 3:], axis=0)[:_CANDIDATES]
-        search = PairSearch(self.model_.arm_at(theta), self.model_.wrist_at(nu))
-        arm, wrist = search.nearest(homogeneous_blocks(targets), k=int(self.n_starts))
-        starts.append(np.concatenate([theta[arm], nu[wrist]], axis=2))
-        # And the two stored movements nearest each query: on a noisy fit the pairs' searches can end on far branches.
-        nearest = cKDTree(pose_features(self._poses)).query(pose_features(targets), k=min(2, len(self._poses)))
-        starts.append(self._joints[np.reshape(nearest[1], (len(targets), -1))])
+        starts.append(self._stored.starts(homogeneous_blocks(targets), int(self.n_starts)))
         return np.concatenate(starts, axis=1)
 
     def _search_exact(self, targets: NDArray, hint: NDArray | None) -> tuple[NDArray, NDArray]:

@@ -83,6 +83,13 @@ class PairSearch:
         return arm_index, wrist_index
 
 
+def _newest_distinct(rows: NDArray[np.float64], k: int) -> NDArray[np.float64]:
+    """The k newest distinct rows (m, 3), newest first, of rows stored oldest first (n, 3)."""
+    newest_first = rows[::-1]
+    _, first = np.unique(newest_first, axis=0, return_index=True)
+    return newest_first[np.sort(first)[:k]]
+
+
 class StoredStarts:
     """Search starts from stored movements, built once per fit rather than at every query.
 
@@ -95,7 +102,8 @@ class StoredStarts:
     poses : ndarray, shape (n, 3, 4)
         Their measured poses, blocks [R | p].
     candidates : int
-        Distinct halves of each kind the pair search starts from.
+        The newest distinct halves of each kind the pair search starts from (on-line, the
+        newest describe the arm as it is now).
     """
 
     def __init__(
@@ -106,8 +114,7 @@ class StoredStarts:
         poses: NDArray[np.float64],
         candidates: int,
     ) -> None:
-        self.theta = np.unique(joints[::-1, :3], axis=0)[:candidates]
-        self.nu = np.unique(joints[::-1, 3:], axis=0)[:candidates]
+        self.theta, self.nu = _newest_distinct(joints[:, :3], candidates), _newest_distinct(joints[:, 3:], candidates)
         self.pairs = PairSearch(arm_at(self.theta), wrist_at(self.nu))
         self.joints = joints
         self.tree = cKDTree(pose_features(poses))

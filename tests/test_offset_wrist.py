@@ -10,6 +10,7 @@ from sklearn.neighbors import KNeighborsRegressor
 
 import ik_env
 from decomposition import DecomposedIK, DirectIK, OffsetWristIK, Records, WristOffsetWarning, train
+from decomposition._offset_search import _newest_distinct
 from decomposition._product_model import ProductModel, pose_rows
 from ik_env import PUMA560, ROBOTS, Perturbation, forward_kinematics, geodesic_angle
 
@@ -209,3 +210,10 @@ def test_a_fit_on_more_movements_than_its_memory_keeps_both_phases_of_the_strate
     position, angle, residual = _errors(ik, env)
     assert position.mean() < 1e-5 and angle.mean() < 1e-4 and residual.max() < 1e-3
     env.close()
+
+
+def test_stored_starts_are_the_newest_distinct_halves():
+    # Stored oldest first; the search starts from the newest distinct halves, not the first ones in sort order.
+    rows = np.array([[0.3, 0.0, 0.0], [0.1, 0.0, 0.0], [0.3, 0.0, 0.0], [0.2, 0.0, 0.0], [0.5, 0.0, 0.0]])
+    np.testing.assert_array_equal(_newest_distinct(rows, 3), rows[[4, 3, 2]])
+    np.testing.assert_array_equal(_newest_distinct(rows, 10), rows[[4, 3, 2, 1]])

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
+from operator import is_not
 from types import ModuleType
 from typing import Any
 
@@ -153,7 +154,9 @@ def _nearest_model(component: Any, width: int, read: list) -> tuple | None:
     if outputs.shape[1] != width or any(np.asarray(a).dtype != np.float64 for a in arrays):
         return None
     read += sources
-    return tuple(np.ascontiguousarray(a, dtype=np.float64) for a in arrays)
+    order = np.argsort(inputs[:, 0], kind="stable")  # the kernel's search walks out from the query along column 0
+    first = np.ascontiguousarray(inputs[order, 0], dtype=np.float64)
+    return (*(np.ascontiguousarray(a, dtype=np.float64) for a in arrays), first, order.astype(np.int64))
 
 
 def _build(ik: Any) -> tuple[tuple | None, list]:
@@ -195,8 +198,12 @@ def _build(ik: Any) -> tuple[tuple | None, list]:
 def _models(ik: Any, cache: Kernels) -> tuple | None:
     """``_build``'s arguments, kept on the estimator's ``cache`` (``decomposition._fast``) while their sources stand."""
     built = cache.compiled
-    if built is None or any(getattr(o, a, None) is not v for o, a, v in built[1]):
-        built = cache.compiled = _build(ik)
+    if built is None or any(map(is_not, map(getattr, *built[1]), built[2])):
+        arguments, read = _build(ik)
+        # What was read, as columns (objects, names, defaults) and values: checked by C-level maps at every
+        # query (a Python loop over the 30-50 sources cost 4 us of a 40 us answer).
+        objects, names, values = zip(*read, strict=True) if read else ((), (), ())
+        built = cache.compiled = (arguments, (objects, names, (None,) * len(names)), values)
     return built[0]
 
 
@@ -280,6 +287,8 @@ def compiled_answer(
         from decomposition._nearest_kernels import nearest_operation
 
         nearest_operation(rows, *arguments, joints, residual, status)
+    if hint is None and not status.any():  # every row answered (ANSWERED is 0): the checks below cost 6 us
+        return joints, residual
     if (status == compiled.BAD_ROTATION).any():
         return None
     answered = status == compiled.ANSWERED

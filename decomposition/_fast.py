@@ -207,8 +207,9 @@ class Kernels:
 
     def __init__(self) -> None:
         self._built: dict[str, tuple[Any, Kernel, list[tuple[Any, str, Any]]]] = {}
-        # decomposition._compiled's arguments of the compiled operation, and what they were read from.
-        self.compiled: tuple[Any, list[tuple[Any, str, Any]]] | None = None
+        # decomposition._compiled's arguments of the compiled operation, what they were read from (objects,
+        # attribute names, getattr defaults) and the values read.
+        self.compiled: tuple[Any, tuple[tuple, tuple, tuple], tuple] | None = None
 
     def ask(
         self, name: str, component: Any, X: NDArray[np.float64], width: int, hint: NDArray[np.float64] | None = None

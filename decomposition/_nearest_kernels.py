@@ -26,17 +26,35 @@ from decomposition._kernels import (
 @_jit
 def _nearest(model, x, out):
     """The stored output nearest x (d,) written to out (k,): ``model`` is (inputs (N, d) standardised,
-    outputs (N, k) standardised, input mean (d,), input scale (d,), output mean (k,), output scale (k,))."""
-    inputs, outputs, in_mean, in_scale, out_mean, out_scale = model
+    outputs (N, k) standardised, input mean (d,), input scale (d,), output mean (k,), output scale (k,),
+    inputs' column 0 sorted (N,), the rows in that order (N,))."""
+    inputs, outputs, in_mean, in_scale, out_mean, out_scale, first, order = model
     z = np.empty(inputs.shape[1])
     for j in range(len(z)):
         z[j] = (x[j] - in_mean[j]) / in_scale[j]
-    best, index = np.inf, 0
-    for row in range(inputs.shape[0]):
+    # Rows in order of their distance from the query along column 0, until that distance alone exceeds the
+    # best: a row beyond it is farther in full. The answer is the brute-force search's, the first row (lowest
+    # index) at the smallest sum of squares, the same additions in the same order; on 2000 samples in 3
+    # dimensions, a fraction of the rows is visited.
+    best, index = np.inf, -1
+    right = np.searchsorted(first, z[0])
+    left = right - 1
+    while left >= 0 or right < len(first):
+        below = z[0] - first[left] if left >= 0 else np.inf
+        above = first[right] - z[0] if right < len(first) else np.inf
+        if below <= above:
+            row, gap, left = order[left], below, left - 1
+        else:
+            row, gap, right = order[right], above, right + 1
+        if gap * gap > best:
+            break
         total = 0.0
         for j in range(len(z)):
-            total += (inputs[row, j] - z[j]) ** 2
-        if total < best:
+            diff = inputs[row, j] - z[j]
+            total += diff * diff
+            if total > best:
+                break
+        if total < best or (total == best and row < index):
             best, index = total, row
     for k in range(outputs.shape[1]):
         out[k] = outputs[index, k] * out_scale[k] + out_mean[k]

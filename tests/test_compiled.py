@@ -18,7 +18,7 @@ from learners import exact_decomposition, residual_decomposition
 pytest.importorskip("numba")
 _JOINTS = 1e-9  # rad (the module's docstring)
 _kernels = _compiled.kernels()
-from decomposition._nearest_kernels import nearest_operation  # noqa: E402 (numba is there: importorskip)
+from decomposition._nearest_kernels import _nearest, nearest_operation  # noqa: E402 (numba is there: importorskip)
 
 
 @pytest.fixture(scope="module")
@@ -203,3 +203,17 @@ def test_the_residual_decomposition_answers_as_its_numpy_path(exact):
     slow, slow_residual = _numpy_path(ik, poses, return_residual=True)
     np.testing.assert_allclose(fast, slow, rtol=0, atol=_JOINTS)
     np.testing.assert_allclose(fast_residual, slow_residual, rtol=0, atol=1e-12)
+
+
+def test_the_nearest_search_finds_the_first_nearest_row_as_brute_force_does():
+    rng = np.random.default_rng(3)
+    inputs = np.round(rng.normal(size=(500, 3)), 1)  # coarse: many equal column-0 values and tied distances
+    inputs[250:300] = inputs[:50]  # duplicated rows: the first of them is the answer
+    outputs = np.arange(500, dtype=np.float64)[:, None]
+    order = np.argsort(inputs[:, 0], kind="stable")
+    model = (inputs, outputs, np.zeros(3), np.ones(3), np.zeros(1), np.ones(1), inputs[order, 0].copy(), order)
+    out = np.empty(1)
+    for x in np.vstack([rng.normal(size=(300, 3)), inputs[:50], [[50.0, 0.0, 0.0], [-50.0, 0.0, 0.0]]]):
+        _nearest(model, x, out)
+        distances = np.sum((inputs - x) ** 2, axis=1)
+        assert out[0] == np.flatnonzero(distances == distances.min())[0]

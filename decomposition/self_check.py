@@ -107,6 +107,8 @@ def apply_failure_policy(
     SelfCheckWarning
         With ``policy="warn"``, once, when some answer fails.
     """
+    if len(residual) == 1 and not residual[0] > tolerance:  # one query in a control loop: no array ufuncs
+        return joints
     failed = residual > tolerance
     if not failed.any():
         return joints

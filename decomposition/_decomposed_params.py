@@ -20,6 +20,7 @@ CONSTRAINTS: dict = {
     "nu_ref": [None, "array-like"],
     "nominal_geometry": [None, ArmGeometry],
     "residual": ["boolean"],
+    "payload_input": ["boolean"],
     "learn_omega0": ["boolean", StrOptions({"auto"})],
     "omega0_tolerance": [Interval(Real, 1, None, closed="neither")],
     "max_rounds": [Interval(Integral, 1, None, closed="left")],

@@ -204,7 +204,18 @@ def tracked(
 
 
 class SolutionQueries:
-    """``DecomposedIK.predict_all`` (every configuration its components reach) and ``predict_weighted``."""
+    """``DecomposedIK.predict_all`` (every configuration its components reach), ``predict_weighted``, ``outside``."""
+
+    def fitted_decomposition(self) -> FittedDecomposition:
+        """What the fit has learned, as a value: the components, t, theta_0 and the nominal arm.
+
+        Returns
+        -------
+        FittedDecomposition
+            The fitted components themselves, not copies: it answers as the estimator does now.
+        """
+        check_is_fitted(self)
+        return FittedDecomposition.of(self, self._component_kernels())
 
     def predict_all(self, X: ArrayLike, q_hint: ArrayLike | None = None) -> Solutions:
         """Every configuration the learned decomposition reaches each pose (n, 12) with.
@@ -303,3 +314,21 @@ class SolutionQueries:
 
         joints, residual = weighted_answer(pose_at, X, w, start, limits, hint)
         return (joints, residual) if return_residual else joints
+
+    def outside(self, X: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each pose (n, 12) lies outside what the learner was trained on, shape (n,).
+
+        Parameters
+        ----------
+        X : array-like, shape (n, 12)
+            Poses: position (m), then rotation row-major.
+
+        Returns
+        -------
+        ndarray of bool, shape (n,)
+            True where the cross-point X - Omega t, tau's input, is farther from every one tau was
+            trained on than half the diagonal of their extent (``DirectIK``'s Notes). The
+            orientation is not judged: which ones are reachable depends on theta.
+        """
+        position, rotation = split_poses(self._validate_query(X))
+        return self.training_range_.outside(position - rotation @ self.tool_offset_)

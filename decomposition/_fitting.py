@@ -57,6 +57,8 @@ class Components:
     scaled_inside : frozenset of str
         Components whose regressors standardise (or must not standardise) their own inputs:
         ``normalize`` does not wrap them (residual learning).
+    payload_input : bool
+        tau and Omega_0 take each record's payload (kg) as a last input (``decomposition.payload``).
     """
 
     prototypes: dict[str, Any]
@@ -64,6 +66,7 @@ class Components:
     orientation: str
     neighbours: int
     scaled_inside: frozenset[str] = frozenset()
+    payload_input: bool = False
 
     @classmethod
     def of(cls, params: Mapping[str, Any], theta0: NDArray, nominal: ArmGeometry) -> Components:
@@ -72,7 +75,7 @@ class Components:
         regressors = prototypes(params)
         normalize, orientation, neighbours = params["normalize"], params["orientation"], params["neighbours"]
         if not params["residual"]:
-            return cls(regressors, normalize, orientation, neighbours)
+            return cls(regressors, normalize, orientation, neighbours, payload_input=params["payload_input"])
         for name, prototype in regressors.items():
             regressors[name] = residual_prototype(prototype, name, nominal, theta0, orientation, normalize)
         return cls(regressors, normalize, orientation, neighbours, frozenset(COMPONENTS))
@@ -134,6 +137,8 @@ class Components:
             "omega0": records.omega0,
             "nu": records.nu,
         }
+        if self.payload_input:
+            columns["payload"] = records.payload
         return Memory(columns, locate="joints", roles=_ROLES)
 
     def fit(self, memory: Memory, *, rounds: int, theta0: NDArray, omega0: Any = None) -> dict[str, Any]:
@@ -177,8 +182,11 @@ class Components:
                 rounds=rounds,
             )
         fitted: dict[str, Any] = {"consistency_": consistency, "omega0_": omega0}
+        # With the payload as an input, tau's and Omega_0's inputs take it as a last column.
+        payload = memory["payload"][:, None] if self.payload_input else np.empty((len(theta), 0))
         if omega0 is None:
-            theta_train, label_train = theta[teaches_omega0], labels[teaches_omega0].reshape(-1, 9)
+            theta_train = np.hstack([theta, payload])[teaches_omega0]
+            label_train = labels[teaches_omega0].reshape(-1, 9)
             if free.any():
                 # The bootstrap point anchors labels that are estimated; where every label is
                 # exact (off-line strategies) it adds nothing and would break a sampling grid.
@@ -186,7 +194,7 @@ class Components:
                 label_train = np.vstack([_IDENTITY9, label_train])
             fitted["omega0_"] = self._fit("omega0", theta_train, label_train)
         tau = memory["tau"]
-        fitted["tau_"] = self._fit("tau", memory["tau_input"][tau], theta[tau])
+        fitted["tau_"] = self._fit("tau", np.hstack([memory["tau_input"], payload])[tau], theta[tau])
         reference = labels[teaches_nu] @ rotation[teaches_nu]
         fitted["phi0_"] = self._fit("phi0", orientation_features(reference, self.orientation), nu[teaches_nu])
         fitted["phi0_inverse_"] = self._fit("phi0_inverse", nu[teaches_nu], reference.reshape(-1, 9))

@@ -17,7 +17,7 @@ hundreds of megabytes and more per-call overhead than the query itself.
 Without numba (or with ``PUMA_IK_COMPILED=0`` in the environment) the functions below stay plain
 Python, and the estimators answer by their numpy path instead (``decomposition._compiled``).
 
-Every function mirrors a numpy original: ``basis_model`` is ``learners.kinematic._BasisModel``,
+Every function mirrors a numpy original: ``basis_model`` is ``learners._basis_model.BasisModel``,
 ``levenberg_marquardt`` is ``learners._search._one_problem``, ``search`` is the hint and nearest
 start of ``multi_start_search`` as ``InverseByForward.predict`` runs it, ``project_to_so3`` and
 ``geodesic_angle`` are ``ik_env``'s, ``operation`` is ``decomposition.branches.answer``. Where the

@@ -17,7 +17,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from sklearn.utils.validation import check_is_fitted
 
 from decomposition._base import PoseRegressor, split_poses
 from decomposition._compiled import compiled_answer, numpy_answer
@@ -27,7 +26,7 @@ from decomposition._fast import KernelCache
 from decomposition._fitting import COMPONENTS
 from decomposition._update import update_decomposition
 from decomposition.first_fit import fit_decomposition
-from decomposition.fitted import FittedDecomposition
+from decomposition.payload import SUPPORTED, check_payload, payload_answer, payload_pose
 from decomposition.records import Records
 from decomposition.self_check import TOLERANCE, apply_failure_policy
 from decomposition.training_range import TrainingRange
@@ -98,6 +97,10 @@ class DecomposedIK(KernelCache, SolutionQueries, PoseRegressor):
         forward model) never fail.
     self_check_tolerance : float > 0, m
         The residual above which an answer fails (``decomposition.self_check``: 1e-3 is 1 mm and 0.01 rad).
+    payload_input : bool
+        tau learns (X*, w) -> theta and Omega_0 (theta, w) -> rotation, w the payload (kg) of each record
+        (``Records.payload``); ``predict`` then needs each query's (``decomposition.payload``: independent and
+        partially overlapped strategies, ``residual=False``).
 
     Attributes
     ----------
@@ -121,6 +124,8 @@ class DecomposedIK(KernelCache, SolutionQueries, PoseRegressor):
         movements (counted from 0) at which it detected a change of the robot.
     movements_ : int
         Movements (samples) the current fit has learned from.
+    payload_input_ : bool
+        Whether ``predict`` takes the payload (``decomposition.evaluate`` then tells it each query's).
     omega0_residual_ : list of float, rad
         On-line: each update's median angle between Omega_0(theta_i) Omega_i and phi_0^-1(nu_i).
     omega0_events_ : list of dict
@@ -159,6 +164,7 @@ class DecomposedIK(KernelCache, SolutionQueries, PoseRegressor):
         omega0_tolerance: float = 2.0,
         on_failure: str = "warn",
         self_check_tolerance: float = TOLERANCE,
+        payload_input: bool = False,
     ) -> None:
         self.estimator = estimator
         self.tau = tau
@@ -183,6 +189,7 @@ class DecomposedIK(KernelCache, SolutionQueries, PoseRegressor):
         self.omega0_tolerance = omega0_tolerance
         self.on_failure = on_failure
         self.self_check_tolerance = self_check_tolerance
+        self.payload_input = payload_input
 
     # --- what strategies ask before they move the robot ------------------------------------------
     def references(self, default: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -300,6 +307,8 @@ class DecomposedIK(KernelCache, SolutionQueries, PoseRegressor):
         if not hasattr(self, "tau_"):
             return self.fit_records(records)
         self._check_params()
+        if getattr(self, "payload_input_", False):
+            raise ValueError(f"payload_input=True supports {SUPPORTED}: partial_fit cannot update it")
         self._validate_training(records.pose.to_array(), records.joints, reset=False)
         # By the joint solve where the fit used it (``solve_``), else by the label solver's on-line learning.
         changes = update_decomposition(self.get_params(deep=False), vars(self), self.fitted_decomposition(), records)
@@ -329,24 +338,19 @@ class DecomposedIK(KernelCache, SolutionQueries, PoseRegressor):
     def __sklearn_is_fitted__(self) -> bool:
         return hasattr(self, "tau_")
 
-    def fitted_decomposition(self) -> FittedDecomposition:
-        """What the fit has learned, as a value: the components, t, theta_0 and the nominal arm.
-
-        Returns
-        -------
-        FittedDecomposition
-            The fitted components themselves, not copies: it answers as the estimator does now.
-        """
-        check_is_fitted(self)
-        return FittedDecomposition.of(self, self._component_kernels())
-
-    def predict_pose(self, joints: ArrayLike) -> Pose:
-        """The pose (n,) its own forward models predict at joints (n, 6) rad: ``FittedDecomposition.predict_pose``."""
-        return self.fitted_decomposition().predict_pose(as_joints(joints, "joints"))
+    def predict_pose(self, joints: ArrayLike, payload: ArrayLike | None = None) -> Pose:
+        """The pose (n,) its own forward models predict at joints (n, 6) rad (at ``payload`` (n,) kg as ``predict``)."""
+        fitted, joints = self.fitted_decomposition(), as_joints(joints, "joints")
+        mass = check_payload(payload, len(joints), getattr(self, "payload_input_", False))
+        return fitted.predict_pose(joints) if mass is None else payload_pose(fitted, joints, mass)
 
     # --- operation --------------------------------------------------------------------------------
     def predict(
-        self, X: ArrayLike, q_hint: ArrayLike | None = None, return_residual: bool = False
+        self,
+        X: ArrayLike,
+        q_hint: ArrayLike | None = None,
+        return_residual: bool = False,
+        payload: ArrayLike | None = None,
     ) -> NDArray[np.float64] | tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Joints (n, 6) rad for poses X (n, 12) by the operation module (Fig. 7), each answer self-checked.
 
@@ -359,6 +363,8 @@ class DecomposedIK(KernelCache, SolutionQueries, PoseRegressor):
             its branch where tau's and phi_0's forward models reach the pose from it (``branches.answer``).
         return_residual : bool
             Also return each answer's self-check.
+        payload : float or array-like, shape (n,), kg
+            With ``payload_input`` (and only then): what the arm carries at each query.
 
         Returns
         -------
@@ -370,28 +376,20 @@ class DecomposedIK(KernelCache, SolutionQueries, PoseRegressor):
             for each answer (``decomposition.self_check``; ``FittedDecomposition.check``); NaN where
             tau has no forward model (a nearest-neighbour table, a PSOM).
         """
-        fast = compiled_answer(self, X, q_hint, self._component_kernels(), self._kept)  # None: the numpy path's
+        takes = bool(getattr(self, "payload_input_", False))
+        if payload is not None and not takes and self.__sklearn_is_fitted__():
+            check_payload(payload, 0, takes)  # refused by a fit blind to it
+        # The compiled kernels take three-input components: a payload-aware fit answers by numpy.
+        fast = None if takes else compiled_answer(self, X, q_hint, self._component_kernels(), self._kept)
         if fast is None:
             X = self._validate_query(X)
-            fast = numpy_answer(self, X, check_hint(q_hint, len(X), 6, self.nominal_geometry_.joint_limits), self._kept)
+            hint = check_hint(q_hint, len(X), 6, self.nominal_geometry_.joint_limits)
+            mass = check_payload(payload, len(X), takes)
+            fast = (
+                numpy_answer(self, X, hint, self._kept)
+                if mass is None
+                else payload_answer(self, X, mass, hint, self._kept)
+            )
         joints, residual = fast
         joints = apply_failure_policy(joints, residual, self.self_check_tolerance, self.on_failure, type(self).__name__)
         return (joints, residual) if return_residual else joints
-
-    def outside(self, X: ArrayLike) -> NDArray[np.bool_]:
-        """Whether each pose (n, 12) lies outside what the learner was trained on, shape (n,).
-
-        Parameters
-        ----------
-        X : array-like, shape (n, 12)
-            Poses: position (m), then rotation row-major.
-
-        Returns
-        -------
-        ndarray of bool, shape (n,)
-            True where the cross-point X - Omega t, tau's input, is farther from every one tau was
-            trained on than half the diagonal of their extent (``DirectIK``'s Notes). The
-            orientation is not judged: which ones are reachable depends on theta.
-        """
-        position, rotation = split_poses(self._validate_query(X))
-        return self.training_range_.outside(position - rotation @ self.tool_offset_)

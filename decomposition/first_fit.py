@@ -20,6 +20,7 @@ from decomposition._component import is_incremental
 from decomposition._fitting import Components
 from decomposition.cross_point import cross_point_inputs, offset_from_records
 from decomposition.joint_solve import JointLearning
+from decomposition.payload import check_payload_records
 from decomposition.records import Records
 from decomposition.residual import check_nominal
 from decomposition.training_range import TrainingRange
@@ -54,10 +55,12 @@ def fit_decomposition(
     -------
     dict
         The components (``tau_`` ...), ``tool_offset_``, ``wrist_residual_``, ``solve_``,
-        ``changes_``, ``consistency_``, ``theta0_``, ``nu_ref_``, ``nominal_geometry_``,
-        ``memory_``, ``movements_``, ``omega0_residual_``, ``omega0_events_`` and ``training_range_``.
+        ``changes_``, ``consistency_``, ``theta0_``, ``nu_ref_``, ``nominal_geometry_``, ``memory_``,
+        ``movements_``, ``payload_input_``, ``omega0_residual_``, ``omega0_events_`` and ``training_range_``.
     """
     residual, cross_point = params["residual"], params["cross_point"]
+    if params["payload_input"]:
+        check_payload_records(records, residual)
     if residual:
         check_nominal(records, nominal)
     offset = offset_from_records(records, cross_point, nominal)
@@ -82,6 +85,7 @@ def fit_decomposition(
         "nominal_geometry_": nominal,
         "memory_": None if incremental or joint is not None else memory,
         "movements_": len(records),
+        "payload_input_": bool(params["payload_input"]),
         "omega0_residual_": [],
         "omega0_events_": [],
         "training_range_": TrainingRange.of(records.joints, tau_input[records.tau]),

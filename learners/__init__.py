@@ -23,6 +23,7 @@ from importlib.metadata import version as _version
 from learners.adaptive import AdaptiveIK
 from learners.calibration import PARAMETER_NAMES, CalibratedIK
 from learners.compliance import compliance_columns
+from learners.conditioned import ConditionedBasis
 from learners.kinematic import InverseByForward, KinematicBasis, forward_jacobian
 from learners.measurements import MeasurementLog, read_log, write_log
 from learners.policy import PolicyIK
@@ -37,6 +38,7 @@ __all__ = [
     "PSOM",
     "AdaptiveIK",
     "CalibratedIK",
+    "ConditionedBasis",
     "InverseByForward",
     "KinematicBasis",
     "LocalPSOM",

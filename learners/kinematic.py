@@ -26,8 +26,10 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 from decomposition import clone_regressor
 from decomposition.validation import check_hint, unchanged_on_failure
 from ik_env import trig_basis, trig_basis_jacobian
+from learners._basis_model import BasisModel, LinearBasisJacobian
 from learners._compiled_search import search_arrays
 from learners._search import NumericInterval, multi_start_search, validated_rows
+from learners.conditioned import ConditionedBasis, bound_model, held_at
 
 __all__ = ["InverseByForward", "KinematicBasis", "forward_jacobian"]
 
@@ -78,54 +80,6 @@ class KinematicBasis(TransformerMixin, BaseEstimator):
         return trig_basis_jacobian(np.asarray(X, dtype=np.float64), self.degree)
 
 
-class _LinearBasisJacobian:
-    """d/dX of a fitted ``KinematicBasis`` + linear pipeline: coef (d_out, n_basis) times d basis / d X.
-
-    A class rather than a closure so that a fitted ``InverseByForward`` holding it pickles.
-    """
-
-    def __init__(self, basis: KinematicBasis, coef: NDArray[np.float64]) -> None:
-        self.basis = basis
-        self.coef = coef
-
-    def __call__(self, X: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.einsum("dk,nkm->ndm", self.coef, self.basis.jacobian(X))
-
-
-class _BasisModel:
-    """f(y) and df/dy together of a fitted ``KinematicBasis`` + linear pipeline, for the searches.
-
-    The tensor product of the per-joint factors {1, cos, sin, ...} is formed once per call for
-    f and once for each joint with that joint's factors differentiated: m + 1 products of m
-    factors, one matrix product with the coefficients; the same numbers as ``trig_basis`` and
-    ``trig_basis_jacobian`` (to the rounding of the matrix product), in a fraction of the calls.
-    """
-
-    def __init__(self, pipeline: Pipeline, degree: int, joints: int, linear: Any) -> None:
-        self.pipeline = pipeline
-        self.harmonics = np.arange(1, degree + 1, dtype=np.float64)
-        self.width = 2 * degree + 1
-        self.linear = linear  # its coefficients are read at each call: an update in place is seen
-        # Row 0 takes every joint's values, row 1 + mu joint mu's derivatives: index (m + 1, m).
-        self.joint = np.broadcast_to(np.arange(joints), (joints + 1, joints))
-        self.derived = np.vstack([np.zeros(joints, dtype=int), np.eye(joints, dtype=int)])
-
-    def __call__(self, Y: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        n, m = Y.shape
-        angle = Y[:, :, None] * self.harmonics
-        cos, sin = np.cos(angle), np.sin(angle)
-        factors = np.empty((n, m, 2, self.width))
-        factors[:, :, 0, 0], factors[:, :, 1, 0] = 1.0, 0.0
-        factors[:, :, 0, 1::2], factors[:, :, 0, 2::2] = cos, sin
-        factors[:, :, 1, 1::2], factors[:, :, 1, 2::2] = -self.harmonics * sin, self.harmonics * cos
-        rows = factors[:, self.joint, self.derived]  # (n, m + 1, m, width)
-        product = rows[:, :, 0]
-        for j in range(1, m):
-            product = (product[..., :, None] * rows[:, :, j, None, :]).reshape(n, m + 1, -1)
-        out = product @ np.atleast_2d(self.linear.coef_).T  # (n, m + 1, d)
-        return out[:, 0] + self.linear.intercept_, np.swapaxes(out[:, 1:], 1, 2)
-
-
 def _modelled(forward: Any) -> Any:
     """The model that answers for a fitted forward estimator: a ``decomposition.Residual``'s folded
     linear model where it has one (the nominal arm in the basis's coefficients), else the estimator."""
@@ -133,12 +87,12 @@ def _modelled(forward: Any) -> Any:
     return forward if folded is None else folded
 
 
-def _basis_model(estimator: Any) -> _BasisModel | None:
+def _basis_model(estimator: Any) -> BasisModel | None:
     """The joint f and df/dy of a ``KinematicBasis`` + ``LinearRegression``/``Ridge`` pipeline, else None."""
     if isinstance(estimator, Pipeline) and len(estimator.steps) == 2:
         basis, linear = estimator.steps[0][1], estimator.steps[1][1]
         if isinstance(basis, KinematicBasis) and type(linear) in (LinearRegression, Ridge):
-            return _BasisModel(estimator, int(basis.degree), int(basis.n_features_in_), linear)
+            return BasisModel(estimator, int(basis.degree), int(basis.n_features_in_), linear)
     return None
 
 
@@ -150,11 +104,26 @@ def forward_jacobian(estimator: Any) -> Callable[[NDArray[np.float64]], NDArray[
     """
     if isinstance(estimator, Pipeline) and len(estimator.steps) == 2:
         basis, linear = estimator.steps[0][1], estimator.steps[1][1]
-        if isinstance(basis, KinematicBasis) and hasattr(linear, "coef_"):
-            return _LinearBasisJacobian(basis, np.atleast_2d(linear.coef_))
+        if isinstance(basis, KinematicBasis | ConditionedBasis) and hasattr(linear, "coef_"):
+            return LinearBasisJacobian(basis, np.atleast_2d(linear.coef_))
     if callable(getattr(estimator, "jacobian", None)):
         return estimator.jacobian
     return None
+
+
+def _differenced(
+    forward: Callable, jacobian: Callable | None, step: NDArray[np.float64], Y: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """f(Y) and df/dY (n, d, m): the Jacobian given, else by central differences of ``step`` (m,)."""
+    values = forward(Y)
+    if jacobian is not None:
+        return values, jacobian(Y)
+    columns = []
+    for j, h in enumerate(step):
+        shift = np.zeros(Y.shape[1])
+        shift[j] = h
+        columns.append((forward(Y + shift) - forward(Y - shift)) / (2 * h))
+    return values, np.stack(columns, axis=2)
 
 
 class InverseByForward(RegressorMixin, BaseEstimator):
@@ -203,6 +172,9 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         Iterations per start.
     tol : float > 0
         Stop when the step (units of y) is below this.
+    conditions : int >= 0
+        The last columns of X that are conditions (a payload, kg): inputs of the forward model
+        (y, c) -> x (``learners.ConditionedBasis``), held at each query's while y is searched.
 
     Attributes
     ----------
@@ -224,6 +196,7 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         "limits": [None, "array-like"],
         "max_iter": [NumericInterval(Integral, 1, None, closed="left")],
         "tol": [NumericInterval(Real, 0, None, closed="neither")],
+        "conditions": [NumericInterval(Integral, 0, None, closed="left")],
     }
 
     forward_: Any
@@ -242,6 +215,7 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         limits: ArrayLike | None = None,
         max_iter: int = 50,
         tol: float = 1e-12,
+        conditions: int = 0,
     ) -> None:
         self.forward_estimator = forward_estimator
         self.n_starts = n_starts
@@ -250,6 +224,7 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         self.limits = limits
         self.max_iter = max_iter
         self.tol = tol
+        self.conditions = conditions
 
     def fit(self, X: ArrayLike, y: ArrayLike) -> InverseByForward:
         """Fit the forward model y -> X on the samples (X (n, d_in), y (n, d_out))."""
@@ -259,10 +234,13 @@ class InverseByForward(RegressorMixin, BaseEstimator):
             forward = make_pipeline(KinematicBasis(), LinearRegression())
         with unchanged_on_failure(self):  # a forward fit or limits that fail leave an earlier fit as it was
             X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, dtype=np.float64)
-            Y = y.reshape(len(y), -1)
+            Y, k = y.reshape(len(y), -1), self.conditions
+            if k and X.shape[1] <= k:
+                raise ValueError(f"conditions={k} needs X with more than {k} columns, got {X.shape[1]}")
+            inputs, X = np.hstack([Y, X[:, X.shape[1] - k :]]), X[:, : X.shape[1] - k]
             self._single_output = y.ndim == 1
             self.forward_ = clone_regressor(forward)
-            self.forward_.fit(Y, X)
+            self.forward_.fit(inputs, X)
             self._jacobian = forward_jacobian(_modelled(self.forward_))
             self._basis = _basis_model(_modelled(self.forward_))
             self._X, self._Y = X, Y
@@ -281,7 +259,7 @@ class InverseByForward(RegressorMixin, BaseEstimator):
                         f"got {self.limits!r}"
                     )
                 self.limits_ = limits
-            residual = X - self._forward(Y)
+            residual = X - self._forward(inputs)
             self.noise_level_ = float(np.sqrt(np.mean(np.sum(residual**2, axis=1))))
             self._enough = max(_FOUND * self.noise_level_, _FOUND_FLOOR * float(np.max(np.ptp(X, axis=0)) or 1.0))
             self._step = 1e-6 * np.maximum(np.ptp(Y, axis=0), 1e-3)
@@ -304,15 +282,19 @@ class InverseByForward(RegressorMixin, BaseEstimator):
                 self._basis, self._jacobian = _basis_model(modelled), forward_jacobian(modelled)
                 return self._model(Y)
             return self._basis(Y)
-        values = self._forward(Y)
-        if self._jacobian is not None:
-            return values, self._jacobian(Y)
-        columns = []
-        for j, h in enumerate(self._step):
-            shift = np.zeros(Y.shape[1])
-            shift[j] = h
-            columns.append((self._forward(Y + shift) - self._forward(Y - shift)) / (2 * h))
-        return values, np.stack(columns, axis=2)
+        return _differenced(self._forward, self._jacobian, self._step, Y)
+
+    def _functions(self, condition: NDArray[np.float64] | None) -> tuple[Callable, Callable, Callable | None]:
+        """The search's model (f, df/dy), f and df/dy, at ``condition`` (k,) where it has conditions."""
+        if condition is None:
+            if self._basis is not None:  # the basis's own f and df/dy: no pipeline dispatch per evaluation
+                return self._model, (lambda Y: self._model(Y)[0]), (lambda Y: self._model(Y)[1])
+            return self._model, self._forward, self._jacobian
+        bound = bound_model(_modelled(self.forward_), condition)
+        if bound is not None:
+            return bound, (lambda Y: bound(Y)[0]), (lambda Y: bound(Y)[1])
+        forward, jacobian = held_at(condition, self._forward, self._jacobian, self._Y.shape[1])
+        return (lambda Y: _differenced(forward, jacobian, self._step, Y)), forward, jacobian
 
     def predict(
         self, X: ArrayLike, q_hint: ArrayLike | None = None, return_residual: bool = False
@@ -322,6 +304,7 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         Parameters
         ----------
         X : array-like, shape (n, d_in)
+            With ``conditions``, the last columns are each query's conditions, held in its search.
         q_hint : array-like, shape (n, d_out), optional
             A first start per query, such as the previous answer in a control loop; a query it
             leaves above the noise level (or beyond ``limits``) goes on from the training samples.
@@ -340,9 +323,30 @@ class InverseByForward(RegressorMixin, BaseEstimator):
             check_is_fitted(self)
         X = validated_rows(self, X)
         hint = check_hint(q_hint, len(X), self._Y.shape[1])
+        k = self.conditions
+        if not k:
+            best = self._solve(X, hint, *self._functions(None))
+            misfit = self._forward(best) - X
+        else:  # one search per distinct condition: with it held, the forward model is one of y alone
+            free, condition = X[:, : X.shape[1] - k], X[:, X.shape[1] - k :]
+            values, group = np.unique(condition, axis=0, return_inverse=True)
+            best = np.empty((len(X), self._Y.shape[1]))
+            for g, value in enumerate(values):
+                rows = np.flatnonzero(group.ravel() == g)
+                best[rows] = self._solve(free[rows], None if hint is None else hint[rows], *self._functions(value))
+            misfit = self._forward(np.hstack([best, condition])) - free
+        answers = best[:, 0] if self._single_output else best
+        # The forward model's own predict at the very answers: the search's cost was taken before
+        # the clipping to the limits, through the basis's kernel.
+        return (answers, np.linalg.norm(misfit, axis=1)) if return_residual else answers
+
+    def _solve(
+        self, X: NDArray, hint: NDArray | None, model: Callable, forward: Callable, jacobian: Callable | None
+    ) -> NDArray[np.float64]:
+        """Answers y (n, d_out) for queries X (n, d_in - conditions) by the search, clipped to the limits."""
         apart = 0.1 * np.linalg.norm(np.ptp(self._Y, axis=0))
         best, best_cost = multi_start_search(
-            self._model,
+            model,
             X,
             self._tree,
             self._Y,
@@ -363,9 +367,6 @@ class InverseByForward(RegressorMixin, BaseEstimator):
         if self.limits_ is not None:
             low, high = np.maximum(low, self.limits_[:, 0]), np.minimum(high, self.limits_[:, 1])
         pending = np.flatnonzero((np.sqrt(best_cost) > self._enough) | ~inside)
-        forward, jacobian = self._forward, self._jacobian
-        if self._basis is not None:  # the basis's own f and df/dy: no pipeline dispatch per evaluation
-            forward, jacobian = (lambda Y: self._basis(Y)[0]), (lambda Y: self._basis(Y)[1])
         for row in pending:  # the few left: one problem at a time, scipy's trust region
             solution = least_squares(
                 lambda v, x=X[row]: forward(v[None])[0] - x,
@@ -380,12 +381,7 @@ class InverseByForward(RegressorMixin, BaseEstimator):
                 best[row], best_cost[row] = solution.x, 2 * solution.cost
         if self.limits_ is not None:
             best = np.clip(best, self.limits_[:, 0], self.limits_[:, 1])
-        answers = best[:, 0] if self._single_output else best
-        if not return_residual:
-            return answers
-        # The forward model's own predict at the very answers: the search's cost was taken before
-        # the clipping to the limits, through the basis's kernel.
-        return answers, np.linalg.norm(self._forward(best) - X, axis=1)
+        return best
 
     def compiled_search(self) -> dict[str, Any] | None:
         """The fitted search as plain arrays, for a compiled ``predict`` (``learners._compiled_search``), or None."""

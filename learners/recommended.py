@@ -15,13 +15,15 @@ from sklearn.linear_model import LinearRegression
 from sklearn.pipeline import Pipeline, make_pipeline
 
 from decomposition import DecomposedIK, DirectIK
+from learners.conditioned import ConditionedBasis
 from learners.kinematic import InverseByForward, KinematicBasis
 
 __all__ = ["exact_decomposition", "exact_direct", "residual_decomposition"]
 
 
-def _basis(degree: int = 1) -> Pipeline:
-    return make_pipeline(KinematicBasis(degree), LinearRegression())
+def _basis(degree: int = 1, payload: bool = False) -> Pipeline:
+    # With the payload: the basis times [1, w], w (kg) the last input (``learners.conditioned``).
+    return make_pipeline(ConditionedBasis(degree) if payload else KinematicBasis(degree), LinearRegression())
 
 
 def _limits(joint_limits: ArrayLike | None) -> NDArray[np.float64] | None:
@@ -33,7 +35,7 @@ def _limits(joint_limits: ArrayLike | None) -> NDArray[np.float64] | None:
     return limits
 
 
-def exact_decomposition(joint_limits: ArrayLike | None = None, degree: int = 1) -> DecomposedIK:
+def exact_decomposition(joint_limits: ArrayLike | None = None, degree: int = 1, payload: bool = False) -> DecomposedIK:
     """``DecomposedIK`` with exact forward components, tau and phi_0 inverted numerically.
 
     Parameters
@@ -44,6 +46,11 @@ def exact_decomposition(joint_limits: ArrayLike | None = None, degree: int = 1) 
         Harmonics of the basis (``KinematicBasis``): 1 is exact for any rigid arm (27 terms a
         component); 2 (125 terms) also follows errors that are smooth functions of the joints
         beyond the rigid class, such as compliance under gravity (``comparison calibration``).
+    payload : bool
+        The payload-aware decomposition (``DecomposedIK(payload_input=True)``): tau's forward model
+        maps (theta, w) -> X* and Omega_0 (theta, w) -> rotation, each in the basis times [1, w]
+        (``ConditionedBasis``), and tau searches theta with the query's payload w (kg) held
+        (``InverseByForward(conditions=1)``); phi_0 and phi_0^-1 as without.
 
     Returns
     -------
@@ -54,11 +61,12 @@ def exact_decomposition(joint_limits: ArrayLike | None = None, degree: int = 1) 
     limits = _limits(joint_limits)
     arm, wrist = (None, None) if limits is None else (limits[:3], limits[3:])
     return DecomposedIK(
-        tau=InverseByForward(_basis(degree), limits=arm),
+        tau=InverseByForward(_basis(degree, payload), limits=arm, conditions=int(payload)),
         phi0=InverseByForward(_basis(degree), limits=wrist),
-        omega0=_basis(degree),
+        omega0=_basis(degree, payload),
         phi0_inverse=_basis(degree),
         normalize=False,  # the basis needs radians
+        payload_input=payload,
     )
 
 

@@ -33,7 +33,8 @@ def test_calibration_quick_runs_every_learner_and_reports_them(tmp_path):
         for kind in calibration.QUICK_KINDS
         for learner in calibration.LEARNERS
         for m in calibration.QUICK_BUDGETS
-        if learner != "exact, degree 2" and learner not in (*calibration.BLIND, *calibration.PUMA_ON_REQUEST)
+        if "degree 2" not in learner
+        and learner not in (*calibration.BLIND, *calibration.AWARE, *calibration.PUMA_ON_REQUEST)
     }
     assert {(r["kind"], r["learner"], r["movements"]) for r in rows} == expected
     by = {(r["kind"], r["learner"], r["movements"]): r for r in rows}
@@ -76,6 +77,10 @@ def test_kinds_selects_the_errors_and_the_payload_blind_twins_run_on_the_varying
     assert {s["kind"] for s in specs} == {"varying payload", "periodic"}
     blind = {(s["kind"], s["movements"]) for s in specs if s["learner"] in calibration.BLIND}
     assert {kind for kind, _ in blind} == {"varying payload"}
+    aware = {(s["kind"], s["learner"], s["movements"]) for s in specs if s["learner"] in calibration.AWARE}
+    assert {kind for kind, _, _ in aware} == {"varying payload"}
+    assert ("varying payload", "exact, degree 2, payload-aware", calibration.PAYLOAD_BUDGET) in aware
+    assert min(m for _, learner, m in aware if "degree 2" in learner) == calibration.DEGREE_2_FROM
     # The payload comparison's budget is added to that kind's budgets only.
     assert calibration.PAYLOAD_BUDGET in {m for _, m in blind}
     assert calibration.PAYLOAD_BUDGET not in {s["movements"] for s in specs if s["kind"] == "periodic"}

@@ -55,6 +55,8 @@ LEARNERS = (
     "adaptive",
     "exact",
     "exact, degree 2",
+    "exact, payload-aware",
+    "exact, degree 2, payload-aware",
     "residual exact",
     "residual 1-NN",
     "1-NN decomposed",
@@ -65,6 +67,8 @@ LEARNERS = (
 )
 # The payload-blind twins of the learners that take the payload: run where a payload varies only.
 BLIND = ("elasto-geometric, payload-blind", "adaptive, payload-blind")
+# The payload-aware decompositions (their blind twins are "exact" and "exact, degree 2"): likewise.
+AWARE = ("exact, payload-aware", "exact, degree 2, payload-aware")
 # On another arm than the PUMA (``--robot``): the geometric changes its table takes, and the learners
 # that need no PUMA-specific model (masses for the elasto-geometric terms, a closed form for the
 # residual components).
@@ -120,6 +124,8 @@ def make_learner(name: str, arm: ArmGeometry = PUMA560) -> Any:
         return exact_decomposition(limits)
     if name == "exact, degree 2":
         return exact_decomposition(limits, degree=2)
+    if name in AWARE:
+        return exact_decomposition(limits, degree=2 if "degree 2" in name else 1, payload=True)
     if name == "residual exact":
         return residual_decomposition(limits)
     if name == "residual 1-NN":
@@ -217,8 +223,8 @@ def specs(options: Namespace) -> list[dict[str, Any]]:
         for m in (sorted({*budgets, PAYLOAD_BUDGET}) if kind in PAYLOAD_RANGES and not options.quick else budgets)
         if m >= minimum_movements(STRATEGY[learner])
         and not (learner == "residual exact" and m > RESIDUAL_EXACT_UP_TO)
-        and not (learner == "exact, degree 2" and m < DEGREE_2_FROM)
-        and (learner not in BLIND or kind in PAYLOAD_RANGES)
+        and not ("degree 2" in learner and m < DEGREE_2_FROM)
+        and (learner not in (*BLIND, *AWARE) or kind in PAYLOAD_RANGES)
         for s in range(options.seeds)
     ]
 
@@ -344,7 +350,8 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
         f"compliance under gravity and payload identified with the geometry), `adaptive` (`AdaptiveIK({nominal})`:",
         "that, each joint's periodic error to the second harmonic, and a smooth correction of what is left; both",
         "standard procedure; on `varying payload` each movement and query carries 0-5 kg, which they take as an",
-        "input, and their `payload-blind` twins do not),",
+        "input, and their `payload-blind` twins do not; `payload-aware`: the exact decompositions with the",
+        "payload as an input of tau and Omega_0, `exact_decomposition(payload=True)`),",
         "`exact` (`learners.exact_decomposition`), `exact, degree 2` (its basis with second harmonics, 125 terms a",
         f"component, from {DEGREE_2_FROM} movements), `residual exact` (`learners.residual_decomposition`: the exact",
         "components learning from the nominal model), `residual 1-NN` (`DecomposedIK(residual=True)`),",

@@ -203,6 +203,13 @@ def tracked(
     return joints, residual, inside & (residual <= tolerance)
 
 
+def _blind_only(estimator: Any, method: str) -> None:
+    if getattr(estimator, "payload_input_", False):
+        raise ValueError(
+            f"{method} answers for no payload: a DecomposedIK(payload_input=True) answers by predict(X, payload=...)"
+        )
+
+
 class SolutionQueries:
     """``DecomposedIK.predict_all`` (every configuration its components reach), ``predict_weighted``, ``outside``."""
 
@@ -239,6 +246,7 @@ class SolutionQueries:
             nearest-neighbour table) gives its one answer.
         """
         X = self._validate_query(X)
+        _blind_only(self, "predict_all")
         limits = self.nominal_geometry_.joint_limits
         hint = check_hint(q_hint, len(X), 6, limits)
         position, rotation = split_poses(X)
@@ -295,6 +303,7 @@ class SolutionQueries:
             For a tau without a forward model (a nearest-neighbour table): there is nothing to minimise.
         """
         check_is_fitted(self)
+        _blind_only(self, "predict_weighted")
         X = split_query(X, self)
         w = check_weights(weights, X.shape[1] == 3)
         limits = self.nominal_geometry_.joint_limits

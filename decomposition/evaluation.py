@@ -201,6 +201,10 @@ def check_omega0(
     float
         Mean angle (rad) between Omega_0(theta) Omega(theta, nu') and Omega(theta_0, nu').
     """
+    if getattr(ik, "payload_input_", False):
+        raise ValueError(
+            "check_omega0 checks an Omega_0 of theta alone, got one that takes the payload (payload_input=True)"
+        )
     robot = as_robot(robot)
     rng = as_generator(random_state, "random_state")
     theta = robot.workspace.sample(n_checks, rng)[:, :3]

@@ -7,7 +7,7 @@ from sklearn.linear_model import LinearRegression
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import FunctionTransformer
 
-from decomposition import DecomposedIK, Records, evaluate, train
+from decomposition import DecomposedIK, Records, check_omega0, evaluate, train
 from ik_env import PUMA560, Perturbation, SimulatedRobot
 from learners import ConditionedBasis, InverseByForward, exact_decomposition
 
@@ -92,6 +92,16 @@ def test_payload_is_required_when_taken_and_refused_when_blind(aware, blind):
         blind[0].predict(X, payload=[1.0, 2.0])
     with pytest.raises(ValueError, match="blind to it"):
         blind[0].predict_pose(np.zeros((2, 6)), payload=1.0)
+
+
+def test_the_queries_that_take_no_payload_are_refused_clearly(aware):
+    ik, robot = aware
+    X = robot.true_pose(np.zeros((2, 6))).to_array()
+    for method in (ik.predict_all, ik.predict_weighted):
+        with pytest.raises(ValueError, match="payload_input=True"):
+            method(X)
+    with pytest.raises(ValueError, match="takes the payload"):
+        check_omega0(ik, robot, random_state=0)
 
 
 @pytest.mark.parametrize("payload", [[1.0, 2.0, 3.0], [1.0, -1.0], [1.0, np.nan], [[1.0, 2.0]], "heavy", 1e6])

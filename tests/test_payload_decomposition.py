@@ -1,5 +1,7 @@
 """The payload-aware decomposition: tau and Omega_0 take the payload a movement carried (the paper's future work)."""
 
+import pickle
+
 import numpy as np
 import pytest
 from sklearn.base import clone
@@ -80,6 +82,9 @@ def test_the_answer_follows_the_payload_it_is_told(aware):
     pose = ik.predict_pose(for_heavy, payload=5.0)
     assert np.abs(pose.position - heavy.position).max() < 1e-3
     assert np.abs(pose.position - ik.predict_pose(for_heavy, payload=0.0).position).max() > 1e-5
+    # One payload for all is the same as one per row; a pickled learner answers alike.
+    np.testing.assert_array_equal(ik.predict(heavy.to_array(), payload=np.full(20, 5.0)), for_heavy)
+    np.testing.assert_array_equal(pickle.loads(pickle.dumps(ik)).predict(heavy.to_array(), payload=5.0), for_heavy)
 
 
 def test_payload_is_required_when_taken_and_refused_when_blind(aware, blind):

@@ -363,7 +363,7 @@ class DecomposedIK(KernelCache, SolutionQueries, PoseRegressor):
             its branch where tau's and phi_0's forward models reach the pose from it (``branches.answer``).
         return_residual : bool
             Also return each answer's self-check.
-        payload : float or array-like, shape (n,), kg
+        payload : float or array-like, shape (n,), kg, optional
             With ``payload_input`` (and only then): what the arm carries at each query.
 
         Returns

@@ -203,8 +203,26 @@ def tracked(
     return joints, residual, inside & (residual <= tolerance)
 
 
+def _blind_only(estimator: Any, method: str) -> None:
+    if getattr(estimator, "payload_input_", False):
+        raise ValueError(
+            f"{method} answers for no payload: a DecomposedIK(payload_input=True) answers by predict(X, payload=...)"
+        )
+
+
 class SolutionQueries:
-    """``DecomposedIK.predict_all`` (every configuration its components reach) and ``predict_weighted``."""
+    """``DecomposedIK.predict_all`` (every configuration its components reach), ``predict_weighted``, ``outside``."""
+
+    def fitted_decomposition(self) -> FittedDecomposition:
+        """What the fit has learned, as a value: the components, t, theta_0 and the nominal arm.
+
+        Returns
+        -------
+        FittedDecomposition
+            The fitted components themselves, not copies: it answers as the estimator does now.
+        """
+        check_is_fitted(self)
+        return FittedDecomposition.of(self, self._component_kernels())
 
     def predict_all(self, X: ArrayLike, q_hint: ArrayLike | None = None) -> Solutions:
         """Every configuration the learned decomposition reaches each pose (n, 12) with.
@@ -228,6 +246,7 @@ class SolutionQueries:
             nearest-neighbour table) gives its one answer.
         """
         X = self._validate_query(X)
+        _blind_only(self, "predict_all")
         limits = self.nominal_geometry_.joint_limits
         hint = check_hint(q_hint, len(X), 6, limits)
         position, rotation = split_poses(X)
@@ -284,6 +303,7 @@ class SolutionQueries:
             For a tau without a forward model (a nearest-neighbour table): there is nothing to minimise.
         """
         check_is_fitted(self)
+        _blind_only(self, "predict_weighted")
         X = split_query(X, self)
         w = check_weights(weights, X.shape[1] == 3)
         limits = self.nominal_geometry_.joint_limits
@@ -303,3 +323,21 @@ class SolutionQueries:
 
         joints, residual = weighted_answer(pose_at, X, w, start, limits, hint)
         return (joints, residual) if return_residual else joints
+
+    def outside(self, X: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each pose (n, 12) lies outside what the learner was trained on, shape (n,).
+
+        Parameters
+        ----------
+        X : array-like, shape (n, 12)
+            Poses: position (m), then rotation row-major.
+
+        Returns
+        -------
+        ndarray of bool, shape (n,)
+            True where the cross-point X - Omega t, tau's input, is farther from every one tau was
+            trained on than half the diagonal of their extent (``DirectIK``'s Notes). The
+            orientation is not judged: which ones are reachable depends on theta.
+        """
+        position, rotation = split_poses(self._validate_query(X))
+        return self.training_range_.outside(position - rotation @ self.tool_offset_)

@@ -191,19 +191,19 @@ class JointChain:
     def frames(self, joints: NDArray[np.float64]) -> NDArray[np.float64]:
         """World transforms of frames 0 to 6 at true joint angles (n, 6) rad; shape (n, 7, 4, 4)."""
         n = joints.shape[0]
-        c, s = np.cos(joints), np.sin(joints)
+        # Joint-major (6, n, 1): the six links' matrices in a few whole-array operations, not six
+        # rounds of them (one row, as the env's reset asks, cost mostly their per-call overhead).
+        c, s = np.cos(joints).T[:, :, None], np.sin(joints).T[:, :, None]
+        L = self.links[:, None]  # (6, 1, 4, 4)
         T = np.empty((n, 7, 4, 4))
         T[:, 0] = self.base
-        A = np.empty((n, 4, 4))
+        A = np.empty((6, n, 4, 4))
+        # Rz(q) @ L written out: with a DH link these are the DH matrix's own products.
+        A[:, :, 0] = c * L[:, :, 0] - s * L[:, :, 1]
+        A[:, :, 1] = s * L[:, :, 0] + c * L[:, :, 1]
+        A[:, :, 2:] = L[:, :, 2:]
         for i in range(6):
-            L = self.links[i]
-            ci, si = c[:, i, None], s[:, i, None]
-            # Rz(q) @ L written out: with a DH link these are the DH matrix's own products.
-            A[:, 0] = ci * L[0] - si * L[1]
-            A[:, 1] = si * L[0] + ci * L[1]
-            A[:, 2] = L[2]
-            A[:, 3] = L[3]
-            T[:, i + 1] = T[:, i] @ A
+            T[:, i + 1] = T[:, i] @ A[i]
         return T
 
     def wrist_centres(self, frames: NDArray[np.float64]) -> NDArray[np.float64]:

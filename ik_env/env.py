@@ -24,7 +24,7 @@ from ik_env.robot import SimulatedRobot
 from ik_env.simulation import require_display
 from ik_env.spaces import action_space, observation_space, observe, step_info
 from ik_env.task import IKTask
-from ik_env.workspace import Workspace
+from ik_env.workspace import Workspace, one_row
 
 __all__ = ["ArmIKEnv", "PumaIKEnv"]
 
@@ -275,14 +275,16 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
         return observation, self._info(self.robot.last_pose, bool(success))
 
     def step(self, action: ArrayLike) -> tuple[dict[str, NDArray[np.float32]], float, bool, bool, dict[str, Any]]:
-        a = real_array(action, "action", "a (6,) array of normalised joint actions")
-        if a.shape != (6,) or not np.all(np.isfinite(a)):
-            raise ValueError(
-                f"action must be a finite array of shape (6,), in [-1, 1] for the workspace box (beyond it only "
-                f"where the joints stay inside the joint limits), got shape {a.shape}: {a.tolist()!r}"
-            )
+        if not one_row(action):  # a policy's (6,) float row needs neither conversion nor the checks' messages
+            action = real_array(action, "action", "a (6,) array of normalised joint actions")
+            if action.shape != (6,) or not np.all(np.isfinite(action)):
+                raise ValueError(
+                    f"action must be a finite array of shape (6,), in [-1, 1] for the workspace box (beyond it "
+                    f"only where the joints stay inside the joint limits), got shape {action.shape}: "
+                    f"{action.tolist()!r}"
+                )
         pose = self.robot.move(
-            self.robot.workspace.to_joints(a), self.np_random, name="joints of action", payload=self.payload
+            self.robot.workspace.to_joints(action), self.np_random, name="joints of action", payload=self.payload
         )
         observation = observe(self.robot, self.task)
         # The reward HER recomputes from stored goals, so it is judged on the float32 observation.

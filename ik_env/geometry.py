@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
 
 from ik_env.chain import JointChain, rotation_about, transform
 from ik_env.perturbation import MAX_JOINT_COMPLIANCE, MAX_PAYLOAD, TABLE_FIELDS, Perturbation
@@ -207,6 +208,17 @@ class ArmGeometry:
         :func:`decomposition.wrist.wrist_warning`).
         """
         return self.chain.wrist_offset()
+
+    @cached_property
+    def tool_rotation_matrix(self) -> NDArray[np.float64]:
+        """``tool_rotation`` as a rotation matrix (3, 3), read-only: the gripper's axes in the flange frame.
+
+        Computed once per geometry (every forward kinematics call needs it, and SciPy's conversion
+        costs more than one row's kinematics).
+        """
+        matrix = Rotation.from_rotvec(np.array(self.tool_rotation, dtype=np.float64).reshape(-1, 3)).as_matrix()[0]
+        matrix.flags.writeable = False
+        return matrix
 
     @property
     def has_cross_point(self) -> bool:

@@ -148,7 +148,7 @@ def forward_kinematics(geometry: ArmGeometry, joints: ArrayLike) -> Pose:
     """
     T = frames(geometry, joints)
     flange_R, flange_p = T[:, 6, :3, :3], T[:, 6, :3, 3]
-    tool_R = rotation_from_rotvec(geometry.tool_rotation)[0]
+    tool_R = geometry.tool_rotation_matrix
     position = flange_p + flange_R @ geometry.tool_translation
     return Pose(position, flange_R @ tool_R, geometry.chain.wrist_centres(T))
 

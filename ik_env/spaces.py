@@ -86,11 +86,11 @@ def observe(robot: SimulatedRobot, task: IKTask) -> dict[str, NDArray[np.float32
     dict of float32 arrays
         ``observation`` (18,) or (21,), ``achieved_goal`` (12,), ``desired_goal`` (12,).
     """
-    pose = robot.last_pose
-    achieved = pose.to_array()[0]
+    pose, row = robot._last  # robot.last_pose's row, without the Pose it builds
+    achieved = _pose_row(pose, row)
     parts = [robot.workspace.to_action(robot.joints), achieved]
     if pose.cross_point is not None:
-        parts.append(pose.cross_point[0])
+        parts.append(pose.cross_point[row])
     return {
         "observation": np.concatenate(parts).astype(np.float32),
         "achieved_goal": achieved.astype(np.float32),
@@ -119,7 +119,7 @@ def step_info(robot: SimulatedRobot, task: IKTask, pose: Pose, success: bool) ->
         terms (errors in m and rad), ``is_success``, ``perturbation`` and, with the
         cross-point sensor, ``cross_point`` (3,) m.
     """
-    achieved = pose.to_array()[-1]
+    achieved = _pose_row(pose, -1)
     info = {
         "pose": achieved,
         "joints": robot.joints.copy(),
@@ -131,3 +131,8 @@ def step_info(robot: SimulatedRobot, task: IKTask, pose: Pose, success: bool) ->
     if pose.cross_point is not None:
         info["cross_point"] = pose.cross_point[-1].copy()
     return info
+
+
+def _pose_row(pose: Pose, row: int) -> NDArray[np.float64]:
+    """``pose.to_array()[row]``, shape (12,), from that row alone (the step's pose has one row)."""
+    return np.concatenate((pose.position[row], pose.rotation[row].reshape(9)))

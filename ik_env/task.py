@@ -13,15 +13,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ik_env._pose_errors import one_pose_errors, pose_errors
 from ik_env.errors import MAX_THERMAL_GROWTH
 from ik_env.geometry import PUMA560
-from ik_env.kinematics import as_joints, geodesic_angle
+from ik_env.kinematics import as_joints
 from ik_env.protocol import Robot
 from ik_env.validators import MAX_REACH, is_real_number, real_array
 
 __all__ = ["IKTask"]
 
 _REWARD_TYPES = ("dense", "sparse")
+_FLOATS = (np.dtype(np.float32), np.dtype(np.float64))
 
 
 # A target orientation must be a rotation to this accuracy (|R^T R - I| entries, |det R - 1|).
@@ -60,6 +62,11 @@ def _target_pose(value: ArrayLike) -> NDArray[np.float64]:
             f"got max |R^T R - I| = {drift:.3g} and det {det:.6g}: {R.tolist()}"
         )
     return pose
+
+
+def _one_pose(value: object) -> bool:
+    """Whether ``value`` is one (12,) float32 or float64 array: the pair the one-pair errors take as it is."""
+    return type(value) is np.ndarray and value.shape == (12,) and value.dtype in _FLOATS
 
 
 def _goals(value: ArrayLike, name: str) -> NDArray[np.float64]:
@@ -162,7 +169,8 @@ class IKTask:
             q = self.robot.workspace.sample(1, rng)
         else:
             q = self._target_joints(target_joints)
-        self.goal = self.robot.true_pose(q).to_array()[0]
+        pose = self.robot.true_pose(q)
+        self.goal = np.concatenate((pose.position[0], pose.rotation[0].reshape(9)))  # pose.to_array()[0]
         return self.goal
 
     def _target_joints(self, value: ArrayLike) -> NDArray[np.float64]:
@@ -193,6 +201,9 @@ class IKTask:
         -------
         position_error, orientation_error : ndarray, shape of the broadcast leading axes
         """
+        if _one_pose(achieved_goal) and _one_pose(desired_goal):  # the env's step: one pair, on floats
+            position_error, orientation_error = one_pose_errors(achieved_goal.tolist(), desired_goal.tolist())
+            return np.float64(position_error), np.float64(orientation_error)
         a = _goals(achieved_goal, "achieved_goal")
         d = _goals(desired_goal, "desired_goal")
         try:
@@ -202,10 +213,7 @@ class IKTask:
             raise ValueError(
                 f"achieved_goal and desired_goal must broadcast, got shapes {a.shape} and {d.shape}"
             ) from error
-        shape = a.shape[:-1]
-        position_error = np.linalg.norm(a[..., :3] - d[..., :3], axis=-1)
-        orientation_error = geodesic_angle(a[..., 3:].reshape(-1, 3, 3), d[..., 3:].reshape(-1, 3, 3)).reshape(shape)
-        return position_error, orientation_error
+        return pose_errors(a, d)
 
     def score(self, achieved_goal: ArrayLike, desired_goal: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """Reward and success of achieved against desired goals, from one evaluation of the errors.

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -10,10 +12,11 @@ from numpy.typing import ArrayLike, NDArray
 from ik_env.geometry import _PSOM_DEG, ArmGeometry
 from ik_env.validators import is_real_number, real_array
 
-__all__ = ["WORKSPACE_NAMES", "Workspace", "make_workspace"]
+__all__ = ["WORKSPACE_NAMES", "Workspace", "make_workspace", "one_row"]
 
 _PSOM_CENTRE_DEG = _PSOM_DEG.mean(axis=1)
 _SMALL_HALF_WIDTH_DEG = 15.0
+_FLOATS = (np.dtype(np.float32), np.dtype(np.float64))
 
 WORKSPACE_NAMES = ("paper-nn", "paper-psom", "full", "reference", "small")
 """Named workspaces: the PUMA's Sec. IV-A (30 deg a joint) and Sec. IV-B boxes, the joint limits,
@@ -56,13 +59,25 @@ class Workspace:
         """Half the side of the box in each joint, shape (6,), rad."""
         return 0.5 * (self.high - self.low)
 
+    @cached_property
+    def _affine(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """``center``, ``half_width`` and ``high - low``, computed once (the box never changes)."""
+        return self.center, self.half_width, np.subtract(self.high, self.low)
+
     def sample(self, n: int, rng: np.random.Generator) -> NDArray[np.float64]:
-        """Draw ``n`` joint vectors uniformly in the box; shape (n, 6), rad."""
+        """Draw ``n`` joint vectors uniformly in the box; shape (n, 6), rad.
+
+        The numbers of ``rng.uniform(low, high, size=(n, 6))``: ``low + (high - low) * u`` with
+        ``u`` the generator's next ``n * 6`` doubles, as numpy's ``uniform`` computes them.
+        """
         if not isinstance(rng, np.random.Generator):
             raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
-        if not is_real_number(n) or not np.isfinite(n) or int(n) != n or n < 0:
+        if type(n) is not int and (not is_real_number(n) or not np.isfinite(n) or int(n) != n):
             raise ValueError(f"n must be a non-negative integer, got {n!r}")
-        return rng.uniform(self.low, self.high, size=(int(n), 6))
+        if n < 0:
+            raise ValueError(f"n must be a non-negative integer, got {n!r}")
+        # Written out: ``uniform``'s broadcasting and range checks cost more than one row's draw.
+        return self.low + self._affine[2] * rng.random((int(n), 6))
 
     def contains(self, joints: ArrayLike) -> NDArray[np.bool_]:
         """Whether each row of ``joints`` (n, 6) lies in the box; shape (n,)."""
@@ -81,16 +96,33 @@ class Workspace:
         -------
         ndarray, shape of ``action``, rad
         """
-        return self.center + _rows_of_six(action, "action", "normalised joint actions") * self.half_width
+        center, half_width, _ = self._affine
+        if not one_row(action):
+            action = _rows_of_six(action, "action", "normalised joint actions")
+        return center + action * half_width  # a float32 row widens to float64 exactly, as real_array's copy
 
     def to_action(self, joints: ArrayLike) -> NDArray[np.float64]:
         """Inverse of :meth:`to_joints`: joints (6,) or (n, 6) rad as normalised actions of the same shape."""
-        return (_rows_of_six(joints, "joints", "joint angles in rad") - self.center) / self.half_width
+        center, half_width, _ = self._affine
+        if not one_row(joints):
+            joints = _rows_of_six(joints, "joints", "joint angles in rad")
+        return (joints - center) / half_width
 
     def __repr__(self) -> str:
         low = np.round(np.degrees(self.low), 2).tolist()
         high = np.round(np.degrees(self.high), 2).tolist()
         return f"Workspace(name={self.name!r}, low_deg={low}, high_deg={high})"
+
+
+def one_row(value: object) -> bool:
+    """Whether ``value`` is one finite (6,) float32 or float64 array, which needs no conversion or check."""
+    # A sum of floats is finite only if each is (an overflow sends finite rows the checked way, no harm).
+    return (
+        type(value) is np.ndarray
+        and value.shape == (6,)
+        and value.dtype in _FLOATS
+        and math.isfinite(sum(value.tolist()))
+    )
 
 
 def _rows_of_six(value: ArrayLike, name: str, what: str) -> NDArray[np.float64]:

@@ -9,7 +9,7 @@ bit), so that one movement costs little more than PyBullet's reset and read.
 
 from __future__ import annotations
 
-from operator import le
+from operator import add, le
 from typing import Any
 
 import numpy as np
@@ -42,11 +42,17 @@ def move_one(robot: Any, joints: NDArray[np.float64], rng: np.random.Generator) 
         limits or not finite (``move`` raises there), a scheduled perturbation falls due at this
         movement, or the robot has non-geometric errors or thermal growth.
     """
-    values, limits = joints.tolist(), robot.__dict__.get("_limit_lists")
-    if limits is None or limits[0] is not robot.nominal_geometry:
+    values, cached = joints.tolist(), robot.__dict__.get("_one_move_lists")
+    if cached is None or cached[0] is not robot.nominal_geometry or cached[1] is not robot.geometry:
         bounds = robot.nominal_geometry.joint_limits
-        limits = robot._limit_lists = (robot.nominal_geometry, bounds[:, 0].tolist(), bounds[:, 1].tolist())
-    _, low, high = limits
+        cached = robot._one_move_lists = (
+            robot.nominal_geometry,
+            robot.geometry,
+            bounds[:, 0].tolist(),
+            bounds[:, 1].tolist(),
+            robot.geometry.theta_offset.tolist(),
+        )
+    _, geometry, low, high, offsets = cached
     if not (all(map(le, low, values)) and all(map(le, values, high))):  # False for NaN too
         return None
     if not robot._geometric_only or robot._thermal:
@@ -54,13 +60,17 @@ def move_one(robot: Any, joints: NDArray[np.float64], rng: np.random.Generator) 
     schedule, upcoming = robot.schedule, robot._next_scheduled
     if upcoming < len(schedule) and schedule[upcoming][0] <= robot.movements + 1:  # due before or after it
         return None
-    geometry = robot.geometry
-    position, rotation, cross = robot._arm.read((joints + geometry.theta_offset)[None])
+    # The true joints summed on floats, as ``joints + theta_offset`` sums them; one row of read's buffer.
+    row = np.array(robot._arm.read_one(list(map(add, values, offsets))))
+    position, rotation, cross = row[None, :3], row[3:12].reshape(1, 3, 3), row[None, 12:]
     if not robot._no_tool:
         position = position + rotation @ geometry.tool_translation
         rotation = rotation @ robot._tool_rotation
     robot.movements += 1
     robot.joints = joints.copy()
-    pose = robot._observe(position, rotation, cross, rng)
+    if robot.position_noise or robot.orientation_noise:
+        pose = robot._observe(position, rotation, cross, rng)
+    else:  # _observe's noise-free Pose, without the call
+        pose = Pose(position, rotation, cross if robot.cross_point_sensor else None)
     robot._last = (pose, 0)
     return pose

@@ -193,17 +193,18 @@ class JointChain:
         n = joints.shape[0]
         # Joint-major (6, n, 1): the six links' matrices in a few whole-array operations, not six
         # rounds of them (one row, as the env's reset asks, cost mostly their per-call overhead).
-        c, s = np.cos(joints).T[:, :, None], np.sin(joints).T[:, :, None]
+        c, s = np.cos(joints).T[:, :, None, None], np.sin(joints).T[:, :, None, None]
         L = self.links[:, None]  # (6, 1, 4, 4)
         T = np.empty((n, 7, 4, 4))
         T[:, 0] = self.base
         A = np.empty((6, n, 4, 4))
         # Rz(q) @ L written out: with a DH link these are the DH matrix's own products.
-        A[:, :, 0] = c * L[:, :, 0] - s * L[:, :, 1]
-        A[:, :, 1] = s * L[:, :, 0] + c * L[:, :, 1]
+        turned_c, turned_s = c * L[:, :, :2], s * L[:, :, :2]  # both rows of L times cos and sin at once
+        A[:, :, 0] = turned_c[:, :, 0] - turned_s[:, :, 1]
+        A[:, :, 1] = turned_s[:, :, 0] + turned_c[:, :, 1]
         A[:, :, 2:] = L[:, :, 2:]
         for i in range(6):
-            T[:, i + 1] = T[:, i] @ A[i]
+            np.matmul(T[:, i], A[i], out=T[:, i + 1])
         return T
 
     def wrist_centres(self, frames: NDArray[np.float64]) -> NDArray[np.float64]:

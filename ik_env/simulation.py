@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from ik_env.display import require_display
 from ik_env.errors import GRAVITY, LinkMasses
 from ik_env.geometry import ArmGeometry
 from ik_env.urdf import WRIST_LINK, frame_link_name, joint_name, masses_for, urdf_text
@@ -64,23 +65,6 @@ _AXIS_COLOURS = ((0.9, 0.1, 0.1, 1.0), (0.1, 0.7, 0.1, 1.0), (0.1, 0.25, 0.95, 1
 _MARKER_SIZE = 0.2
 """Axis length (m) of the target's marker on a PUMA-sized arm; scaled like the camera."""
 _HIDDEN = (0.0, 0.0, -1000.0)  # where a marker with no pose waits, out of every camera's view
-
-
-def require_display() -> None:
-    """Check that PyBullet's GUI can open here, without opening it.
-
-    On X11 systems, without a display PyBullet's GUI ``connect`` ends the whole process.
-
-    Raises
-    ------
-    RuntimeError
-        In one line, when no display is set (``DISPLAY`` empty on an X11 system).
-    """
-    if sys.platform not in ("darwin", "win32") and not os.environ.get("DISPLAY"):
-        raise RuntimeError(
-            "render_mode='human' opens PyBullet's GUI, which needs a display, and DISPLAY is not set "
-            "(headless: use render_mode='rgb_array')"
-        )
 
 
 def _marker(client: int, colour: tuple[float, ...], size: float) -> int:
@@ -171,7 +155,7 @@ class BulletArm:
         # The client id is only meaningful in this process and to this object: copy what rebuilds it.
         return {
             "geometry": self._geometry,
-            "joints": self._joints.copy(),
+            "joints": np.array(self._joints, dtype=np.float64),
             "connected": self.connected,
             "masses": self.masses,
             "payload": self._payload,
@@ -263,7 +247,7 @@ class BulletArm:
     @property
     def joints(self) -> NDArray[np.float64]:
         """The true joint angles the body is at, shape (6,), rad."""
-        return self._joints.copy()
+        return np.array(self._joints, dtype=np.float64)
 
     def read(self, joints: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Put the body at each row of true joint angles and read the flange and the wrist centre.
@@ -297,6 +281,16 @@ class BulletArm:
         if n:
             self._joints = np.array(joints[-1], dtype=np.float64)
         return values[:, :3], values[:, 3:12].reshape(n, 3, 3), values[:, 12:]
+
+    def read_one(self, joints: list[float]) -> tuple[float, ...]:
+        """`read` of one row of true joint angles (6 floats, rad): its 15 numbers as a tuple (a control loop's call)."""
+        client, body = self._require_client(), self._body
+        pybullet.resetJointStatesMultiDof(body, self._joint_indices, [[x] for x in joints], physicsClientId=client)
+        flange, wrist = pybullet.getLinkStates(
+            body, self._read_links, computeForwardKinematics=1, physicsClientId=client
+        )
+        self._joints = joints  # a list until an array is asked for (``joints``, copies, a rebuild)
+        return flange[4] + pybullet.getMatrixFromQuaternion(flange[5]) + wrist[4]
 
     def gravity_torques(self, joints: NDArray[np.float64]) -> NDArray[np.float64]:
         """The torques (n, 6) N m the joints hold against gravity at each row of true joint angles.

@@ -98,7 +98,7 @@ def observe(robot: SimulatedRobot, task: IKTask) -> dict[str, NDArray[np.float32
     }
 
 
-def step_info(robot: SimulatedRobot, task: IKTask, pose: Pose, success: bool) -> dict[str, Any]:
+def step_info(robot: SimulatedRobot, task: IKTask, pose: Pose, success: bool, row: int = -1) -> dict[str, Any]:
     """The ``info`` of a reset or a step: the last observed pose, the task's terms, the robot's state.
 
     Parameters
@@ -108,9 +108,11 @@ def step_info(robot: SimulatedRobot, task: IKTask, pose: Pose, success: bool) ->
     task : IKTask
         Its errors and reward terms are computed at full precision against its goal.
     pose : Pose
-        What the movement observed; its last row is reported.
+        What the movement observed; its row ``row`` is reported.
     success : bool
         As judged with the reward, on the float32 goals of the observation.
+    row : int
+        The row of ``pose`` reported: the last by default.
 
     Returns
     -------
@@ -119,7 +121,7 @@ def step_info(robot: SimulatedRobot, task: IKTask, pose: Pose, success: bool) ->
         terms (errors in m and rad), ``is_success``, ``perturbation`` and, with the
         cross-point sensor, ``cross_point`` (3,) m.
     """
-    achieved = _pose_row(pose, -1)
+    achieved = _pose_row(pose, row)
     info = {
         "pose": achieved,
         "joints": robot.joints.copy(),
@@ -129,7 +131,7 @@ def step_info(robot: SimulatedRobot, task: IKTask, pose: Pose, success: bool) ->
         "perturbation": robot.perturbation,
     }
     if pose.cross_point is not None:
-        info["cross_point"] = pose.cross_point[-1].copy()
+        info["cross_point"] = pose.cross_point[row].copy()
     return info
 
 

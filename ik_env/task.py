@@ -13,11 +13,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ik_env._one_pose import one_true_pose
 from ik_env._pose_errors import one_pose_errors, pose_errors
 from ik_env.errors import MAX_THERMAL_GROWTH
 from ik_env.geometry import PUMA560
 from ik_env.kinematics import as_joints
 from ik_env.protocol import Robot
+from ik_env.robot import SimulatedRobot
 from ik_env.validators import MAX_REACH, is_real_number, real_array
 
 __all__ = ["IKTask"]
@@ -169,8 +171,12 @@ class IKTask:
             q = self.robot.workspace.sample(1, rng)
         else:
             q = self._target_joints(target_joints)
-        pose = self.robot.true_pose(q)
-        self.goal = np.concatenate((pose.position[0], pose.rotation[0].reshape(9)))  # pose.to_array()[0]
+        # The pose array alone, where the robot is the simulated one: true_pose's Pose is not needed.
+        goal = one_true_pose(self.robot, q) if type(self.robot).true_pose is SimulatedRobot.true_pose else None
+        if goal is None:
+            pose = self.robot.true_pose(q)
+            goal = np.concatenate((pose.position[0], pose.rotation[0].reshape(9)))  # pose.to_array()[0]
+        self.goal = goal
         return self.goal
 
     def _target_joints(self, value: ArrayLike) -> NDArray[np.float64]:

@@ -23,7 +23,7 @@ from collections.abc import Callable
 import numpy as np
 import pybullet
 from _timing import best_seconds
-from bench_latency import reach_loop
+from bench_latency import reach_loop, reach_split
 
 from decomposition import train
 from ik_env import PUMA560, Perturbation, PumaIKEnv
@@ -69,8 +69,8 @@ def _taking_turns(functions: list[Callable[[], object]], repeats: int) -> list[f
     return best
 
 
-def reach_rate(steps: int) -> tuple[float, float]:
-    """Steps a second of the ``reach`` loop with the exact decomposition (64 movements) answering each step."""
+def reach_rate(steps: int) -> tuple[float, float, np.ndarray, np.ndarray]:
+    """``reach_loop`` with the exact decomposition (64 movements) answering each step: rate, successes, split."""
     env = PumaIKEnv("paper-psom")
     env.reset(seed=0)
     ik = train(
@@ -103,8 +103,9 @@ def main(argv: list[str] | None = None) -> None:
     print(f"bare PyBullet loop     {1e6 * bare / n:7.2f} us/movement")
     print(f"move, one at a time    {1e6 * single / n:7.2f} us/movement  ratio {single / bare:.2f} (target <= 1.3)")
     print(f"move, batched          {1e6 * batched / n:7.2f} us/movement  ratio {batched / bare:.2f} (target <= 1)")
-    rate, success = reach_rate(args.steps)
+    rate, success, learner, stepping = reach_rate(args.steps)
     print(f"reach loop, exact decomposition answering each step: {rate:.0f} steps/s, {100 * success:.0f}% success")
+    print(f"  {reach_split(learner, stepping)}")
 
     links = [Perturbation(a=[0, 1e-4, 0, 0, 0, 0]), Perturbation(a=[0, -1e-4, 0, 0, 0, 0])]
     for i in range(100):  # warm-up: allocator pools, PyBullet's first reloads

@@ -157,24 +157,38 @@ def _tracking(ik: Any, env: PumaIKEnv, steps: int, rng: np.random.Generator) -> 
     return seconds, _precision(answers, poses)
 
 
-def reach_loop(ik: Any, steps: int) -> tuple[float, float]:
-    """Steps a second of ``reach`` episodes answered by ``ik`` each step, and the fraction of successes."""
+def reach_loop(ik: Any, steps: int) -> tuple[float, float, NDArray, NDArray]:
+    """Steps a second of ``reach`` episodes answered by ``ik`` each step, the fraction of successes, and
+    the seconds of each step spent in ``ik.predict`` and in the env (its step and any reset it ends with)."""
     env = PumaIKEnv("paper-psom", mode="reach")
     observation, _ = env.reset(seed=1)
     previous, successes, episodes = None, 0, 0
-    start = time.perf_counter()
-    for _ in range(steps):
+    clock = time.perf_counter
+    marks = np.empty((steps, 3))
+    start = clock()
+    for k in range(steps):
+        marks[k, 0] = clock()
         goal = observation["desired_goal"].astype(np.float64)[None]
         previous = ik.predict(goal, q_hint=previous)
+        marks[k, 1] = clock()
         observation, _, terminated, truncated, info = env.step(env.robot.workspace.to_action(previous[0]))
         if terminated or truncated:
             successes += bool(info["is_success"])
             episodes += 1
             observation, _ = env.reset()
             previous = None  # a new target: no hint
-    seconds = time.perf_counter() - start
+        marks[k, 2] = clock()
+    seconds = clock() - start
     env.close()
-    return steps / seconds, successes / max(episodes, 1)
+    return steps / seconds, successes / max(episodes, 1), marks[:, 1] - marks[:, 0], marks[:, 2] - marks[:, 1]
+
+
+def reach_split(learner: NDArray, env: NDArray) -> str:
+    """The reach loop's step split into the learner's and the env's parts (us, mean and median)."""
+    return (
+        f"a step: learner's predict {1e6 * learner.mean():.0f} us mean ({1e6 * np.median(learner):.0f} median), "
+        f"the env's step and reset {1e6 * env.mean():.0f} us mean ({1e6 * np.median(env):.0f} median)"
+    )
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -224,8 +238,9 @@ def main(argv: list[str] | None = None) -> None:
         f"- following a path with q_hint: p50 {p50:.0f} us, p95 {p95:.0f} us, p99 {p99:.0f} us, max {top:.0f} us; "
         f"{p_mean:.2g} mm mean, {p_max:.2g} mm max, {o_mean:.2g} rad"
     )
-    rate, success = reach_loop(exact, args.steps)
+    rate, success, learner, stepping = reach_loop(exact, args.steps)
     print(f"- reach mode (ArmIKReach-v0's loop, PyBullet included): {rate:.0f} steps/s, {100 * success:.0f}% success")
+    print(f"  {reach_split(learner, stepping)}")
     if not args.no_first_call:
         _first_calls()
 

@@ -87,13 +87,13 @@ def observe(robot: SimulatedRobot, task: IKTask) -> dict[str, NDArray[np.float32
         ``observation`` (18,) or (21,), ``achieved_goal`` (12,), ``desired_goal`` (12,).
     """
     pose, row = robot._last  # robot.last_pose's row, without the Pose it builds
-    achieved = _pose_row(pose, row)
-    parts = [robot.workspace.to_action(robot.joints), achieved]
+    parts = [robot.workspace.to_action(robot.joints), pose.position[row], pose.rotation[row].reshape(9)]
     if pose.cross_point is not None:
         parts.append(pose.cross_point[row])
+    observation = np.concatenate(parts).astype(np.float32)
     return {
-        "observation": np.concatenate(parts).astype(np.float32),
-        "achieved_goal": achieved.astype(np.float32),
+        "observation": observation,
+        "achieved_goal": observation[6:18].copy(),  # the pose's own float32 numbers, an array of its own
         "desired_goal": task.goal.astype(np.float32),
     }
 

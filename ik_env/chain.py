@@ -16,6 +16,7 @@ is the flange.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -191,8 +192,10 @@ class JointChain:
     def frames(self, joints: NDArray[np.float64]) -> NDArray[np.float64]:
         """World transforms of frames 0 to 6 at true joint angles (n, 6) rad; shape (n, 7, 4, 4)."""
         n = joints.shape[0]
+        if n == 1:  # the env's reset: 2-D arrays and np.dot, whose dgemm call is matmul's (the same bits)
+            return self._one_frames(joints[0])[None]
         # Joint-major (6, n, 1): the six links' matrices in a few whole-array operations, not six
-        # rounds of them (one row, as the env's reset asks, cost mostly their per-call overhead).
+        # rounds of them.
         c, s = np.cos(joints).T[:, :, None, None], np.sin(joints).T[:, :, None, None]
         L = self.links[:, None]  # (6, 1, 4, 4)
         T = np.empty((n, 7, 4, 4))
@@ -205,6 +208,24 @@ class JointChain:
         A[:, :, 2:] = L[:, :, 2:]
         for i in range(6):
             np.matmul(T[:, i], A[i], out=T[:, i + 1])
+        return T
+
+    @cached_property
+    def _link_rows(self) -> NDArray[np.float64]:
+        """The first two rows of each link, (6, 2, 4), contiguous: the rows ``Rz(q)`` turns."""
+        return np.ascontiguousarray(self.links[:, :2])
+
+    def _one_frames(self, angles: NDArray[np.float64]) -> NDArray[np.float64]:
+        """:meth:`frames` of one row of true joint angles (6,) rad, the same operations: shape (7, 4, 4)."""
+        c, s = np.cos(angles)[:, None, None], np.sin(angles)[:, None, None]
+        turned_c, turned_s = c * self._link_rows, s * self._link_rows
+        A = self.links.copy()
+        A[:, 0] = turned_c[:, 0] - turned_s[:, 1]
+        A[:, 1] = turned_s[:, 0] + turned_c[:, 1]
+        T = np.empty((7, 4, 4))
+        T[0] = self.base
+        for i in range(6):
+            np.dot(T[i], A[i], out=T[i + 1])
         return T
 
     def wrist_centres(self, frames: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -107,7 +107,7 @@ def _frames_link_by_link(chain, joints):
 def test_the_chains_frames_are_the_link_by_link_products(name):
     chain = ROBOTS[name].chain
     rng = np.random.default_rng(3)
-    for n in (1, 2, 9):
+    for n in (1,) * 50 + (2, 9):  # one row has a path of its own (2-D products)
         joints = rng.uniform(-3.0, 3.0, (n, 6))
         np.testing.assert_array_equal(chain.frames(joints), _frames_link_by_link(chain, joints))
 

@@ -272,7 +272,7 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
         success = self.task.is_success(observation["achieved_goal"], observation["desired_goal"])
         if self.render_mode == "human":
             self.render()
-        return observation, self._info(*self.robot._last, bool(success))  # robot.last_pose, without its copy
+        return observation, self._info(self.robot.last_pose, bool(success))
 
     def step(self, action: ArrayLike) -> tuple[dict[str, NDArray[np.float32]], float, bool, bool, dict[str, Any]]:
         if not one_row(action):  # a policy's (6,) float row needs neither conversion nor the checks' messages
@@ -289,14 +289,14 @@ class ArmIKEnv(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]]):
         observation = observe(self.robot, self.task)
         # The reward HER recomputes from stored goals, so it is judged on the float32 observation.
         reward, success = self.task.score(observation["achieved_goal"], observation["desired_goal"])
-        info = self._info(pose, -1, bool(success))
+        info = self._info(pose, bool(success))
         terminated = True if self.mode == "query" else info["is_success"]
         if self.render_mode == "human":
             self.render()
         return observation, float(reward), terminated, False, info
 
-    def _info(self, pose: Pose, row: int, success: bool) -> dict[str, Any]:
-        info = step_info(self.robot, self.task, pose, success, row)
+    def _info(self, pose: Pose, success: bool) -> dict[str, Any]:
+        info = step_info(self.robot, self.task, pose, success)
         if self.payload is not None:
             info["payload"] = self.payload
         return info

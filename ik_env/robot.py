@@ -329,7 +329,7 @@ class SimulatedRobot:
     def last_pose(self) -> Pose:
         """The most recent observation (the last row of the last ``move``), shape (1, ...)."""
         pose, row = self._last
-        return pose[row]
+        return pose if len(pose) == 1 else pose[row]  # pose[0] would be a second Pose of the same views
 
     def _observe(
         self,

@@ -86,10 +86,10 @@ def observe(robot: SimulatedRobot, task: IKTask) -> dict[str, NDArray[np.float32
     dict of float32 arrays
         ``observation`` (18,) or (21,), ``achieved_goal`` (12,), ``desired_goal`` (12,).
     """
-    pose, row = robot._last  # robot.last_pose's row, without the Pose it builds
-    parts = [robot.workspace.to_action(robot.joints), pose.position[row], pose.rotation[row].reshape(9)]
+    pose = robot.last_pose
+    parts = [robot.workspace.to_action(robot.joints), pose.position[0], pose.rotation[0].reshape(9)]
     if pose.cross_point is not None:
-        parts.append(pose.cross_point[row])
+        parts.append(pose.cross_point[0])
     observation = np.concatenate(parts).astype(np.float32)
     return {
         "observation": observation,
@@ -98,7 +98,7 @@ def observe(robot: SimulatedRobot, task: IKTask) -> dict[str, NDArray[np.float32
     }
 
 
-def step_info(robot: SimulatedRobot, task: IKTask, pose: Pose, success: bool, row: int = -1) -> dict[str, Any]:
+def step_info(robot: SimulatedRobot, task: IKTask, pose: Pose, success: bool) -> dict[str, Any]:
     """The ``info`` of a reset or a step: the last observed pose, the task's terms, the robot's state.
 
     Parameters
@@ -108,11 +108,9 @@ def step_info(robot: SimulatedRobot, task: IKTask, pose: Pose, success: bool, ro
     task : IKTask
         Its errors and reward terms are computed at full precision against its goal.
     pose : Pose
-        What the movement observed; its row ``row`` is reported.
+        What the movement observed; its last row is reported.
     success : bool
         As judged with the reward, on the float32 goals of the observation.
-    row : int
-        The row of ``pose`` reported: the last by default.
 
     Returns
     -------
@@ -121,7 +119,7 @@ def step_info(robot: SimulatedRobot, task: IKTask, pose: Pose, success: bool, ro
         terms (errors in m and rad), ``is_success``, ``perturbation`` and, with the
         cross-point sensor, ``cross_point`` (3,) m.
     """
-    achieved = _pose_row(pose, row)
+    achieved = np.concatenate((pose.position[-1], pose.rotation[-1].reshape(9)))  # pose.to_array()[-1], one row
     info = {
         "pose": achieved,
         "joints": robot.joints.copy(),
@@ -131,10 +129,5 @@ def step_info(robot: SimulatedRobot, task: IKTask, pose: Pose, success: bool, ro
         "perturbation": robot.perturbation,
     }
     if pose.cross_point is not None:
-        info["cross_point"] = pose.cross_point[row].copy()
+        info["cross_point"] = pose.cross_point[-1].copy()
     return info
-
-
-def _pose_row(pose: Pose, row: int) -> NDArray[np.float64]:
-    """``pose.to_array()[row]``, shape (12,), from that row alone (the step's pose has one row)."""
-    return np.concatenate((pose.position[row], pose.rotation[row].reshape(9)))

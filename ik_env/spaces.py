@@ -87,13 +87,13 @@ def observe(robot: SimulatedRobot, task: IKTask) -> dict[str, NDArray[np.float32
         ``observation`` (18,) or (21,), ``achieved_goal`` (12,), ``desired_goal`` (12,).
     """
     pose = robot.last_pose
-    achieved = pose.to_array()[0]
-    parts = [robot.workspace.to_action(robot.joints), achieved]
+    parts = [robot.workspace.to_action(robot.joints), pose.position[0], pose.rotation[0].reshape(9)]
     if pose.cross_point is not None:
         parts.append(pose.cross_point[0])
+    observation = np.concatenate(parts).astype(np.float32)
     return {
-        "observation": np.concatenate(parts).astype(np.float32),
-        "achieved_goal": achieved.astype(np.float32),
+        "observation": observation,
+        "achieved_goal": observation[6:18].copy(),  # the pose's own float32 numbers, an array of its own
         "desired_goal": task.goal.astype(np.float32),
     }
 
@@ -119,7 +119,7 @@ def step_info(robot: SimulatedRobot, task: IKTask, pose: Pose, success: bool) ->
         terms (errors in m and rad), ``is_success``, ``perturbation`` and, with the
         cross-point sensor, ``cross_point`` (3,) m.
     """
-    achieved = pose.to_array()[-1]
+    achieved = np.concatenate((pose.position[-1], pose.rotation[-1].reshape(9)))  # pose.to_array()[-1], one row
     info = {
         "pose": achieved,
         "joints": robot.joints.copy(),

@@ -41,7 +41,7 @@ from decomposition.self_check import ORIENTATION_LENGTH, TOLERANCE
 from decomposition.validation import ROTATION_TOLERANCE, check_hint, validated_rows
 from ik_env import trig_basis
 
-__all__ = ["ENABLED", "compiled_answer", "kernels", "numpy_answer"]
+__all__ = ["ENABLED", "compiled_answer", "compiled_solvers", "kernels", "numpy_answer"]
 
 Clip = Callable[[NDArray[np.float64], NDArray[np.bool_], slice], NDArray[np.float64]]
 
@@ -300,3 +300,55 @@ def compiled_answer(
     if len(back):
         joints[back], residual[back] = numpy_answer(ik, rows[back], None if hint is None else hints[back], kept)
     return joints, residual
+
+
+Solver = Callable[[NDArray[np.float64], NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]]
+
+
+def compiled_solvers(ik: Any, cache: Kernels) -> dict[str, Solver] | None:
+    """``predict_all``'s compiled solves of tau's and phi_0's forward models, or None for the numpy path's.
+
+    Parameters
+    ----------
+    ik : DecomposedIK
+        Fitted.
+    cache : Kernels
+        The estimator's component kernels, which keep the compiled kernels' arguments too.
+
+    Returns
+    -------
+    dict or None
+        ``{"tau": solve, "phi0": solve}``, ``solve(targets (m, d), starts (m, 3))`` returning the
+        solutions (m, 3) rad and their misfits (m,) (``decomposition._solution_kernels``); None where
+        the kernels do not apply (no numba, or not the exact set-up's components).
+    """
+    if not ENABLED or not hasattr(ik, "tau_") or kernels() is None:
+        return None
+    models = _models(ik, cache)
+    if models is None or models[0] != "exact":
+        return None
+    from decomposition._solution_kernels import solve_from  # compiled on first use, as the operation's
+
+    def solver(model: tuple) -> Solver:
+        coef, intercept, degree, max_iter, tol = model[0], model[1], model[7], model[10], model[11]
+
+        def solve(targets: NDArray[np.float64], starts: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
+            solutions, misfit = np.empty((len(targets), 3)), np.empty(len(targets))
+            rows = np.ascontiguousarray(targets, dtype=np.float64)
+            solve_from(
+                rows,
+                np.ascontiguousarray(starts, dtype=np.float64),
+                coef,
+                intercept,
+                degree,
+                max_iter,
+                tol,
+                solutions,
+                misfit,
+            )
+            return solutions, misfit
+
+        return solve
+
+    _, (_, tau, _, phi0, _) = models
+    return {"tau": solver(tau), "phi0": solver(phi0)}

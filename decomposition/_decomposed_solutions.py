@@ -23,9 +23,8 @@ from numpy.typing import ArrayLike, NDArray
 from sklearn.utils.validation import check_is_fitted
 
 from decomposition._base import orientation_features, split_poses
-from decomposition._fast import kernel
 from decomposition.fitted import FittedDecomposition, forward_model
-from decomposition.residual import NominalComponent, closed_form
+from decomposition.residual import closed_form, nominal_component
 from decomposition.solutions import Solutions, box_starts, collect, damped_least_squares
 from decomposition.validation import check_hint
 from decomposition.weighted import check_weights, search_starts, split_query, weighted_answer
@@ -33,18 +32,10 @@ from decomposition.weighted import check_weights, search_starts, split_query, we
 __all__ = ["SolutionQueries", "decomposition_solutions", "differentiable", "tracked"]
 
 Model = Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]]
+Solver = Callable[[NDArray[np.float64], NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]]
 
 _ROOT = 1e-9  # m: tau's forward model reaches a cross-point when its search ends this close
 _STEP = 1e-5  # rad: central differences of a forward model err by 1e-11 of its curvature and rounding
-
-
-def _forward(component: Any) -> Callable[[NDArray[np.float64]], NDArray[np.float64]] | None:
-    """A component's forward function in natural units: its forward model's kernel where it is bare."""
-    inner = getattr(component, "forward_", None)
-    if inner is not None and callable(getattr(inner, "predict", None)):
-        fast, _ = kernel(inner)
-        return lambda Y: np.asarray(fast(Y, None), dtype=np.float64).reshape(len(Y), -1)
-    return forward_model(component)
 
 
 def differentiable(component: Any) -> Model | None:
@@ -62,7 +53,7 @@ def differentiable(component: Any) -> Model | None:
     callable or None
         None where the component has no forward model (``decomposition.fitted.forward_model``).
     """
-    forward = _forward(component)
+    forward = forward_model(component)
     if forward is None:
         return None
 
@@ -78,15 +69,17 @@ def differentiable(component: Any) -> Model | None:
 
 
 def _solved(
-    model: Model | None, own: Callable[[], NDArray], targets: NDArray, seeds: NDArray | None
+    model: Model | None, own: Callable[[], NDArray], targets: NDArray, seeds: NDArray | None, solve: Solver | None
 ) -> tuple[NDArray, NDArray]:
-    """Each row's candidates (n, s, 3) and their misfits (n, s): the seeds (n, s, 3) solved on ``model``,
-    or the component's own answer (misfit 0: nothing to judge it by)."""
+    """Each row's candidates (n, s, 3) and their misfits (n, s): the seeds (n, s, 3) solved on ``model``
+    (by ``solve`` where given: the compiled search), or the component's own answer (misfit 0: nothing to
+    judge it by)."""
     if model is None or seeds is None:
         answer = own()[:, None]
         return answer, np.zeros(answer.shape[:2])
     n, s, _ = seeds.shape
-    solution, misfit = damped_least_squares(model, np.repeat(targets, s, axis=0), seeds.reshape(n * s, -1))
+    targets, starts = np.repeat(targets, s, axis=0), seeds.reshape(n * s, -1)
+    solution, misfit = damped_least_squares(model, targets, starts) if solve is None else solve(targets, starts)
     return solution.reshape(n, s, -1), misfit.reshape(n, s)
 
 
@@ -100,6 +93,7 @@ def decomposition_solutions(
     hint: NDArray[np.float64] | None,
     reference: NDArray[np.float64],
     starts: NDArray[np.float64],
+    solvers: dict[str, Solver] | None = None,
 ) -> Solutions:
     """Every configuration (theta, nu) whose self-check is within ``tolerance`` of each pose (module docstring).
 
@@ -117,6 +111,9 @@ def decomposition_solutions(
         The centre of the training joints: where angles are turned to without a hint.
     starts : ndarray, shape (m, 3), rad
         tau's starts where the nominal arm has no closed form.
+    solvers : dict, optional
+        Compiled solves of tau's and phi_0's forward models (``decomposition._compiled.compiled_solvers``),
+        used instead of the numpy damped least squares.
 
     Returns
     -------
@@ -126,11 +123,13 @@ def decomposition_solutions(
     cross = position - rotation @ fitted.tool_offset
     nominal = closed_form(fitted.nominal) is not None
     tau, phi0 = differentiable(fitted.tau), differentiable(fitted.phi0)
+    seeds = None
     if tau is not None and nominal:
-        seeds = NominalComponent(fitted.nominal, "tau", fitted.theta0)(cross)
+        seeds = nominal_component(fitted.nominal, "tau", fitted.theta0)(cross)
     elif tau is not None:
         seeds = np.concatenate([fitted.ask("tau", cross, 3)[:, None], np.broadcast_to(starts, (n, *starts.shape))], 1)
-    theta, misfit = _solved(tau, lambda: fitted.ask("tau", cross, 3), cross, seeds if tau is not None else None)
+    solvers = solvers or {}
+    theta, misfit = _solved(tau, lambda: fitted.ask("tau", cross, 3), cross, seeds, solvers.get("tau"))
     a = theta.shape[1]
     theta = theta.reshape(n * a, 3)
     turned = np.repeat(rotation, a, axis=0)
@@ -138,10 +137,10 @@ def decomposition_solutions(
     features = orientation_features(omega0 @ turned, fitted.orientation)
     wrist = None
     if phi0 is not None and nominal:
-        wrist = NominalComponent(fitted.nominal, "phi0", fitted.theta0, fitted.orientation)(features)
+        wrist = nominal_component(fitted.nominal, "phi0", fitted.theta0, fitted.orientation)(features)
     elif phi0 is not None:
         wrist = fitted.ask("phi0", features, 3)[:, None]
-    nu, _ = _solved(phi0, lambda: fitted.ask("phi0", features, 3), features, wrist)
+    nu, _ = _solved(phi0, lambda: fitted.ask("phi0", features, 3), features, wrist, solvers.get("phi0"))
     b = nu.shape[1]
     theta_all = np.repeat(theta, b, axis=0)
     residual, _ = fitted.check(
@@ -250,6 +249,9 @@ class SolutionQueries:
         limits = self.nominal_geometry_.joint_limits
         hint = check_hint(q_hint, len(X), 6, limits)
         position, rotation = split_poses(X)
+        # Imported here: decomposition._compiled imports the branch search, which imports this module.
+        from decomposition._compiled import compiled_solvers
+
         return decomposition_solutions(
             self.fitted_decomposition(),
             position,
@@ -259,6 +261,7 @@ class SolutionQueries:
             hint=hint,
             reference=(self.joint_low_ + self.joint_high_) / 2.0,
             starts=box_starts(self.joint_low_[:3], self.joint_high_[:3]),
+            solvers=compiled_solvers(self, self._component_kernels()),
         )
 
     def predict_weighted(

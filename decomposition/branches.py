@@ -33,7 +33,7 @@ from sklearn.pipeline import Pipeline
 from decomposition._base import orientation_features
 from decomposition._decomposed_solutions import tracked
 from decomposition.fitted import FittedDecomposition
-from decomposition.residual import NominalComponent, closed_form
+from decomposition.residual import closed_form, nominal_component
 from decomposition.self_check import ORIENTATION_LENGTH
 from decomposition.self_check import TOLERANCE as SELF_CHECK_TOLERANCE
 from decomposition.solutions import box_starts
@@ -119,7 +119,7 @@ def search_branches(
     hints = [np.broadcast_to(start, (len(bad), 3)) for start in starts]
     branches = 0
     if closed_form(fitted.nominal) is not None:
-        configurations = NominalComponent(fitted.nominal, "tau", fitted.theta0)(cross[bad])  # (m, 4, 3)
+        configurations = nominal_component(fitted.nominal, "tau", fitted.theta0)(cross[bad])  # (m, 4, 3)
         branches = configurations.shape[1]
         hints = [configurations[:, k] for k in range(branches)] + hints
     for k, hint in enumerate(hints):

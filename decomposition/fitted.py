@@ -20,7 +20,7 @@ from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 
 from decomposition._base import orientation_features
-from decomposition._fast import Kernels
+from decomposition._fast import Kernels, kernel
 from decomposition._fitting import COMPONENTS
 from decomposition.self_check import pose_misfit
 from ik_env import ArmGeometry, Pose, geodesic_angle, project_to_so3
@@ -63,11 +63,14 @@ def forward_model(component: Any) -> Forward | None:
     inner = getattr(component, "forward_", None)
     if inner is None or not callable(getattr(inner, "predict", None)):
         return None
+    # The forward model's fast evaluator (``decomposition._fast``): its predict's arithmetic without
+    # scikit-learn's validation of every call (1.2 ms of a predict_all's 3 ms).
+    evaluate, _ = kernel(inner)
 
     def forward(Y: NDArray[np.float64]) -> NDArray[np.float64]:
         if output_scaler is not None:
             Y = output_scaler.transform(Y)
-        X = np.asarray(inner.predict(Y), dtype=np.float64).reshape(len(Y), -1)
+        X = np.asarray(evaluate(np.ascontiguousarray(Y, dtype=np.float64), None), dtype=np.float64).reshape(len(Y), -1)
         for scaler in reversed(input_scalers or []):
             X = scaler.inverse_transform(X)
         return X

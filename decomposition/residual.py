@@ -49,7 +49,15 @@ from ik_env import (
     project_to_so3,
 )
 
-__all__ = ["NOMINAL_TOLERANCE", "NominalComponent", "NominalMisfit", "Residual", "check_nominal", "residual_prototype"]
+__all__ = [
+    "NOMINAL_TOLERANCE",
+    "NominalComponent",
+    "NominalMisfit",
+    "Residual",
+    "check_nominal",
+    "nominal_component",
+    "residual_prototype",
+]
 
 # A geometry's closed form is measured from its chain (about 1 ms); descriptions are frozen and hashable.
 closed_form = functools.lru_cache(maxsize=16)(opw_structure)
@@ -179,6 +187,21 @@ class NominalComponent:
         arm = np.argmin(np.linalg.norm(_wrap(solutions[:, :4, :3] - self.theta0), axis=2), axis=1)
         rows = np.arange(n)[:, None]
         return solutions[rows, np.stack([arm, arm + 4], 1), 3:]
+
+
+@functools.lru_cache(maxsize=32)
+def _cached_component(
+    geometry: ArmGeometry, kind: str, theta0: tuple[float, ...], orientation: str
+) -> NominalComponent:
+    return NominalComponent(geometry, kind, np.array(theta0), orientation)
+
+
+def nominal_component(
+    geometry: ArmGeometry, kind: str, theta0: ArrayLike, orientation: str = "five"
+) -> NominalComponent:
+    """A :class:`NominalComponent`, shared between calls with the same arguments (the queries' searches ask
+    for one per call; building it, with the nominal offset and closed form, costs 0.3 ms). Not to be modified."""
+    return _cached_component(geometry, kind, tuple(np.asarray(theta0, dtype=np.float64).tolist()), orientation)
 
 
 class Residual(RegressorMixin, BaseEstimator):

@@ -217,3 +217,26 @@ def test_the_nearest_search_finds_the_first_nearest_row_as_brute_force_does():
         _nearest(model, x, out)
         distances = np.sum((inputs - x) ** 2, axis=1)
         assert out[0] == np.flatnonzero(distances == distances.min())[0]
+
+
+def test_every_solution_by_the_kernels_is_the_numpy_paths(exact):
+    ik, _, poses = exact
+    assert _compiled.compiled_solvers(ik, ik._component_kernels()) is not None
+    fast = ik.predict_all(poses[:20])
+    slow = _numpy_path_all(ik, poses[:20])
+    np.testing.assert_array_equal(fast.count, slow.count)
+    assert fast.count.min() == 8
+    turned = np.angle(np.exp(1j * (fast.joints - slow.joints)))
+    np.testing.assert_allclose(turned, 0.0, rtol=0, atol=_JOINTS)
+    # Both searches end at the same roots, by different steps: answers apart by up to _JOINTS rad (the
+    # flat wrist direction) reach the pose with residuals apart by up to that times the arm's 1 m reach.
+    np.testing.assert_allclose(fast.residual, slow.residual, rtol=0, atol=_JOINTS * 1.0)
+    np.testing.assert_array_equal(fast.inside_limits, slow.inside_limits)
+
+
+def _numpy_path_all(ik, poses):
+    compiled, _compiled.ENABLED = _compiled.ENABLED, False
+    try:
+        return ik.predict_all(poses)
+    finally:
+        _compiled.ENABLED = compiled

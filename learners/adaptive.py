@@ -43,9 +43,10 @@ from sklearn.utils.validation import check_is_fitted
 from threadpoolctl import threadpool_limits
 
 from decomposition import Records
-from decomposition.self_check import FAILURE_POLICIES, TOLERANCE, apply_failure_policy, pose_misfit
-from ik_env import ArmGeometry, Pose, forward_kinematics, geodesic_angle, rotation_from_rotvec, trig_basis
+from decomposition.self_check import FAILURE_POLICIES, TOLERANCE, apply_failure_policy
+from ik_env import ArmGeometry, Pose, forward_kinematics, rotation_from_rotvec, trig_basis
 from ik_env.loads import carried_payloads
+from learners._adaptive_fast import corrected_answers
 from learners._adaptive_layers import N_COMPLIANCE, Layers
 from learners._error_model import ErrorModel
 from learners._ridge import free_ridge, grouped_free_ridge, loo_ridge
@@ -55,12 +56,6 @@ from learners.calibration import CalibratedIK
 from learners.compliance import GRAVITY
 
 __all__ = ["AdaptiveIK"]
-
-# Fixed-point iterations of the IK: each divides the correction's error by about 1e3 (mm of
-# correction varying by mm per rad, against a metre-scale arm), less near a singularity; they stop
-# once the correction no longer changes (1e-13 m, rounding), at most this many.
-_MAX_ITERATIONS = 10
-_SETTLED = 1e-13
 
 
 class AdaptiveIK(AdaptiveSolutions, RegressorMixin, BaseEstimator):
@@ -350,28 +345,7 @@ class AdaptiveIK(AdaptiveSolutions, RegressorMixin, BaseEstimator):
         joints = calibration.predict(X, q_hint=q_hint)  # validates X, naming it
         X = np.asarray(X, dtype=np.float64)
         mass = self._payload(payload, len(X), self.payload_input_)
-        target_position, target_rotation = X[:, :3], X[:, 3:].reshape(-1, 3, 3)
-        previous = np.zeros((len(X), 6))
-        for _ in range(_MAX_ITERATIONS):
-            delta = self._layers.delta(joints, mass)
-            if np.abs(delta - previous).max(initial=0.0) < _SETTLED:
-                break  # delta is the correction at these joints
-            previous = delta
-            moved = np.concatenate(
-                [
-                    target_position - delta[:, :3],
-                    (rotation_from_rotvec(-delta[:, 3:] / self.length_scale) @ target_rotation).reshape(-1, 9),
-                ],
-                axis=1,
-            )
-            joints = calibration.predict(moved, q_hint=joints)
-        else:
-            delta = self._layers.delta(joints, mass)
-        reached = self._corrected(joints, delta)
-        residual = pose_misfit(
-            np.linalg.norm(reached.position - target_position, axis=1),
-            geodesic_angle(reached.rotation, target_rotation),
-        )
+        joints, residual = corrected_answers(self, X, joints, mass)
         joints = apply_failure_policy(
             joints, residual, float(self.self_check_tolerance), self.on_failure, type(self).__name__
         )

@@ -22,6 +22,7 @@ from decomposition.validation import check_hint, pose_queries, pose_training_dat
 from ik_env import ArmGeometry, ChainGeometry, Pose, as_joints, forward_kinematics, geodesic_angle
 from ik_env.closed_form import OPWStructure
 from ik_env.offset_closed_form import ParallelAxesStructure
+from learners._calibrated_fast import compiled_answers
 from learners._calibrated_model import bounded_refinement, closed_form_starts, features, features_and_jacobian, identify
 from learners._error_model import PARAMETER_NAMES
 from learners._search import NumericInterval, levenberg_marquardt, multi_start_search
@@ -304,14 +305,13 @@ class CalibratedIK(CalibratedSolutions, RegressorMixin, BaseEstimator):
         low, high = self.nominal.joint_limits[:, 0], self.nominal.joint_limits[:, 1]
         # A start beyond a limit begins just inside it: one on the limit stops at a minimum there.
         inset = _INSET * (high - low)
-        joints = np.empty((len(X), 6))
-        rest = np.arange(len(X))
-        if hint is not None:
-            s, cost = levenberg_marquardt(
-                self._forward, targets, np.clip(hint, low + inset, high - inset), low, high, **self._lm()
-            )
+        # The compiled kernel answers what it can (learners._calibrated_fast); numpy the rows left.
+        joints, rest = compiled_answers(self, X, hint, inset)
+        if hint is not None and len(rest):
+            start = np.clip(hint[rest], low + inset, high - inset)
+            s, cost = levenberg_marquardt(self._forward, targets[rest], start, low, high, **self._lm())
             reached = np.sqrt(cost) <= _SOLVED
-            joints[reached], rest = s[reached], np.flatnonzero(~reached)
+            joints[rest[reached]], rest = s[reached], rest[~reached]
         if len(rest):
             joints[rest] = self._answer(targets[rest], X[rest], low, high, inset)
         if not return_residual:

@@ -1,0 +1,169 @@
+"""``AdaptiveIK.predict`` after its calibrated start: the fixed point on the corrected model.
+
+By the compiled kernel (:mod:`learners._adaptive_kernels`) where numba imports, else by numpy (the
+same steps batched: :func:`numpy_fixed_point`). The kernel hands back the rows it cannot finish
+as the numpy path would (a hint's search that does not reach its moved pose, which the numpy path
+answers by ``CalibratedIK``'s full multi-start search); the numpy path answers those from the same
+start. Both agree to rounding (``tests/test_adaptive_compiled.py``).
+
+The compiled path is on when numba imports and the environment does not set
+``PUMA_IK_COMPILED=0`` (as ``decomposition``'s); :data:`ENABLED` switches it in a running process.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from decomposition.self_check import pose_misfit
+from ik_env import ArmGeometry, geodesic_angle, rotation_from_rotvec
+from learners import _adaptive_kernels as kernels
+from learners._error_model import _left_jacobian, _rigid
+
+__all__ = ["ENABLED", "chain_arrays", "corrected_answers", "model_arrays", "numpy_fixed_point"]
+
+ENABLED = os.environ.get("PUMA_IK_COMPILED", "1") != "0"
+"""Whether ``AdaptiveIK.predict`` may use the compiled kernel (numba must import too)."""
+
+# Fixed-point iterations of the IK: each divides the correction's error by about 1e3 (mm of
+# correction varying by mm per rad, against a metre-scale arm), less near a singularity; they stop
+# once the correction no longer changes (1e-13 m, rounding), at most this many.
+MAX_ITERATIONS = 10
+SETTLED = 1e-13
+
+
+def chain_arrays(geometry: ArmGeometry) -> tuple:
+    """An arm's normalised chain as the kernels take it: base (4, 4), links (6, 4, 4), theta offset (6,) rad,
+    tool translation (3,) m and tool rotation (3, 3)."""
+    chain = (geometry.chain.base, geometry.chain.links, geometry.theta_offset, geometry.tool_translation)
+    tool = rotation_from_rotvec(geometry.tool_rotation)[0]
+    return (*(np.ascontiguousarray(a, dtype=np.float64) for a in chain), np.ascontiguousarray(tool))
+
+
+def model_arrays(ik: Any) -> tuple:
+    """A fitted ``AdaptiveIK``'s model as the kernel's arrays, built once per fit (cached on ``ik``).
+
+    Returns
+    -------
+    tuple
+        ``calibrated`` (the calibrated chain's base (4, 4), links (6, 4, 4), theta offset (6,) rad,
+        tool translation (3,) m and rotation (3, 3)), ``error`` (the error model's nominal chain,
+        its error transforms (7, 4, 4), their rotations' left Jacobians (7, 3, 3) and translations
+        (7, 3), and layer 2's geometric update (48,)), ``structure`` (compliance on, its 90
+        coefficients, gravity (3,) m/s^2, the harmonics K and their amplitudes (6, K, 2) rad),
+        ``correction`` (layer 3's degree and coefficients (terms, 6)) and ``flags`` (3,) bool:
+        which of the three parts there are.
+    """
+    layers = ik._layers
+    calibration = layers.calibration
+    key = (layers, calibration.parameters_, calibration.calibrated_geometry_)
+    cached = getattr(ik, "_kernel_arrays", None)
+    if cached is not None and all(a is b for a, b in zip(cached[0], key, strict=True)):
+        return cached[1]
+    calibrated = chain_arrays(calibration.calibrated_geometry_)
+    p, model = calibration.parameters_, layers.error_model
+    pieces = [(p[6 + 6 * k : 9 + 6 * k], p[9 + 6 * k : 12 + 6 * k]) for k in range(7)]
+    error = (
+        np.array(model.base, dtype=np.float64),
+        np.array(model.links, dtype=np.float64),
+        np.asarray(model.theta_offset + p[:6], dtype=np.float64),
+        np.stack([_rigid(t, r) for t, r in pieces]),
+        np.stack([_left_jacobian(r) for _, r in pieces]),
+        np.stack([np.array(t, dtype=np.float64) for t, _ in pieces]),
+        np.asarray(layers.update * calibration.identifiable_, dtype=np.float64),
+    )
+    structured = layers.structured
+    width = 90 if layers.compliance else 0
+    coef = np.zeros(90) if structured is None or not layers.compliance else structured[:90]
+    waves = (
+        np.zeros((6, 0, 2)) if structured is None else structured[width:].reshape(6, int(layers.harmonics), 2).copy()
+    )
+    structure = (
+        bool(layers.compliance),
+        np.ascontiguousarray(coef, dtype=np.float64),
+        np.ascontiguousarray(layers.gravity, dtype=np.float64),
+        int(waves.shape[1]),
+        np.ascontiguousarray(waves, dtype=np.float64),
+    )
+    smooth = np.zeros((1, 6)) if layers.correction is None else np.ascontiguousarray(layers.correction)
+    flags = np.array([bool(layers.update.any()), structured is not None, layers.correction is not None])
+    arrays = (calibrated, error, structure, (int(layers.degree), smooth), flags)
+    ik._kernel_arrays = (key, arrays)
+    return arrays
+
+
+def corrected_answers(ik: Any, X: NDArray, start: NDArray, mass: NDArray) -> tuple[NDArray, NDArray]:
+    """Joints (n, 6) rad putting ``ik``'s corrected model at validated poses X (n, 12), and their self-checks (n,) m.
+
+    Parameters
+    ----------
+    ik : AdaptiveIK
+        Fitted.
+    X : ndarray, shape (n, 12)
+        Validated poses: position (m), then rotation row-major.
+    start : ndarray, shape (n, 6), rad
+        The calibrated model's answers (``CalibratedIK.predict``), inside the joint limits.
+    mass : ndarray, shape (n,), kg
+        Each answer's payload.
+    """
+    if not (ENABLED and kernels.AVAILABLE):
+        return numpy_fixed_point(ik, X, start, mass)
+    calibration = ik.calibration_
+    low, high = calibration.nominal.joint_limits[:, 0], calibration.nominal.joint_limits[:, 1]
+    from learners.calibration import _INSET, _SOLVED  # calibration imports what imports this module
+
+    n = len(X)
+    joints, residual, status = np.empty((n, 6)), np.empty(n), np.empty(n, dtype=np.int64)
+    kernels.fixed_point(
+        *model_arrays(ik),
+        float(ik.length_scale),
+        np.ascontiguousarray(X, dtype=np.float64),
+        np.ascontiguousarray(start, dtype=np.float64),
+        np.ascontiguousarray(mass, dtype=np.float64),
+        np.ascontiguousarray(low, dtype=np.float64),
+        np.ascontiguousarray(high, dtype=np.float64),
+        _INSET * (high - low),
+        int(calibration.max_iter),
+        calibration._lm()["tol"],
+        MAX_ITERATIONS,
+        SETTLED,
+        _SOLVED,
+        joints,
+        residual,
+        status,
+    )
+    back = status != kernels.ANSWERED
+    if back.any():
+        joints[back], residual[back] = numpy_fixed_point(ik, X[back], start[back], mass[back])
+    return joints, residual
+
+
+def numpy_fixed_point(ik: Any, X: NDArray, start: NDArray, mass: NDArray) -> tuple[NDArray, NDArray]:
+    """:func:`corrected_answers` by numpy: the calibrated model asked for the query moved by minus the correction."""
+    calibration, layers = ik.calibration_, ik._layers
+    target_position, target_rotation = X[:, :3], X[:, 3:].reshape(-1, 3, 3)
+    joints, previous = start, np.zeros((len(X), 6))
+    for _ in range(MAX_ITERATIONS):
+        delta = layers.delta(joints, mass)
+        if np.abs(delta - previous).max(initial=0.0) < SETTLED:
+            break  # delta is the correction at these joints
+        previous = delta
+        moved = np.concatenate(
+            [
+                target_position - delta[:, :3],
+                (rotation_from_rotvec(-delta[:, 3:] / ik.length_scale) @ target_rotation).reshape(-1, 9),
+            ],
+            axis=1,
+        )
+        joints = calibration.predict(moved, q_hint=joints)
+    else:
+        delta = layers.delta(joints, mass)
+    reached = ik._corrected(joints, delta)
+    residual = pose_misfit(
+        np.linalg.norm(reached.position - target_position, axis=1),
+        geodesic_angle(reached.rotation, target_rotation),
+    )
+    return joints, residual

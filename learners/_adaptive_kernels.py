@@ -1,0 +1,240 @@
+"""``AdaptiveIK``'s corrected model and its fixed-point IK, compiled by numba, one query at a time.
+
+The same arithmetic as the numpy path (``learners._adaptive_layers.Layers.delta``, the
+``CalibratedIK`` Levenberg-Marquardt search from a hint, ``learners.adaptive``'s fixed point),
+written out per row so that a single query costs microseconds rather than the few hundred small
+numpy calls an iteration costs there. The arrays come from :func:`learners._adaptive_fast.model_arrays`;
+a row the kernel cannot finish as the numpy path would (the hint's search does not reach its pose,
+a singular damped system) is handed back, and the numpy path answers it from the start.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from learners._chain_kernels import (
+    ANSWERED,
+    AVAILABLE,
+    FALL_BACK,
+    chain_frames,
+    cross,
+    features,
+    jit,
+    levenberg_marquardt,
+    mul4,
+    rotation_of,
+    tool_pose,
+    turn_link,
+)
+
+__all__ = ["ANSWERED", "AVAILABLE", "FALL_BACK", "delta", "fixed_point"]
+
+
+@jit
+def _geometric(error, L, q, out):
+    """Adds layer 2's geometric update to out (6,): the error model's pose Jacobian at q times it."""
+    em_base, em_links, em_theta, E, left, shift, u = error
+    theta = q + em_theta
+    W, P = np.empty((6, 4, 4)), np.empty((7, 4, 4))
+    A, T = np.empty((4, 4)), np.empty((4, 4))
+    P[0] = em_base
+    mul4(em_base, E[0], T)
+    for i in range(6):
+        W[i] = T
+        turn_link(theta[i], em_links[i], A)
+        mul4(W[i], A, P[i + 1])
+        mul4(P[i + 1], E[i + 1], T)
+    position = T[:3, 3].copy()
+    d, lever, column = np.zeros(6), np.empty(3), np.empty(3)
+    for i in range(6):  # the encoder offsets: joint i's column of the geometric Jacobian
+        for a in range(3):
+            lever[a] = position[a] - W[i, a, 3]
+        axis = W[i, :3, 2].copy()
+        cross(axis, lever, column)
+        for a in range(3):
+            d[a] += column[a] * u[i]
+            d[3 + a] += axis[a] * u[i]
+    for k in range(7):  # each error transform: its translation, then its rotation vector
+        start = 6 + 6 * k
+        PR = P[k, :3, :3].copy()
+        w = PR @ (left[k] @ u[start + 3 : start + 6])
+        pivot = P[k, :3, 3] + PR @ shift[k]
+        moved = PR @ u[start : start + 3]
+        for a in range(3):
+            lever[a] = position[a] - pivot[a]
+        cross(w, lever, column)
+        for a in range(3):
+            d[a] += moved[a] + column[a]
+            d[3 + a] += w[a]
+    for a in range(3):
+        out[a] += d[a]
+        out[3 + a] += L * d[3 + a]
+
+
+@jit
+def _structured(calibrated, structure, L, q, mass, out):
+    """Adds layer 2's compliance and periodic joint terms to out (6,) (``learners.compliance``)."""
+    base, links, offset, tool_t, tool_R = calibrated
+    compliance, coef, gravity, harmonics, waves = structure
+    T, tool, R = np.empty((7, 4, 4)), np.empty(3), np.empty((3, 3))
+    chain_frames(base, links, q, offset, T)
+    tool_pose(T, tool_t, tool_R, tool, R)
+    jac, lever, column, weight = np.empty((6, 6)), np.empty(3), np.empty(3), np.empty(3)
+    for i in range(6):
+        axis = T[i, :3, 2].copy()
+        for a in range(3):
+            lever[a] = tool[a] - T[i, a, 3]
+        cross(axis, lever, column)
+        for a in range(3):
+            jac[i, a], jac[i, 3 + a] = column[a], axis[a]
+    total = np.zeros(6)  # per joint, the factor its Jacobian column is scaled by
+    if compliance:
+        pair = 0
+        for i in range(6):
+            axis = T[i, :3, 2].copy()
+            cross(gravity, axis, weight)  # joint i's torque of a force g at lever x is x . (g x z_i)
+            at_origin = T[i, 0, 3] * weight[0] + T[i, 1, 3] * weight[1] + T[i, 2, 3] * weight[2]
+            torque = 0.0
+            for j in range(i, 6):  # body j rides on frame j + 1: mass, then its three moments
+                body = T[j + 1, 0, 3] * weight[0] + T[j + 1, 1, 3] * weight[1] + T[j + 1, 2, 3] * weight[2]
+                torque += coef[4 * pair] * (body - at_origin)
+                for k in range(3):
+                    moment = T[j + 1, 0, k] * weight[0] + T[j + 1, 1, k] * weight[1] + T[j + 1, 2, k] * weight[2]
+                    torque += coef[4 * pair + 1 + k] * moment
+                pair += 1
+            payload = tool[0] * weight[0] + tool[1] * weight[1] + tool[2] * weight[2] - at_origin
+            torque += coef[84 + i] * mass * payload
+            total[i] -= torque  # deflections are -k tau
+    for j in range(6):
+        for k in range(harmonics):
+            angle = (k + 1) * q[j]
+            total[j] += waves[j, k, 0] * math.sin(angle) + waves[j, k, 1] * math.cos(angle)
+    for i in range(6):
+        for a in range(3):
+            out[a] += jac[i, a] * total[i]
+            out[3 + a] += L * jac[i, 3 + a] * total[i]
+
+
+@jit
+def _smooth(correction, q, out):
+    """Adds layer 3's correction to out (6,): ``ik_env.trig_basis(q, degree) @ coef``."""
+    degree, coef = correction
+    width = 2 * degree + 1
+    values = np.empty((6, width))
+    for j in range(6):
+        values[j, 0] = 1.0
+        for k in range(1, degree + 1):
+            values[j, 2 * k - 1], values[j, 2 * k] = math.cos(k * q[j]), math.sin(k * q[j])
+    basis = np.empty(coef.shape[0])
+    basis[0], size = 1.0, 1
+    for j in range(6):  # the first joint's factor varies slowest; in place, from the end
+        for b in range(size - 1, -1, -1):
+            x = basis[b]
+            for v in range(width - 1, -1, -1):
+                basis[b * width + v] = x * values[j, v]
+        size *= width
+    for o in range(6):
+        total = 0.0
+        for t in range(coef.shape[0]):
+            total += basis[t] * coef[t, o]
+        out[o] += total
+
+
+@jit
+def delta(calibrated, error, structure, correction, flags, L, q, mass, out):
+    """The weighted correction out (6,) of the calibrated model at joints q (6,) and payload mass (kg).
+
+    ``flags``: whether there is a geometric update, structured terms, a smooth correction.
+    """
+    out[:] = 0.0
+    if flags[0]:
+        _geometric(error, L, q, out)
+    if flags[1]:
+        _structured(calibrated, structure, L, q, mass, out)
+    if flags[2]:
+        _smooth(correction, q, out)
+
+
+@jit
+def fixed_point(
+    calibrated,
+    error,
+    structure,
+    correction,
+    flags,
+    L,
+    X,
+    start,
+    mass,
+    low,
+    high,
+    inset,
+    max_iter,
+    tol,
+    iterations,
+    settled,
+    solved,
+    joints,
+    residual,
+    status,
+):
+    """``learners.adaptive``'s fixed point for each query X (n, 12) from the calibrated answers start (n, 6).
+
+    Writes joints (n, 6), the self-check residual (n,) m of the corrected model and status (n,):
+    ``FALL_BACK`` where the hint's search did not reach its moved pose (the numpy path then runs
+    ``CalibratedIK``'s full search for it).
+    """
+    d, previous, q = np.empty(6), np.empty(6), np.empty(6)
+    target, hint = np.empty(12), np.empty(6)
+    turn, moved, R, p = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
+    goal, M = np.empty((3, 3)), np.empty((3, 3))
+    T, f, J = np.empty((7, 4, 4)), np.empty(12), np.empty((12, 6))
+    for n in range(X.shape[0]):
+        status[n] = ANSWERED
+        q[:] = start[n]
+        previous[:] = 0.0
+        for a in range(3):
+            for b in range(3):
+                goal[a, b] = X[n, 3 + 3 * a + b]
+        finished = False
+        for _ in range(iterations):
+            delta(calibrated, error, structure, correction, flags, L, q, mass[n], d)
+            change = 0.0
+            for a in range(6):
+                change = max(change, abs(d[a] - previous[a]))
+            if change < settled:
+                finished = True
+                break
+            previous[:] = d
+            # The calibrated model is asked for the query moved by minus the correction.
+            rotation_of(-d[3:] / L, turn)
+            moved[:, :] = turn @ goal
+            for a in range(3):
+                target[a] = X[n, a] - d[a]
+                for b in range(3):
+                    target[3 + 3 * a + b] = L * moved[a, b]
+            for a in range(6):
+                hint[a] = min(max(q[a], low[a] + inset[a]), high[a] - inset[a])
+            cost = levenberg_marquardt(calibrated, L, target, hint, low, high, max_iter, tol, q)
+            if cost < 0.0 or math.sqrt(cost) > solved:
+                status[n] = FALL_BACK
+                break
+        if status[n] == FALL_BACK:
+            continue
+        if not finished:  # out of iterations: the correction at the last answer
+            delta(calibrated, error, structure, correction, flags, L, q, mass[n], d)
+        joints[n] = q
+        features(calibrated, q, L, f, J, T, p, R)
+        rotation_of(d[3:] / L, turn)
+        moved[:, :] = turn @ R
+        distance = 0.0
+        for a in range(3):
+            distance += (p[a] + d[a] - X[n, a]) ** 2
+        for a in range(3):  # M = moved^T goal, for ik_env.geodesic_angle
+            for b in range(3):
+                M[a, b] = moved[0, a] * goal[0, b] + moved[1, a] * goal[1, b] + moved[2, a] * goal[2, b]
+        x, y, z = M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]
+        angle = math.atan2(0.5 * math.sqrt(x * x + y * y + z * z), 0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0))
+        residual[n] = max(math.sqrt(distance), 0.1 * angle)  # decomposition.pose_misfit

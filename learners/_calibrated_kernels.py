@@ -1,0 +1,268 @@
+"""``CalibratedIK.predict``'s common case compiled by numba, one query at a time.
+
+For an arm whose nominal closed form is the OPW one (:class:`ik_env.closed_form.OPWStructure`):
+the hint's search, then the nominal arm's eight solutions corrected for the calibrated model and
+ordered like the training data (``learners._calibrated_model.closed_form_starts``), each starting
+the Levenberg-Marquardt search of ``learners._search`` on the calibrated model until one answer
+reaches the pose inside the widened training box (``CalibratedIK``'s Notes). The same arithmetic as
+the numpy path, written out per row. A query none of these starts solves is handed back: the
+numpy path answers it from the start (further starts from training samples, the bounded refinement).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from learners._chain_kernels import ANSWERED, AVAILABLE, FALL_BACK, chain_frames, jit, levenberg_marquardt, mul4
+
+__all__ = ["ANSWERED", "AVAILABLE", "FALL_BACK", "answer", "opw_solve"]
+
+_TINY = np.finfo(np.float64).tiny
+_SINGULAR = 1e-10  # ik_env.closed_form's: |sin t5| below which t4 is set, not measured
+
+
+@jit
+def _model_frame(opw, T, model):
+    """model (4, 4) = B^-1 T F^-1: the tool pose T in the OPW model's frames."""
+    half = np.empty((4, 4))
+    mul4(opw[1], T, half)
+    mul4(half, opw[2], model)
+
+
+@jit
+def _opw_branch(opw, model, i, q):
+    """Solution i (0-7, ``OPWStructure.solve``'s columns) of a pose in the model frame: q (6,) written.
+
+    Returns whether it is reachable. ``opw``: (lengths a1, a2, b, c2, c3; base inverse (4, 4);
+    flange inverse (4, 4); signs (6,); offsets (6,); theta offset (6,)), as
+    ``learners._calibrated_fast.opw_arrays`` reads them.
+    """
+    lengths, _, _, signs, offsets, theta_offset = opw
+    a1, a2, b, c2, c3 = lengths[0], lengths[1], lengths[2], lengths[3], lengths[4]
+    cx, cy, cz = model[0, 3], model[1, 3], model[2, 3]
+    # The paper's n_x1, and the distance s from joint 2 to the wrist centre, in front of axis 1 or behind.
+    nx1 = math.sqrt(max(cx * cx + cy * cy - b * b, 0.0)) - a1
+    k2 = a2 * a2 + c3 * c3
+    k = math.sqrt(k2)
+    azimuth, lateral = math.atan2(cy, cx), math.atan2(b, nx1 + a1)
+    arm = i % 4
+    reach = nx1 if arm < 2 else nx1 + 2.0 * a1
+    s = math.hypot(reach, cz)
+    t1 = azimuth - lateral if arm < 2 else azimuth + lateral - math.pi
+    shoulder_cos = (s * s + c2 * c2 - k2) / max(2.0 * s * c2, _TINY)
+    elbow_cos = (s * s - c2 * c2 - k2) / (2.0 * c2 * k)
+    # Rounding puts a stretched arm's cosines 1e-16 beyond 1: that is still reach.
+    reachable = abs(shoulder_cos) <= 1.0 + 1e-12 and abs(elbow_cos) <= 1.0 + 1e-12
+    shoulder = math.acos(min(max(shoulder_cos, -1.0), 1.0))
+    elbow = math.acos(min(max(elbow_cos, -1.0), 1.0))
+    forearm = math.atan2(a2, c3)
+    up = math.atan2(reach, cz)
+    if arm == 0:
+        t2, t3 = up - shoulder, elbow - forearm
+    elif arm == 1:
+        t2, t3 = up + shoulder, -elbow - forearm
+    elif arm == 2:
+        t2, t3 = -up - shoulder, elbow - forearm
+    else:
+        t2, t3 = -up + shoulder, -elbow - forearm
+    # The wrist: Rz(t4) Ry(t5) Rz(t6) = (Rz(t1) Ry(t2 + t3))^T R0, a ZYZ Euler decomposition.
+    c1, s1, c, sn = math.cos(t1), math.sin(t1), math.cos(t2 + t3), math.sin(t2 + t3)
+    R36 = np.empty((3, 3))
+    for col in range(3):
+        x, y, z = model[0, col], model[1, col], model[2, col]
+        R36[0, col] = c1 * c * x + s1 * c * y - sn * z
+        R36[1, col] = -s1 * x + c1 * y
+        R36[2, col] = c1 * sn * x + s1 * sn * y + c * z
+    sin5 = math.hypot(R36[0, 2], R36[1, 2])
+    t5 = math.atan2(sin5, R36[2, 2])
+    hinted = signs[3] * theta_offset[3] - offsets[3]  # joint 4 commanded 0 at the singularity
+    t4 = hinted if sin5 < _SINGULAR else math.atan2(R36[1, 2], R36[0, 2])
+    # Rz(t4)^T R36 = Ry(t5) Rz(t6) has the row (sin t6, cos t6, 0).
+    c4, s4 = math.cos(t4), math.sin(t4)
+    t6 = math.atan2(-s4 * R36[0, 0] + c4 * R36[1, 0], -s4 * R36[0, 1] + c4 * R36[1, 1])
+    if i >= 4:  # the wrist flipped
+        t4, t5, t6 = t4 + math.pi, -t5, t6 + math.pi
+    angles = (t1, t2, t3, t4, t5, t6)
+    for j in range(6):
+        chain = signs[j] * (angles[j] + offsets[j])
+        q[j] = math.atan2(math.sin(chain), math.cos(chain)) - theta_offset[j]
+    return reachable
+
+
+@jit
+def opw_solve(opw, T, solutions, reachable):
+    """``OPWStructure.solve`` of one tool pose T (4, 4): solutions (8, 6) rad and reachable (8,) written."""
+    model = np.empty((4, 4))
+    _model_frame(opw, T, model)
+    for i in range(8):
+        reachable[i] = _opw_branch(opw, model, i, solutions[i])
+
+
+@jit
+def _pose(chain, q, T, out):
+    """The tool pose out (4, 4) of a chain (``learners._chain_kernels.features``'s tuple) at joints q."""
+    base, links, offset, tool_t, tool_R = chain
+    chain_frames(base, links, q, offset, T)
+    for a in range(3):
+        out[a, 3] = T[6, a, 3] + T[6, a, 0] * tool_t[0] + T[6, a, 1] * tool_t[1] + T[6, a, 2] * tool_t[2]
+        for b in range(3):
+            out[a, b] = T[6, a, 0] * tool_R[0, b] + T[6, a, 1] * tool_R[1, b] + T[6, a, 2] * tool_R[2, b]
+    out[3, :3], out[3, 3] = 0.0, 1.0
+
+
+@jit
+def _rigid_inverse(T, out):
+    for a in range(3):
+        for b in range(3):
+            out[a, b] = T[b, a]
+        out[a, 3] = -(T[0, a] * T[0, 3] + T[1, a] * T[1, 3] + T[2, a] * T[2, 3])
+    out[3, :3], out[3, 3] = 0.0, 1.0
+
+
+@jit
+def closed_form_starts(opw, nominal, calibrated, training, joints, T_goal, low, high, inset, corrections, starts):
+    """``learners._calibrated_model.closed_form_starts`` of one pose T_goal (4, 4): starts (16, 6) written.
+
+    Returns usable (16,) bool. ``training``: the training joints' box, low (6,) and high (6,) rad;
+    ``joints`` (N, 6): the training joints.
+    """
+    solutions, reachable = np.empty((8, 6)), np.empty(8, dtype=np.bool_)
+    opw_solve(opw, T_goal, solutions, reachable)
+    frames, model = np.empty((7, 4, 4)), np.empty((4, 4))
+    at_nominal, at_calibrated = np.empty((4, 4)), np.empty((4, 4))
+    inverse, difference, asked = np.empty((4, 4)), np.empty((4, 4)), np.empty((4, 4))
+    for _ in range(corrections):
+        # The nominal arm asked, on each branch, for the pose that puts the calibrated one at the goal
+        # if their difference stayed as at the last answer: a Newton step on the branch.
+        for branch in range(8):
+            _pose(nominal, solutions[branch], frames, at_nominal)
+            _pose(calibrated, solutions[branch], frames, at_calibrated)
+            _rigid_inverse(at_nominal, inverse)
+            mul4(inverse, at_calibrated, difference)
+            _rigid_inverse(difference, inverse)
+            mul4(T_goal, inverse, asked)
+            _model_frame(opw, asked, model)
+            reachable[branch] = _opw_branch(opw, model, branch, solutions[branch])
+    box_low, box_high = training
+    turn = 2.0 * math.pi
+    turned = np.empty((8, 6))
+    primary, beyond, nearest = np.empty(8), np.empty(8), np.empty(8)
+    for i in range(8):
+        inside = True
+        outside = 0.0
+        for j in range(6):
+            middle = (box_low[j] + box_high[j]) / 2.0
+            t = solutions[i, j] + turn * np.rint((middle - solutions[i, j]) / turn)
+            if t > high[j] and t - turn >= low[j]:
+                t -= turn
+            if t < low[j] and t + turn <= high[j]:
+                t += turn
+            turned[i, j] = t
+            inside = inside and low[j] <= t <= high[j]
+            outside += max(box_low[j] - t, 0.0) + max(t - box_high[j], 0.0)
+        primary[i] = 0.0 if (reachable[i] and inside) else 1.0
+        beyond[i] = outside
+        closest = np.inf
+        for n in range(joints.shape[0]):
+            total = 0.0
+            for j in range(6):
+                total += (turned[i, j] - joints[n, j]) ** 2
+            closest = min(closest, total)
+        nearest[i] = math.sqrt(closest)
+    order = np.arange(8)
+    for i in range(1, 8):  # a stable insertion sort: np.lexsort's order of the three keys
+        key = order[i]
+        j = i - 1
+        while j >= 0:
+            other = order[j]
+            later = primary[other] > primary[key] or (
+                primary[other] == primary[key]
+                and (beyond[other] > beyond[key] or (beyond[other] == beyond[key] and nearest[other] > nearest[key]))
+            )
+            if not later:
+                break
+            order[j + 1] = other
+            j -= 1
+        order[j + 1] = key
+    usable = np.ones(16, dtype=np.bool_)
+    for i in range(8):
+        differs = False
+        for j in range(6):
+            t = turned[order[i], j]
+            o = t - turn if t > high[j] else (t + turn if t < low[j] else t)
+            differs = differs or o != t
+            starts[i, j] = min(max(t, low[j] + inset[j]), high[j] - inset[j])
+            starts[8 + i, j] = min(max(o, low[j] + inset[j]), high[j] - inset[j])
+        usable[8 + i] = differs
+    return usable
+
+
+@jit
+def answer(
+    opw,
+    nominal,
+    calibrated,
+    training,
+    joints,
+    widened,
+    L,
+    X,
+    has_hint,
+    hint,
+    low,
+    high,
+    inset,
+    max_iter,
+    tol,
+    solved,
+    corrections,
+    out,
+    status,
+):
+    """``CalibratedIK.predict`` of each pose X (n, 12) by the hint, then the closed form's starts.
+
+    Writes out (n, 6) rad and status (n,): ``FALL_BACK`` for a query none of them solves (reaching
+    the pose to ``solved`` inside the ``widened`` training box, low (6,) and high (6,) rad).
+    """
+    target, start, s, best = np.empty(12), np.empty(6), np.empty(6), np.empty(6)
+    starts, T_goal = np.empty((16, 6)), np.zeros((4, 4))
+    box_low, box_high = widened
+    for n in range(X.shape[0]):
+        for a in range(3):
+            target[a] = X[n, a]
+            T_goal[a, 3] = X[n, a]
+            for b in range(3):
+                target[3 + 3 * a + b] = L * X[n, 3 + 3 * a + b]
+                T_goal[a, b] = X[n, 3 + 3 * a + b]
+        T_goal[3, 3] = 1.0
+        if has_hint:
+            for a in range(6):
+                start[a] = min(max(hint[n, a], low[a] + inset[a]), high[a] - inset[a])
+            cost = levenberg_marquardt(calibrated, L, target, start, low, high, max_iter, tol, s)
+            if cost >= 0.0 and math.sqrt(cost) <= solved:
+                out[n], status[n] = s, ANSWERED
+                continue
+        usable = closed_form_starts(
+            opw, nominal, calibrated, training, joints, T_goal, low, high, inset, corrections, starts
+        )
+        best_cost, best_penalty = np.inf, np.inf
+        best[:] = starts[0]
+        status[n] = FALL_BACK
+        for k in range(16):
+            if not usable[k]:
+                continue
+            cost = levenberg_marquardt(calibrated, L, target, starts[k], low, high, max_iter, tol, s)
+            if cost < 0.0:
+                break  # a singular damped system: the numpy path's pseudo-inverse answers
+            penalty = np.inf
+            if math.sqrt(cost) <= solved:  # reaching the pose first, then the widened box
+                penalty = 0.0
+                for a in range(6):
+                    penalty += max(box_low[a] - s[a], 0.0) + max(s[a] - box_high[a], 0.0)
+            if penalty < best_penalty or (penalty == best_penalty and cost < best_cost):
+                best[:], best_cost, best_penalty = s, cost, penalty
+            if math.sqrt(best_cost) <= solved and best_penalty <= 0.0:
+                out[n], status[n] = best, ANSWERED
+                break

@@ -1,0 +1,163 @@
+"""The compiled answers of ``AdaptiveIK`` and ``CalibratedIK`` against their numpy path, to rounding."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from decomposition import SelfCheckError, train
+from ik_env import PUMA560, ROBOTS, Perturbation, PumaIKEnv, forward_kinematics, opw_structure
+from learners import AdaptiveIK, CalibratedIK, _adaptive_fast, _adaptive_kernels, _calibrated_fast, _calibrated_kernels
+
+pytestmark = pytest.mark.skipif(not _adaptive_kernels.AVAILABLE, reason="numba is not installed")
+
+CHANGE = Perturbation(
+    joint_offset=[0.0, 0.01, -0.01, 0.0, 0.02, 0.0],
+    joint_compliance=[1e-5, 1e-5, 1e-5, 5e-5, 5e-5, 5e-5],
+    payload=5.0,
+)
+
+
+@pytest.fixture(scope="module")
+def trained():
+    env = PumaIKEnv("paper-psom", perturbations=[(0, CHANGE)])
+    env.reset(seed=0)
+    ik = train(AdaptiveIK(PUMA560), env, strategy="standard", movements=40, random_state=0)
+    robot = env.unwrapped.robot
+    q = robot.workspace.sample(25, np.random.default_rng(3))
+    X = robot.true_pose(q).to_array()
+    env.close()
+    return ik, X, q
+
+
+def _both(function):
+    """``function()`` by the compiled path, then by the numpy path."""
+    enabled = _adaptive_fast.ENABLED
+    try:
+        _adaptive_fast.ENABLED = True
+        compiled = function()
+        _adaptive_fast.ENABLED = False
+        numpy = function()
+    finally:
+        _adaptive_fast.ENABLED = enabled
+    return compiled, numpy
+
+
+def _assert_same(compiled, numpy, tolerance=1e-9):
+    for a, b in zip(compiled, numpy, strict=True):
+        np.testing.assert_allclose(a, b, rtol=0.0, atol=tolerance)
+
+
+def test_adaptive_answers_agree_with_the_numpy_path_alone_batched_and_with_a_hint(trained):
+    ik, X, q = trained
+    payload = np.full(len(X), 5.0)
+    _assert_same(*_both(lambda: ik.predict(X, payload=payload, return_residual=True)))
+    _assert_same(*_both(lambda: ik.predict(X[3:4], payload=payload[3:4], return_residual=True)))
+    hint = np.clip(q + 0.05, PUMA560.joint_limits[:, 0], PUMA560.joint_limits[:, 1])
+    _assert_same(*_both(lambda: ik.predict(X, payload=payload, q_hint=hint, return_residual=True)))
+    joints, residual = ik.predict(X, payload=payload, return_residual=True)
+    assert residual.max() < 1e-9  # the compiled answers reach the corrected model's pose
+    pose = ik.predict_pose(joints, payload)
+    assert np.abs(pose.position - X[:, :3]).max() < 1e-9
+
+
+def test_calibrated_answers_agree_with_the_numpy_path(trained):
+    ik, X, _ = trained
+    calibration = ik.calibration_
+    _assert_same(*_both(lambda: calibration.predict(X, return_residual=True)))
+    # Hints on another branch (the nominal closed form's wrist flipped, inside the limits).
+    solutions, _ = opw_structure(PUMA560).solve(X[:, :3], X[:, 3:].reshape(-1, 3, 3))
+    other = np.clip(solutions[:, 4], PUMA560.joint_limits[:, 0], PUMA560.joint_limits[:, 1])
+    _assert_same(*_both(lambda: (calibration.predict(X, q_hint=other),)))
+
+
+def test_the_compiled_correction_is_layers_delta(trained):
+    """Every term of layers 2 and 3 on, with random coefficients: the kernel's delta is the numpy one."""
+    ik, _, _ = trained
+    rng = np.random.default_rng(0)
+    layers = replace(
+        ik._layers,
+        update=rng.normal(0.0, 1e-3, 48),
+        structured=rng.normal(0.0, 1e-5, 90 + 12 * ik._layers.harmonics),
+        correction=rng.normal(0.0, 1e-4, (3**6, 6)),
+    )
+    model = AdaptiveIK(PUMA560)
+    vars(model).update(vars(ik), _layers=layers, _kernel_arrays=None)
+    arrays = _adaptive_fast.model_arrays(model)
+    assert arrays[4].all()  # every part is on
+    q = rng.uniform(-2.0, 2.0, (20, 6))
+    mass = rng.uniform(0.0, 10.0, 20)
+    expected = layers.delta(q, mass)
+    out = np.empty(6)
+    for i in range(len(q)):
+        _adaptive_kernels.delta(*arrays, float(model.length_scale), q[i], mass[i], out)
+        np.testing.assert_allclose(out, expected[i], rtol=0.0, atol=1e-15)
+
+
+@pytest.mark.parametrize("name", ["puma560", "abb-irb2400", "kuka-kr6-r700", "fanuc-r2000ib-210f"])
+def test_the_compiled_closed_form_is_the_opw_structure_s(name):
+    arm = ROBOTS[name]
+    structure = opw_structure(arm)
+    q = np.random.default_rng(1).uniform(-np.pi, np.pi, (50, 6))
+    pose = forward_kinematics(arm, q)
+    expected, reachable = structure.solve(pose.position, pose.rotation)
+    arrays = _calibrated_fast.opw_arrays(structure)
+    solutions, found = np.empty((8, 6)), np.empty(8, dtype=bool)
+    for i in range(len(q)):
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = pose.rotation[i], pose.position[i]
+        _calibrated_kernels.opw_solve(arrays, T, solutions, found)
+        np.testing.assert_array_equal(found, reachable[i])
+        apart = np.angle(np.exp(1j * (solutions - expected[i])))
+        assert np.abs(apart).max() < 1e-12
+
+
+def test_a_query_out_of_reach_is_answered_by_the_numpy_path_alike(trained):
+    ik, X, _ = trained
+    far = X[:3].copy()
+    far[1, :3] = [2.5, 0.0, 0.5]  # beyond the PUMA's reach
+    calibration = ik.calibration_
+    _, rest = _calibrated_fast.compiled_answers(calibration, far, None, 0.01 * np.ptp(PUMA560.joint_limits, axis=1))
+    assert list(rest) == [1]  # the kernel hands that row back, and answers the others
+    _assert_same(*_both(lambda: calibration.predict(far, return_residual=True)))
+    payload = np.full(3, 5.0)
+    nan = AdaptiveIK(PUMA560, on_failure="nan")
+    vars(nan).update({k: v for k, v in vars(ik).items() if k.endswith("_") or k in ("_layers", "_training")})
+    answers = _both(lambda: nan.predict(far, payload=payload, return_residual=True))
+    _assert_same(*[(np.nan_to_num(j, nan=99.0), r) for j, r in answers])
+    assert np.isnan(answers[0][0][1]).all() and not np.isnan(answers[0][0][[0, 2]]).any()
+    assert answers[0][1][1] > 0.1  # its self-check says how far it is
+    strict = AdaptiveIK(PUMA560, on_failure="raise")
+    vars(strict).update({k: v for k, v in vars(nan).items() if k != "on_failure"})
+    with pytest.raises(SelfCheckError):
+        strict.predict(far, payload=payload)
+
+
+def test_a_refit_is_answered_by_its_own_model(trained):
+    _, X, q = trained
+    ik = CalibratedIK(PUMA560).fit(X[:12], q[:12])
+    first = ik.predict(X[12:])
+    moved = forward_kinematics(PUMA560, q)  # the nominal arm: other encoder offsets
+    ik.fit(moved.to_array()[:12], q[:12])
+    compiled, numpy = _both(lambda: ik.predict(moved.to_array()[12:]))
+    np.testing.assert_allclose(compiled, numpy, rtol=0.0, atol=1e-9)
+    assert np.abs(compiled - first).max() > 1e-3
+
+
+def test_bad_input_is_refused_alike(trained):
+    ik, X, q = trained
+    hint = q.copy()
+    hint[2, 1] = np.nan
+    enabled = _adaptive_fast.ENABLED
+    messages = []
+    for path in (True, False):
+        _adaptive_fast.ENABLED = path
+        try:
+            with pytest.raises(ValueError, match="q_hint") as hint_error:
+                ik.predict(X, payload=np.full(len(X), 5.0), q_hint=hint)
+            with pytest.raises(ValueError, match="X") as shape_error:
+                ik.calibration_.predict(X[:, :11])
+        finally:
+            _adaptive_fast.ENABLED = enabled
+        messages.append((str(hint_error.value), str(shape_error.value)))
+    assert messages[0] == messages[1]

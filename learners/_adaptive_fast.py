@@ -1,46 +1,35 @@
 """``AdaptiveIK.predict`` after its calibrated start: the fixed point on the corrected model.
 
-By the compiled kernel (:mod:`learners._adaptive_kernels`) where numba imports, else by numpy (the
+By the compiled kernel (:mod:`learners._adaptive_kernels`) where it applies, else by numpy (the
 same steps batched: :func:`numpy_fixed_point`). The kernel hands back the rows it cannot finish
 as the numpy path would (a hint's search that does not reach its moved pose, which the numpy path
 answers by ``CalibratedIK``'s full multi-start search); the numpy path answers those from the same
 start. Both agree to rounding (``tests/test_adaptive_compiled.py``).
 
-The compiled path is on when numba imports and the environment does not set
-``PUMA_IK_COMPILED=0`` (as ``decomposition``'s); :data:`ENABLED` switches it in a running process.
+The compiled path is on with ``CalibratedIK``'s (``learners._calibrated_fast.ENABLED``).
 """
 
 from __future__ import annotations
 
-import os
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from decomposition.self_check import pose_misfit
-from ik_env import ArmGeometry, geodesic_angle, rotation_from_rotvec
+from ik_env import geodesic_angle, rotation_from_rotvec
 from learners import _adaptive_kernels as kernels
+from learners._calibrated_fast import chain_arrays, search_arrays
 from learners._error_model import _left_jacobian, _rigid
 
-__all__ = ["ENABLED", "chain_arrays", "corrected_answers", "model_arrays", "numpy_fixed_point"]
+__all__ = ["corrected_answers", "model_arrays", "numpy_fixed_point"]
 
-ENABLED = os.environ.get("PUMA_IK_COMPILED", "1") != "0"
-"""Whether ``AdaptiveIK.predict`` may use the compiled kernel (numba must import too)."""
 
 # Fixed-point iterations of the IK: each divides the correction's error by about 1e3 (mm of
 # correction varying by mm per rad, against a metre-scale arm), less near a singularity; they stop
 # once the correction no longer changes (1e-13 m, rounding), at most this many.
 MAX_ITERATIONS = 10
 SETTLED = 1e-13
-
-
-def chain_arrays(geometry: ArmGeometry) -> tuple:
-    """An arm's normalised chain as the kernels take it: base (4, 4), links (6, 4, 4), theta offset (6,) rad,
-    tool translation (3,) m and tool rotation (3, 3)."""
-    chain = (geometry.chain.base, geometry.chain.links, geometry.theta_offset, geometry.tool_translation)
-    tool = rotation_from_rotvec(geometry.tool_rotation)[0]
-    return (*(np.ascontiguousarray(a, dtype=np.float64) for a in chain), np.ascontiguousarray(tool))
 
 
 def model_arrays(ik: Any) -> tuple:
@@ -95,7 +84,7 @@ def model_arrays(ik: Any) -> tuple:
     return arrays
 
 
-def corrected_answers(ik: Any, X: NDArray, start: NDArray, mass: NDArray) -> tuple[NDArray, NDArray]:
+def corrected_answers(ik: Any, X: NDArray, hint: NDArray | None, mass: NDArray) -> tuple[NDArray, NDArray]:
     """Joints (n, 6) rad putting ``ik``'s corrected model at validated poses X (n, 12), and their self-checks (n,) m.
 
     Parameters
@@ -104,40 +93,26 @@ def corrected_answers(ik: Any, X: NDArray, start: NDArray, mass: NDArray) -> tup
         Fitted.
     X : ndarray, shape (n, 12)
         Validated poses: position (m), then rotation row-major.
-    start : ndarray, shape (n, 6), rad
-        The calibrated model's answers (``CalibratedIK.predict``), inside the joint limits.
+    hint : ndarray, shape (n, 6), rad, or None
+        Validated hints (``decomposition.validation.check_hint``).
     mass : ndarray, shape (n,), kg
         Each answer's payload.
     """
-    if not (ENABLED and kernels.AVAILABLE):
-        return numpy_fixed_point(ik, X, start, mass)
     calibration = ik.calibration_
-    low, high = calibration.nominal.joint_limits[:, 0], calibration.nominal.joint_limits[:, 1]
-    from learners.calibration import _INSET, _SOLVED  # calibration imports what imports this module
-
+    search = search_arrays(calibration)
+    if search is None:
+        return numpy_fixed_point(ik, X, calibration.predict(X, q_hint=hint), mass)
     n = len(X)
     joints, residual, status = np.empty((n, 6)), np.empty(n), np.empty(n, dtype=np.int64)
-    kernels.fixed_point(
-        *model_arrays(ik),
-        float(ik.length_scale),
-        np.ascontiguousarray(X, dtype=np.float64),
-        np.ascontiguousarray(start, dtype=np.float64),
-        np.ascontiguousarray(mass, dtype=np.float64),
-        np.ascontiguousarray(low, dtype=np.float64),
-        np.ascontiguousarray(high, dtype=np.float64),
-        _INSET * (high - low),
-        int(calibration.max_iter),
-        calibration._lm()["tol"],
-        MAX_ITERATIONS,
-        SETTLED,
-        _SOLVED,
-        joints,
-        residual,
-        status,
-    )
-    back = status != kernels.ANSWERED
-    if back.any():
-        joints[back], residual[back] = numpy_fixed_point(ik, X[back], start[back], mass[back])
+    given = np.zeros((1, 6)) if hint is None else np.ascontiguousarray(hint, dtype=np.float64)
+    X = np.ascontiguousarray(X, dtype=np.float64)
+    fixed = (MAX_ITERATIONS, SETTLED)
+    mass = np.ascontiguousarray(mass, dtype=np.float64)
+    kernels.fixed_point(model_arrays(ik), *search, fixed, X, hint is not None, given, mass, joints, residual, status)
+    back = np.flatnonzero(status != kernels.ANSWERED)
+    if len(back):  # a calibrated search left unsolved: the numpy path's steps, from the start
+        start = calibration.predict(X[back], q_hint=None if hint is None else hint[back])
+        joints[back], residual[back] = numpy_fixed_point(ik, X[back], start, mass[back])
     return joints, residual
 
 

@@ -14,22 +14,23 @@ import math
 
 import numpy as np
 
+from learners._calibrated_kernels import candidates, search
 from learners._chain_kernels import (
     ANSWERED,
     AVAILABLE,
     FALL_BACK,
     chain_frames,
     cross,
+    damped_least_squares,
     features,
     jit,
-    levenberg_marquardt,
     mul4,
     rotation_of,
     tool_pose,
     turn_link,
 )
 
-__all__ = ["ANSWERED", "AVAILABLE", "FALL_BACK", "delta", "fixed_point"]
+__all__ = ["ANSWERED", "AVAILABLE", "FALL_BACK", "delta", "fixed_point", "solutions"]
 
 
 @jit
@@ -158,42 +159,26 @@ def delta(calibrated, error, structure, correction, flags, L, q, mass, out):
 
 
 @jit
-def fixed_point(
-    calibrated,
-    error,
-    structure,
-    correction,
-    flags,
-    L,
-    X,
-    start,
-    mass,
-    low,
-    high,
-    inset,
-    max_iter,
-    tol,
-    iterations,
-    settled,
-    solved,
-    joints,
-    residual,
-    status,
-):
-    """``learners.adaptive``'s fixed point for each query X (n, 12) from the calibrated answers start (n, 6).
+def fixed_point(corrected, search_model, settings, fixed, X, has_hint, hint, mass, joints, residual, status):
+    """``AdaptiveIK.predict`` of each query X (n, 12): the calibrated answer, then the fixed point.
 
-    Writes joints (n, 6), the self-check residual (n,) m of the corrected model and status (n,):
-    ``FALL_BACK`` where the hint's search did not reach its moved pose (the numpy path then runs
-    ``CalibratedIK``'s full search for it).
+    ``corrected``: the (calibrated chain, error, structure, correction, flags) arrays of
+    :func:`delta`; ``search_model`` and ``settings``: ``learners._calibrated_kernels.search``'s;
+    ``fixed``: the fixed point's iterations and the change of the correction (m) at which it has
+    settled. Writes joints (n, 6), the corrected model's self-check residual (n,) m and status (n,):
+    ``FALL_BACK`` where a calibrated search did not solve its pose (the numpy path answers the row).
     """
+    calibrated, error, structure, correction, flags = corrected
+    L = settings[0]
+    iterations, settled = fixed
     d, previous, q = np.empty(6), np.empty(6), np.empty(6)
-    target, hint = np.empty(12), np.empty(6)
-    turn, moved, R, p = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
-    goal, M = np.empty((3, 3)), np.empty((3, 3))
-    T, f, J = np.empty((7, 4, 4)), np.empty(12), np.empty((12, 6))
+    target, cost_penalty = np.empty(12), np.empty(2)
+    turn, moved, goal = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
     for n in range(X.shape[0]):
-        status[n] = ANSWERED
-        q[:] = start[n]
+        status[n] = search(search_model, settings, X[n], has_hint, hint[n if has_hint else 0], q, cost_penalty)
+        if status[n] != ANSWERED:
+            status[n] = FALL_BACK
+            continue
         previous[:] = 0.0
         for a in range(3):
             for b in range(3):
@@ -208,17 +193,14 @@ def fixed_point(
                 finished = True
                 break
             previous[:] = d
-            # The calibrated model is asked for the query moved by minus the correction.
+            # The calibrated model is asked for the query moved by minus the correction, from q.
             rotation_of(-d[3:] / L, turn)
             moved[:, :] = turn @ goal
             for a in range(3):
                 target[a] = X[n, a] - d[a]
                 for b in range(3):
-                    target[3 + 3 * a + b] = L * moved[a, b]
-            for a in range(6):
-                hint[a] = min(max(q[a], low[a] + inset[a]), high[a] - inset[a])
-            cost = levenberg_marquardt(calibrated, L, target, hint, low, high, max_iter, tol, q)
-            if cost < 0.0 or math.sqrt(cost) > solved:
+                    target[3 + 3 * a + b] = moved[a, b]
+            if search(search_model, settings, target, True, q.copy(), q, cost_penalty) != ANSWERED:
                 status[n] = FALL_BACK
                 break
         if status[n] == FALL_BACK:
@@ -226,15 +208,73 @@ def fixed_point(
         if not finished:  # out of iterations: the correction at the last answer
             delta(calibrated, error, structure, correction, flags, L, q, mass[n], d)
         joints[n] = q
-        features(calibrated, q, L, f, J, T, p, R)
-        rotation_of(d[3:] / L, turn)
-        moved[:, :] = turn @ R
-        distance = 0.0
+        residual[n] = _misfit(calibrated, L, q, d, X[n], goal)
+
+
+@jit
+def _misfit(calibrated, L, q, d, X, goal):
+    """The corrected model's self-check (m, ``decomposition.pose_misfit``) at q with correction d, against X (12,)."""
+    f, J, T, p, R = np.empty(12), np.empty((12, 6)), np.empty((7, 4, 4)), np.empty(3), np.empty((3, 3))
+    turn, M = np.empty((3, 3)), np.empty((3, 3))
+    features(calibrated, q, L, f, J, T, p, R)
+    rotation_of(d[3:] / L, turn)
+    moved = turn @ R
+    distance = 0.0
+    for a in range(3):
+        distance += (p[a] + d[a] - X[a]) ** 2
+    for a in range(3):  # M = moved^T goal, for ik_env.geodesic_angle
+        for b in range(3):
+            M[a, b] = moved[0, a] * goal[0, b] + moved[1, a] * goal[1, b] + moved[2, a] * goal[2, b]
+    x, y, z = M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]
+    angle = math.atan2(0.5 * math.sqrt(x * x + y * y + z * z), 0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0))
+    return max(math.sqrt(distance), 0.1 * angle)
+
+
+@jit
+def solutions(corrected, search_model, settings, fixed, X, mass, reached_misfit, joints, reached, residual, status):
+    """``AdaptiveIK.predict_all``'s candidates for each pose X (n, 12) (``learners._solutions``).
+
+    The calibrated model's eight (``learners._calibrated_kernels.candidates``), each followed through
+    the fixed point by ``decomposition.solutions.damped_least_squares`` on the calibrated model asked
+    for the query moved by minus the correction. Writes joints (n, 8, 6) rad, reached (n, 8) (every
+    search ended within ``reached_misfit`` m) and the corrected model's self-checks residual (n, 8) m;
+    status (n,) ``FALL_BACK`` where a damped system was singular.
+    """
+    calibrated, error, structure, correction, flags = corrected
+    L, max_iter = settings[0], settings[4]
+    iterations, settled = fixed
+    misfit = np.empty((X.shape[0], 8))
+    candidates(search_model, settings, X, joints, misfit, status)
+    d, previous, target = np.empty(6), np.empty(6), np.empty(12)
+    turn, goal = np.empty((3, 3)), np.empty((3, 3))
+    for n in range(X.shape[0]):
         for a in range(3):
-            distance += (p[a] + d[a] - X[n, a]) ** 2
-        for a in range(3):  # M = moved^T goal, for ik_env.geodesic_angle
             for b in range(3):
-                M[a, b] = moved[0, a] * goal[0, b] + moved[1, a] * goal[1, b] + moved[2, a] * goal[2, b]
-        x, y, z = M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]
-        angle = math.atan2(0.5 * math.sqrt(x * x + y * y + z * z), 0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0))
-        residual[n] = max(math.sqrt(distance), 0.1 * angle)  # decomposition.pose_misfit
+                goal[a, b] = X[n, 3 + 3 * a + b]
+        for k in range(8):
+            q = joints[n, k]
+            reached[n, k] = misfit[n, k] <= reached_misfit
+            previous[:] = 0.0
+            finished = False
+            for _ in range(iterations):
+                delta(calibrated, error, structure, correction, flags, L, q, mass[n], d)
+                change = 0.0
+                for a in range(6):
+                    change = max(change, abs(d[a] - previous[a]))
+                if change < settled:
+                    finished = True
+                    break
+                previous[:] = d
+                rotation_of(-d[3:] / L, turn)
+                moved = turn @ goal
+                for a in range(3):
+                    target[a] = X[n, a] - d[a]
+                    for b in range(3):
+                        target[3 + 3 * a + b] = L * moved[a, b]
+                found = damped_least_squares(calibrated, L, target, q.copy(), max_iter, 1e-14, q)
+                if found < 0.0:
+                    status[n] = FALL_BACK
+                reached[n, k] = reached[n, k] and found <= reached_misfit
+            if not finished:
+                delta(calibrated, error, structure, correction, flags, L, q, mass[n], d)
+            residual[n, k] = _misfit(calibrated, L, q, d, X[n], goal)

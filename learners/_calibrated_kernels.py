@@ -15,9 +15,19 @@ import math
 
 import numpy as np
 
-from learners._chain_kernels import ANSWERED, AVAILABLE, FALL_BACK, chain_frames, jit, levenberg_marquardt, mul4
+from learners._chain_kernels import (
+    ANSWERED,
+    AVAILABLE,
+    FALL_BACK,
+    REFINE,
+    chain_frames,
+    damped_least_squares,
+    jit,
+    levenberg_marquardt,
+    mul4,
+)
 
-__all__ = ["ANSWERED", "AVAILABLE", "FALL_BACK", "answer", "opw_solve"]
+__all__ = ["ANSWERED", "AVAILABLE", "FALL_BACK", "REFINE", "answer", "candidates", "opw_solve", "search"]
 
 _TINY = np.finfo(np.float64).tiny
 _SINGULAR = 1e-10  # ik_env.closed_form's: |sin t5| below which t4 is set, not measured
@@ -200,69 +210,135 @@ def closed_form_starts(opw, nominal, calibrated, training, joints, T_goal, low, 
 
 
 @jit
-def answer(
-    opw,
-    nominal,
-    calibrated,
-    training,
-    joints,
-    widened,
-    L,
-    X,
-    has_hint,
-    hint,
-    low,
-    high,
-    inset,
-    max_iter,
-    tol,
-    solved,
-    corrections,
-    out,
-    status,
-):
-    """``CalibratedIK.predict`` of each pose X (n, 12) by the hint, then the closed form's starts.
+def _attempt(model, settings, target, start, s, best, best_cost_penalty):
+    """One search from ``start``, kept in best (6,) if better (``learners._search.multi_start_search``).
 
-    Writes out (n, 6) rad and status (n,): ``FALL_BACK`` for a query none of them solves (reaching
-    the pose to ``solved`` inside the ``widened`` training box, low (6,) and high (6,) rad).
+    ``best_cost_penalty`` (2,): the best answer's squared residual and penalty, updated. Returns
+    1 where the best answer now solves the query, 0 where not, -1 where a damped system was singular.
     """
-    target, start, s, best = np.empty(12), np.empty(6), np.empty(6), np.empty(6)
-    starts, T_goal = np.empty((16, 6)), np.zeros((4, 4))
-    box_low, box_high = widened
-    for n in range(X.shape[0]):
-        for a in range(3):
-            target[a] = X[n, a]
-            T_goal[a, 3] = X[n, a]
-            for b in range(3):
-                target[3 + 3 * a + b] = L * X[n, 3 + 3 * a + b]
-                T_goal[a, b] = X[n, 3 + 3 * a + b]
-        T_goal[3, 3] = 1.0
-        if has_hint:
+    L, low, high, _, max_iter, tol, solved, _ = settings
+    box_low, box_high = model[5]
+    cost = levenberg_marquardt(model[2], L, target, start, low, high, max_iter, tol, s)
+    if cost < 0.0:
+        return -1  # the numpy path's pseudo-inverse answers
+    penalty = np.inf
+    if math.sqrt(cost) <= solved:  # reaching the pose first, then the widened training box
+        penalty = 0.0
+        for a in range(6):
+            penalty += max(box_low[a] - s[a], 0.0) + max(s[a] - box_high[a], 0.0)
+    if penalty < best_cost_penalty[1] or (penalty == best_cost_penalty[1] and cost < best_cost_penalty[0]):
+        best[:] = s
+        best_cost_penalty[0], best_cost_penalty[1] = cost, penalty
+    return 1 if math.sqrt(best_cost_penalty[0]) <= solved and best_cost_penalty[1] <= 0.0 else 0
+
+
+@jit
+def search(model, settings, X, has_hint, hint, best, best_cost_penalty):
+    """``CalibratedIK.predict``'s search for one pose X (12,): best (6,) rad written.
+
+    ``model``: (OPW arrays, nominal chain, calibrated chain, training box (low, high), training
+    joints (N, 6), widened box (low, high), training features (N, 12), their starts (N, 6) inside
+    the limits, ``n_starts``, the joint distance ``apart`` (rad) further starts keep, the reach
+    sphere's centre (3,) m and radius m), as ``learners._calibrated_fast`` builds them. The hint's
+    search (``has_hint``), then the closed form's sixteen starts, then the training samples nearest
+    in features; beyond the reach sphere the first closed-form start and the nearest sample only.
+    Returns ``ANSWERED`` where an answer solves the query (or it is beyond reach), ``REFINE`` where
+    none does (best is the best found, to refine by the bounded solve), ``FALL_BACK`` where a
+    damped system was singular.
+    """
+    opw, nominal, calibrated, training, joints, _, stored, stored_starts, n_starts, apart, centre, radius = model
+    L, low, high, inset, max_iter, tol, solved, corrections = settings
+    target, start, s = np.empty(12), np.empty(6), np.empty(6)
+    T_goal = np.zeros((4, 4))
+    for a in range(3):
+        target[a] = T_goal[a, 3] = X[a]
+        for b in range(3):
+            T_goal[a, b] = X[3 + 3 * a + b]
+            target[3 + 3 * a + b] = L * X[3 + 3 * a + b]
+    T_goal[3, 3] = 1.0
+    if has_hint:
+        for a in range(6):
+            start[a] = min(max(hint[a], low[a] + inset[a]), high[a] - inset[a])
+        cost = levenberg_marquardt(calibrated, L, target, start, low, high, max_iter, tol, s)
+        if cost >= 0.0 and math.sqrt(cost) <= solved:
+            best[:] = s
+            best_cost_penalty[0], best_cost_penalty[1] = cost, 0.0
+            return ANSWERED
+    distance = 0.0
+    for a in range(3):
+        distance += (X[a] - centre[a]) ** 2
+    beyond = math.sqrt(distance) > radius + 1e-9  # learners._calibrated_model.beyond_reach
+    starts = np.empty((16, 6))
+    usable = closed_form_starts(
+        opw, nominal, calibrated, training, joints, T_goal, low, high, inset, corrections, starts
+    )
+    best[:] = starts[0]
+    best_cost_penalty[0], best_cost_penalty[1] = np.inf, np.inf
+    for k in range(1 if beyond else 16):  # beyond the reach sphere: the first start only
+        if usable[k]:
+            done = _attempt(model, settings, target, starts[k], s, best, best_cost_penalty)
+            if done != 0:
+                return ANSWERED if done > 0 else FALL_BACK
+    # The training samples nearest in features, then next-nearest ones apart from the starts before.
+    distance = np.empty(stored.shape[0])
+    for m in range(stored.shape[0]):
+        total = 0.0
+        for a in range(12):
+            total += (stored[m, a] - target[a]) ** 2
+        distance[m] = total
+    order = np.argsort(distance)
+    chosen = np.empty(n_starts, dtype=np.int64)
+    chosen[0], count = order[0], 1
+    for c in range(1, min(8 * n_starts, stored.shape[0])):
+        if count == n_starts:
+            break
+        far = True
+        for j in range(count):
+            total = 0.0
             for a in range(6):
-                start[a] = min(max(hint[n, a], low[a] + inset[a]), high[a] - inset[a])
-            cost = levenberg_marquardt(calibrated, L, target, start, low, high, max_iter, tol, s)
-            if cost >= 0.0 and math.sqrt(cost) <= solved:
-                out[n], status[n] = s, ANSWERED
-                continue
-        usable = closed_form_starts(
-            opw, nominal, calibrated, training, joints, T_goal, low, high, inset, corrections, starts
-        )
-        best_cost, best_penalty = np.inf, np.inf
-        best[:] = starts[0]
-        status[n] = FALL_BACK
-        for k in range(16):
-            if not usable[k]:
-                continue
-            cost = levenberg_marquardt(calibrated, L, target, starts[k], low, high, max_iter, tol, s)
-            if cost < 0.0:
-                break  # a singular damped system: the numpy path's pseudo-inverse answers
-            penalty = np.inf
-            if math.sqrt(cost) <= solved:  # reaching the pose first, then the widened box
-                penalty = 0.0
-                for a in range(6):
-                    penalty += max(box_low[a] - s[a], 0.0) + max(s[a] - box_high[a], 0.0)
-            if penalty < best_penalty or (penalty == best_penalty and cost < best_cost):
-                best[:], best_cost, best_penalty = s, cost, penalty
-            if math.sqrt(best_cost) <= solved and best_penalty <= 0.0:
-                out[n], status[n] = best, ANSWERED
-                break
+                total += (joints[order[c], a] - joints[chosen[j], a]) ** 2
+            far = far and math.sqrt(total) >= apart
+        if far:
+            chosen[count] = order[c]
+            count += 1
+    for k in range(1 if beyond else count):
+        done = _attempt(model, settings, target, stored_starts[chosen[k]], s, best, best_cost_penalty)
+        if done != 0:
+            return ANSWERED if done > 0 else FALL_BACK
+    return ANSWERED if beyond else REFINE  # no refinement beyond reach, as the numpy path
+
+
+@jit
+def answer(model, settings, X, has_hint, hint, out, cost, status):
+    """:func:`search` for each pose X (n, 12) with hints (n, 6) if ``has_hint``: out (n, 6), cost (n,), status (n,)."""
+    best_cost_penalty = np.empty(2)
+    for n in range(X.shape[0]):
+        status[n] = search(model, settings, X[n], has_hint, hint[n if has_hint else 0], out[n], best_cost_penalty)
+        cost[n] = best_cost_penalty[0]
+
+
+@jit
+def candidates(model, settings, X, joints, misfit, status):
+    """``learners._solutions.calibrated_candidates`` for each pose X (n, 12), by the closed form's starts.
+
+    The eight closed-form starts of each pose corrected for the calibrated model (unbounded), each
+    followed by ``decomposition.solutions.damped_least_squares``: joints (n, 8, 6) rad and misfit
+    (n, 8) m written; status (n,) ``FALL_BACK`` where a damped system was singular.
+    """
+    opw, nominal, calibrated, training, known = model[0], model[1], model[2], model[3], model[4]
+    L, max_iter, corrections = settings[0], settings[4], settings[7]
+    free, zero = np.full(6, np.inf), np.zeros(6)
+    target, starts, T_goal = np.empty(12), np.empty((16, 6)), np.zeros((4, 4))
+    T_goal[3, 3] = 1.0
+    for n in range(X.shape[0]):
+        status[n] = ANSWERED
+        for a in range(3):
+            target[a] = T_goal[a, 3] = X[n, a]
+            for b in range(3):
+                T_goal[a, b] = X[n, 3 + 3 * a + b]
+                target[3 + 3 * a + b] = L * X[n, 3 + 3 * a + b]
+        closed_form_starts(opw, nominal, calibrated, training, known, T_goal, -free, free, zero, corrections, starts)
+        for k in range(8):
+            misfit[n, k] = damped_least_squares(calibrated, L, target, starts[k], max_iter, 1e-14, joints[n, k])
+            if misfit[n, k] < 0.0:
+                status[n] = FALL_BACK

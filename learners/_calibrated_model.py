@@ -22,7 +22,7 @@ from ik_env.closed_form import OPWStructure, homogeneous, invert
 from ik_env.offset_closed_form import ParallelAxesStructure, nominal_closed_form
 from learners._error_model import PARAMETER_NAMES, ErrorModel, hat, identifiable, residuals
 
-__all__ = ["bounded_refinement", "closed_form_starts", "features", "features_and_jacobian", "identify"]
+__all__ = ["beyond_reach", "bounded_refinement", "closed_form_starts", "features", "features_and_jacobian", "identify"]
 
 # Closed-form answers corrected for the calibrated model's difference before the searches: each
 # correction divides the pose error by about 10 (bent gripper, shifted encoders).
@@ -195,6 +195,23 @@ def closed_form_starts(
     differs = np.any(other != solutions, axis=2)
     usable = np.concatenate([np.ones(differs.shape, dtype=bool), differs], axis=1)
     return np.clip(np.concatenate([solutions, other], axis=1), low + inset, high - inset), usable
+
+
+def reach_sphere(geometry: ArmGeometry) -> tuple[NDArray[np.float64], float]:
+    """Centre (3,) m and radius (m) of a sphere the arm's tool point never leaves, whatever its joints.
+
+    The base frame's origin, and the sum of the lengths of the chain's fixed translations and the
+    tool's: each frame's origin is the one before moved by a rotated translation of that length.
+    """
+    chain = geometry.chain
+    lengths = np.linalg.norm(chain.links[:, :3, 3], axis=1).sum() + np.linalg.norm(geometry.tool_translation)
+    return np.array(chain.base[:3, 3], dtype=np.float64), float(lengths)
+
+
+def beyond_reach(geometry: ArmGeometry, position: NDArray) -> NDArray[np.bool_]:
+    """Whether each position (n, 3) m lies beyond :func:`reach_sphere` (by more than 1e-9 m of rounding)."""
+    centre, radius = reach_sphere(geometry)
+    return np.linalg.norm(position - centre, axis=1) > radius + 1e-9
 
 
 def features(X: NDArray, length_scale: float) -> NDArray[np.float64]:

@@ -4,6 +4,11 @@ Written out per row for numba (``learners._adaptive_kernels``, ``learners._calib
 ``ik_env.chain``'s frames, ``learners._calibrated_model.features_and_jacobian`` and the
 single-problem Levenberg-Marquardt search of ``learners._search``, with the same arithmetic.
 Without numba the functions stay plain Python and the numpy paths answer instead.
+
+numba's on-disk cache (``cache=True``) keys a compiled function on its own source file only: after
+an edit here, the kernels of the two modules that call these keep their cached copies until their
+own files change (touch them, or clear ``learners/__pycache__``). An installed release replaces
+every file, and with them the cache.
 """
 
 from __future__ import annotations
@@ -24,8 +29,9 @@ except ImportError:  # the numpy path answers instead (``learners._adaptive_fast
         return function
 
 
-ANSWERED, FALL_BACK = 0, 1
-"""Per-row status of the kernels: answered, or handed back to the numpy path."""
+ANSWERED, FALL_BACK, REFINE = 0, 1, 2
+"""Per-row status of the kernels: answered; handed back to the numpy path; searched, but unsolved
+(``CalibratedIK``'s bounded refinement is the numpy path's)."""
 
 # learners._search's Levenberg-Marquardt constants: the first damping, the one at which it stops.
 _LAMBDA, _LAMBDA_MAX, _COST_MIN = 1e-3, 1e10, 1e-26
@@ -198,3 +204,69 @@ def levenberg_marquardt(calibrated, L, target, start, low, high, max_iter, tol, 
         if largest < tol or lam > _LAMBDA_MAX or cost < _COST_MIN:
             break
     return cost
+
+
+# decomposition.solutions.damped_least_squares's constants: the first, least and largest damping,
+# and the floor that holds still the directions the targets do not determine.
+_DAMPING, _DAMPING_MIN, _DAMPING_MAX, _FLOOR = 1e-6, 1e-12, 1e8, 1e-6
+
+
+@jit
+def damped_least_squares(calibrated, L, target, start, max_iter, tol, s):
+    """``decomposition.solutions.damped_least_squares`` of one problem on the calibrated features, unbounded.
+
+    s (6,) is written; returns the final misfit |target - f(s)| (m), or -1.0 where a damped
+    system was singular (the numpy original raises). It also stops once the squared misfit is below
+    1e-26 m^2 (``learners._search``'s rounding floor), where the original goes on until twenty
+    rejected steps have raised the damping to 1e8: three quarters of its iterations, which move the
+    answer by rounding only (the answers agree to 1e-9 rad, ``tests/test_adaptive_compiled.py``).
+    """
+    f, J, tf, tJ = np.empty(12), np.empty((12, 6)), np.empty(12), np.empty((12, 6))
+    T, p, R = np.empty((7, 4, 4)), np.empty(3), np.empty((3, 3))
+    r, tr, trial = np.empty(12), np.empty(12), np.empty(6)
+    JtJ, g, step = np.empty((6, 6)), np.empty(6), np.empty(6)
+    s[:] = start
+    features(calibrated, s, L, f, J, T, p, R)
+    cost = 0.0
+    for o in range(12):
+        r[o] = target[o] - f[o]
+        cost += r[o] * r[o]
+    lam = _DAMPING
+    for _ in range(max_iter):
+        largest = 0.0
+        for i in range(6):
+            total = 0.0
+            for o in range(12):
+                total += J[o, i] * r[o]
+            g[i] = total
+            for j in range(6):
+                total = 0.0
+                for o in range(12):
+                    total += J[o, i] * J[o, j]
+                JtJ[i, j] = total
+            largest = max(largest, JtJ[i, i])
+        for i in range(6):
+            JtJ[i, i] += lam * JtJ[i, i] + _FLOOR * largest + 1e-300
+        if not solve6(JtJ, g, step):
+            return -1.0
+        for i in range(6):
+            trial[i] = s[i] + step[i]
+        features(calibrated, trial, L, tf, tJ, T, p, R)
+        t_cost = 0.0
+        for o in range(12):
+            tr[o] = target[o] - tf[o]
+            t_cost += tr[o] * tr[o]
+        if t_cost < cost:
+            s[:] = trial
+            cost = t_cost
+            r[:] = tr
+            J[:, :] = tJ
+            lam = max(lam / 10.0, _DAMPING_MIN)
+        else:
+            lam = lam * 10.0
+        biggest = 0.0
+        for i in range(6):
+            biggest = max(biggest, abs(step[i]))
+        if not (biggest >= tol and lam < _DAMPING_MAX and cost > _COST_MIN):
+            break
+    return math.sqrt(cost)

@@ -25,16 +25,40 @@ from decomposition.solutions import Solutions, collect, damped_least_squares
 from decomposition.validation import check_hint, pose_queries
 from decomposition.weighted import check_weights, search_starts, split_query, weighted_answer
 from ik_env import forward_kinematics, geodesic_angle, rotation_from_rotvec
+from learners import _adaptive_kernels as adaptive_kernels
+from learners import _calibrated_kernels as kernels
+from learners._adaptive_fast import MAX_ITERATIONS as _MAX_ITERATIONS
+from learners._adaptive_fast import SETTLED as _SETTLED
+from learners._adaptive_fast import model_arrays
+from learners._calibrated_fast import search_arrays
 from learners._calibrated_model import closed_form_starts, features
 
-__all__ = ["AdaptiveSolutions", "CalibratedSolutions", "calibrated_candidates"]
+__all__ = ["AdaptiveSolutions", "CalibratedSolutions", "calibrated_candidates", "numpy_candidates"]
 
 _REACHED = 1e-9  # m: a search of the calibrated model that ends this close reaches the pose
-_MAX_ITERATIONS, _SETTLED = 10, 1e-13  # the fixed point of ``learners.adaptive``
 
 
 def calibrated_candidates(calibration: Any, X: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
     """Ends of the calibrated model's searches for poses X (n, 12): joints (n, c, 6) rad, reached (n, c).
+
+    By the compiled kernel where it applies (``learners._calibrated_fast``), the numpy path otherwise
+    and for the poses it hands back (the same steps: :func:`numpy_candidates`).
+    """
+    arrays = search_arrays(calibration)
+    if arrays is None:
+        return numpy_candidates(calibration, X)
+    n = len(X)
+    joints, misfit, status = np.empty((n, 8, 6)), np.empty((n, 8)), np.empty(n, dtype=np.int64)
+    kernels.candidates(*arrays, np.ascontiguousarray(X, dtype=np.float64), joints, misfit, status)
+    reached = misfit <= _REACHED
+    back = status != kernels.ANSWERED
+    if back.any():
+        joints[back], reached[back] = numpy_candidates(calibration, X[back])
+    return joints, reached
+
+
+def numpy_candidates(calibration: Any, X: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
+    """:func:`calibrated_candidates` by numpy.
 
     Parameters
     ----------
@@ -67,6 +91,49 @@ def calibrated_candidates(calibration: Any, X: NDArray[np.float64]) -> tuple[NDA
         calibration._forward, np.repeat(targets, c, axis=0), seeds.reshape(-1, 6), max_iter=int(calibration.max_iter)
     )
     return joints.reshape(n, c, 6), (misfit <= _REACHED).reshape(n, c)
+
+
+def _adaptive_candidates(ik: Any, X: NDArray, mass: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    """``AdaptiveIK``'s candidates (n, c, 6) rad for poses X (n, 12), whether each is reached (n, c),
+    and their self-checks (n, c) m: by the compiled kernel where it applies, else by numpy."""
+    arrays = search_arrays(ik.calibration_)
+    if arrays is None:
+        return _numpy_adaptive_candidates(ik, X, mass)
+    n = len(X)
+    joints, reached, residual = np.empty((n, 8, 6)), np.empty((n, 8), dtype=bool), np.empty((n, 8))
+    status = np.empty(n, dtype=np.int64)
+    corrected, fixed = model_arrays(ik), (_MAX_ITERATIONS, _SETTLED)
+    X = np.ascontiguousarray(X, dtype=np.float64)
+    mass = np.ascontiguousarray(mass, dtype=np.float64)
+    adaptive_kernels.solutions(corrected, *arrays, fixed, X, mass, _REACHED, joints, reached, residual, status)
+    back = status != kernels.ANSWERED
+    if back.any():
+        joints[back], reached[back], residual[back] = _numpy_adaptive_candidates(ik, X[back], mass[back])
+    return joints, reached, residual
+
+
+def _numpy_adaptive_candidates(ik: Any, X: NDArray, mass: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    """:func:`_adaptive_candidates` by numpy: each calibrated candidate followed through the fixed point."""
+    calibration = ik.calibration_
+    joints, reached = numpy_candidates(calibration, X)
+    n, c, _ = joints.shape
+    q, X_all = joints.reshape(-1, 6), np.repeat(X, c, axis=0)
+    mass = np.repeat(mass, c)
+    previous = np.zeros((len(q), 6))
+    position, rotation = X_all[:, :3], X_all[:, 3:].reshape(-1, 3, 3)
+    for _ in range(_MAX_ITERATIONS):
+        delta = ik._layers.delta(q, mass)
+        if np.abs(delta - previous).max(initial=0.0) < _SETTLED:
+            break
+        previous = delta
+        turn = rotation_from_rotvec(-delta[:, 3:] / ik.length_scale)
+        moved = np.hstack([position - delta[:, :3], (turn @ rotation).reshape(-1, 9)])
+        q, misfit = damped_least_squares(
+            calibration._forward, features(moved, float(ik.length_scale)), q, max_iter=int(calibration.max_iter)
+        )
+        reached &= (misfit <= _REACHED).reshape(n, c)
+    residual = _residual(ik._corrected(q, ik._layers.delta(q, mass)), X_all).reshape(n, c)
+    return q.reshape(n, c, 6), reached, residual
 
 
 def _residual(pose: Any, X: NDArray) -> NDArray[np.float64]:
@@ -162,26 +229,10 @@ class AdaptiveSolutions:
         X = pose_queries(calibration, X)
         limits = self.nominal.joint_limits
         hint = check_hint(q_hint, len(X), 6, limits)
-        joints, reached = calibrated_candidates(calibration, X)
-        n, c, _ = joints.shape
-        q, X_all = joints.reshape(-1, 6), np.repeat(X, c, axis=0)
-        mass = np.repeat(self._payload(payload, n, self.payload_input_), c)
-        previous = np.zeros((len(q), 6))
-        position, rotation = X_all[:, :3], X_all[:, 3:].reshape(-1, 3, 3)
-        for _ in range(_MAX_ITERATIONS):
-            delta = self._layers.delta(q, mass)
-            if np.abs(delta - previous).max(initial=0.0) < _SETTLED:
-                break
-            previous = delta
-            turn = rotation_from_rotvec(-delta[:, 3:] / self.length_scale)
-            moved = np.hstack([position - delta[:, :3], (turn @ rotation).reshape(-1, 9)])
-            q, misfit = damped_least_squares(
-                calibration._forward, features(moved, float(self.length_scale)), q, max_iter=int(calibration.max_iter)
-            )
-            reached &= (misfit <= _REACHED).reshape(n, c)
-        residual = _residual(self._corrected(q, self._layers.delta(q, mass)), X_all).reshape(n, c)
+        mass = self._payload(payload, len(X), self.payload_input_)
+        q, reached, residual = _adaptive_candidates(self, X, mass)
         reached &= residual <= float(self.self_check_tolerance)
-        return collect(q.reshape(n, c, 6), residual, reached, limits, hint, _reference(calibration))
+        return collect(q, residual, reached, limits, hint, _reference(calibration))
 
     def predict_weighted(
         self,

@@ -44,6 +44,7 @@ from threadpoolctl import threadpool_limits
 
 from decomposition import Records
 from decomposition.self_check import FAILURE_POLICIES, TOLERANCE, apply_failure_policy
+from decomposition.validation import check_hint, pose_queries
 from ik_env import ArmGeometry, Pose, forward_kinematics, rotation_from_rotvec, trig_basis
 from ik_env.loads import carried_payloads
 from learners._adaptive_fast import corrected_answers
@@ -341,11 +342,10 @@ class AdaptiveIK(AdaptiveSolutions, RegressorMixin, BaseEstimator):
             Only with ``return_residual``.
         """
         check_is_fitted(self)
-        calibration = self.calibration_
-        joints = calibration.predict(X, q_hint=q_hint)  # validates X, naming it
-        X = np.asarray(X, dtype=np.float64)
+        X = pose_queries(self.calibration_, X)  # CalibratedIK.predict's checks, naming the arguments
+        hint = check_hint(q_hint, len(X), 6, self.nominal.joint_limits)
         mass = self._payload(payload, len(X), self.payload_input_)
-        joints, residual = corrected_answers(self, X, joints, mass)
+        joints, residual = corrected_answers(self, X, hint, mass)
         joints = apply_failure_policy(
             joints, residual, float(self.self_check_tolerance), self.on_failure, type(self).__name__
         )

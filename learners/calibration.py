@@ -23,7 +23,14 @@ from ik_env import ArmGeometry, ChainGeometry, Pose, as_joints, forward_kinemati
 from ik_env.closed_form import OPWStructure
 from ik_env.offset_closed_form import ParallelAxesStructure
 from learners._calibrated_fast import compiled_answers
-from learners._calibrated_model import bounded_refinement, closed_form_starts, features, features_and_jacobian, identify
+from learners._calibrated_model import (
+    beyond_reach,
+    bounded_refinement,
+    closed_form_starts,
+    features,
+    features_and_jacobian,
+    identify,
+)
 from learners._error_model import PARAMETER_NAMES
 from learners._search import NumericInterval, levenberg_marquardt, multi_start_search
 from learners._solutions import CalibratedSolutions
@@ -306,7 +313,10 @@ class CalibratedIK(CalibratedSolutions, RegressorMixin, BaseEstimator):
         # A start beyond a limit begins just inside it: one on the limit stops at a minimum there.
         inset = _INSET * (high - low)
         # The compiled kernel answers what it can (learners._calibrated_fast); numpy the rows left.
-        joints, rest = compiled_answers(self, X, hint, inset)
+        joints, rest, refine, cost = compiled_answers(self, X, hint)
+        if len(refine):
+            searched = (targets[refine], joints[refine], cost[refine], low, high)
+            joints[refine] = bounded_refinement(self._forward, *searched, solved=_SOLVED)
         if hint is not None and len(rest):
             start = np.clip(hint[rest], low + inset, high - inset)
             s, cost = levenberg_marquardt(self._forward, targets[rest], start, low, high, **self._lm())
@@ -345,27 +355,29 @@ class CalibratedIK(CalibratedSolutions, RegressorMixin, BaseEstimator):
             beyond = np.sum(np.maximum(box_low - s, 0.0) + np.maximum(s - box_high, 0.0), axis=1)
             return np.where(np.sqrt(cost) <= _SOLVED, beyond, np.inf)
 
-        first = usable = None
+        first, usable = np.zeros((len(X), 0, 6)), np.zeros((len(X), 0), dtype=bool)
         if self.closed_form_ is not None:
             model = (self.closed_form_, self.nominal, self.calibrated_geometry_)
             first, usable = closed_form_starts(*model, self.training_range_, self._joint_tree, X, low, high, inset)
-        best, best_cost = multi_start_search(
-            self._forward,
-            targets,
-            self._tree,
-            np.clip(joints, low + inset, high - inset),
-            low,
-            high,
-            n_starts=int(self.n_starts),
-            apart=apart,
-            good_enough=_SOLVED,
-            penalty=beyond_box,
-            first=first,
-            first_usable=usable,
-            **self._lm(),
-        )
+        starts = np.clip(joints, low + inset, high - inset)
+
+        def search(rows: NDArray, n_starts: int, k: int | None) -> tuple[NDArray, NDArray]:
+            settings = {"apart": apart, "good_enough": _SOLVED, "penalty": beyond_box, **self._lm()}
+            hints = {"first": first[rows, :k], "first_usable": usable[rows, :k]} if first.shape[1] else {}
+            return multi_start_search(
+                self._forward, targets[rows], self._tree, starts, low, high, n_starts=n_starts, **settings, **hints
+            )
+
+        # A position beyond the model's reach sphere: no start reaches it, so its answer is the best of
+        # the first closed-form start and the nearest sample's, unrefined (the full search took 1 s).
+        far = beyond_reach(self.calibrated_geometry_, X[:, :3])
+        best, cost = np.empty((len(X), 6)), np.zeros(len(X))
+        if far.any():
+            best[far] = search(far, 1, 1)[0]
+        if (~far).any():
+            best[~far], cost[~far] = search(~far, int(self.n_starts), None)
         # The batched search only clips its steps at the joint limits, which can stall it on one.
-        return bounded_refinement(self._forward, targets, best, best_cost, low, high, solved=_SOLVED)
+        return bounded_refinement(self._forward, targets, best, cost, low, high, solved=_SOLVED)
 
     def outside(self, X: ArrayLike) -> NDArray[np.bool_]:
         """Whether each pose (n, 12) lies outside what the learner was trained on, shape (n,).

@@ -8,6 +8,7 @@ import pytest
 from decomposition import SelfCheckError, train
 from ik_env import PUMA560, ROBOTS, Perturbation, PumaIKEnv, forward_kinematics, opw_structure
 from learners import AdaptiveIK, CalibratedIK, _adaptive_fast, _adaptive_kernels, _calibrated_fast, _calibrated_kernels
+from learners._calibrated_model import beyond_reach, reach_sphere
 
 pytestmark = pytest.mark.skipif(not _adaptive_kernels.AVAILABLE, reason="numba is not installed")
 
@@ -32,14 +33,14 @@ def trained():
 
 def _both(function):
     """``function()`` by the compiled path, then by the numpy path."""
-    enabled = _adaptive_fast.ENABLED
+    enabled = _calibrated_fast.ENABLED
     try:
-        _adaptive_fast.ENABLED = True
+        _calibrated_fast.ENABLED = True
         compiled = function()
-        _adaptive_fast.ENABLED = False
+        _calibrated_fast.ENABLED = False
         numpy = function()
     finally:
-        _adaptive_fast.ENABLED = enabled
+        _calibrated_fast.ENABLED = enabled
     return compiled, numpy
 
 
@@ -117,8 +118,10 @@ def test_a_query_out_of_reach_is_answered_by_the_numpy_path_alike(trained):
     far = X[:3].copy()
     far[1, :3] = [2.5, 0.0, 0.5]  # beyond the PUMA's reach
     calibration = ik.calibration_
-    _, rest = _calibrated_fast.compiled_answers(calibration, far, None, 0.01 * np.ptp(PUMA560.joint_limits, axis=1))
-    assert list(rest) == [1]  # the kernel hands that row back, and answers the others
+    assert list(beyond_reach(calibration.calibrated_geometry_, far[:, :3])) == [False, True, False]
+    # The kernel answers it (one closed-form start and the nearest sample's, no refinement).
+    _, rest, refine, _ = _calibrated_fast.compiled_answers(calibration, far, None)
+    assert len(rest) == len(refine) == 0
     _assert_same(*_both(lambda: calibration.predict(far, return_residual=True)))
     payload = np.full(3, 5.0)
     nan = AdaptiveIK(PUMA560, on_failure="nan")
@@ -131,6 +134,31 @@ def test_a_query_out_of_reach_is_answered_by_the_numpy_path_alike(trained):
     vars(strict).update({k: v for k, v in vars(nan).items() if k != "on_failure"})
     with pytest.raises(SelfCheckError):
         strict.predict(far, payload=payload)
+
+
+def test_the_reach_sphere_holds_every_pose_of_the_model(trained):
+    ik, _, _ = trained
+    geometry = ik.calibration_.calibrated_geometry_
+    q = np.random.default_rng(4).uniform(PUMA560.joint_limits[:, 0], PUMA560.joint_limits[:, 1], (2000, 6))
+    position = forward_kinematics(geometry, q).position
+    assert not beyond_reach(geometry, position).any()
+    centre, radius = reach_sphere(geometry)
+    # Not a loose bound on the PUMA: its stretched arm comes within 20% of the radius.
+    assert np.linalg.norm(position - centre, axis=1).max() > 0.8 * radius
+
+
+def test_every_solution_agrees_with_the_numpy_path(trained):
+    ik, X, _ = trained
+    payload = np.full(len(X), 5.0)
+    for compiled, numpy in (
+        _both(lambda: ik.predict_all(X, payload=payload)),
+        _both(lambda: ik.calibration_.predict_all(X)),
+    ):
+        np.testing.assert_array_equal(compiled.count, numpy.count)
+        assert compiled.count.min() == 8  # every branch of the PUMA's paper-psom poses
+        np.testing.assert_array_equal(compiled.inside_limits, numpy.inside_limits)
+        np.testing.assert_allclose(compiled.joints, numpy.joints, rtol=0.0, atol=1e-9)
+        np.testing.assert_allclose(compiled.residual, numpy.residual, rtol=0.0, atol=1e-12)
 
 
 def test_a_refit_is_answered_by_its_own_model(trained):
@@ -148,16 +176,16 @@ def test_bad_input_is_refused_alike(trained):
     ik, X, q = trained
     hint = q.copy()
     hint[2, 1] = np.nan
-    enabled = _adaptive_fast.ENABLED
+    enabled = _calibrated_fast.ENABLED
     messages = []
     for path in (True, False):
-        _adaptive_fast.ENABLED = path
+        _calibrated_fast.ENABLED = path
         try:
             with pytest.raises(ValueError, match="q_hint") as hint_error:
                 ik.predict(X, payload=np.full(len(X), 5.0), q_hint=hint)
             with pytest.raises(ValueError, match="X") as shape_error:
                 ik.calibration_.predict(X[:, :11])
         finally:
-            _adaptive_fast.ENABLED = enabled
+            _calibrated_fast.ENABLED = enabled
         messages.append((str(hint_error.value), str(shape_error.value)))
     assert messages[0] == messages[1]

@@ -1,16 +1,18 @@
 """Latency of one IK answer inside a control loop: the learners against roboticstoolbox, one process.
 
-Run: ``python benchmarks/bench_latency.py [--queries N] [--steps N] [--no-first-call]``. Every
+Run: ``python benchmarks/bench_latency.py [--queries N] [--steps N] [--no-first-call | --first-call-only]``. Every
 learner is trained on the ``paper-psom`` workspace and asked the same queries (poses of joints
 drawn uniformly in it): one query at a time (``predict`` on a (1, 12) array; the 50th, 95th and
 99th percentiles and the largest time), then all at once (the time per query of the batch, best of
 three), with the precision the answers reach on the analytic PUMA 560 (mean and largest position
 error in mm, mean orientation error in rad). The exact and the 1-NN decompositions are timed again
-by their numpy path (``decomposition._compiled.ENABLED`` off), in the same run. Then the control
+by their numpy path (``decomposition._compiled.ENABLED`` off), and ``AdaptiveIK`` by its own
+(``learners._calibrated_fast.ENABLED`` off), in the same run. Then the control
 loops: following a slow path with the previous answer as ``q_hint``, and the env's ``reach`` mode
 with the exact learner answering each step (steps a second, env included). Last, the first call of a session: the exact
-decomposition's first ``predict`` in a fresh interpreter, once with an empty numba cache (the
-kernels compile) and once with the cache that run left (they load).
+decomposition's and ``AdaptiveIK``'s first ``predict`` in a fresh interpreter, once with an empty
+numba cache (the kernels compile) and once with the cache that run left (they load);
+``--first-call-only`` runs that part alone.
 
 roboticstoolbox-python (the optional extra ``.[bench]``) answers its own PUMA 560, whose joint
 convention differs from the project's (theta_2 + 180 deg, theta_3 - 180 deg, base and tool turned
@@ -42,7 +44,7 @@ from numpy.typing import NDArray
 
 from decomposition import DecomposedIK, DirectIK, _compiled, train
 from ik_env import PUMA560, PumaIKEnv, forward_kinematics, geodesic_angle
-from learners import AdaptiveIK, LocalPSOM, exact_decomposition, exact_direct, residual_decomposition
+from learners import AdaptiveIK, LocalPSOM, _calibrated_fast, exact_decomposition, exact_direct, residual_decomposition
 
 # Roboticstoolbox's joint vector for the project's: theta_2 + pi, theta_3 - pi (docs/env.md).
 _TO_RTB = np.array([0.0, np.pi, -np.pi, 0.0, 0.0, 0.0])
@@ -182,7 +184,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--queries", type=int, default=200)
     parser.add_argument("--steps", type=int, default=2000, help="steps of the reach loop")
     parser.add_argument("--no-first-call", action="store_true", help="skip the first-call (compile) timing")
+    parser.add_argument("--first-call-only", action="store_true", help="only the first-call (compile) timing")
     args = parser.parse_args(argv)
+    if args.first_call_only:
+        _first_calls()
+        return
     env = PumaIKEnv("paper-psom")
     learners = _learners(env)
     rng = np.random.default_rng(1)
@@ -201,14 +207,15 @@ def main(argv: list[str] | None = None) -> None:
         batched = min(_timed(lambda ik=ik: ik.predict(poses)) for _ in range(3)) / len(poses)
         medians[name] = float(np.median(single))
         print(_row(name, single, batched, _precision(ik.predict(poses), poses), f"{movements} movements"))
-    compiled, _compiled.ENABLED = _compiled.ENABLED, False  # the same learners by their numpy path
-    for name in ("1-NN decomposed", "exact decomposition"):
+    # The same learners by their numpy path.
+    compiled, _compiled.ENABLED, _calibrated_fast.ENABLED = _compiled.ENABLED, False, False
+    for name in ("1-NN decomposed", "exact decomposition", "AdaptiveIK"):
         ik, movements = learners[name]
         single = _single(lambda i, ik=ik: ik.predict(poses[i : i + 1]), len(poses))
         batched = min(_timed(lambda ik=ik: ik.predict(poses)) for _ in range(3)) / len(poses)
         precision = _precision(ik.predict(poses), poses)
         print(_row(f"{name} (numpy path)", single, batched, precision, f"{movements} movements"))
-    _compiled.ENABLED = compiled
+    _compiled.ENABLED = _calibrated_fast.ENABLED = compiled
     print(_policy_row(poses))
     rows, closed_form = _roboticstoolbox(joints, np.random.default_rng(2))
     for row in rows:
@@ -247,17 +254,17 @@ def _policy_row(poses: NDArray) -> str:
     return row.replace("| nan ", "| n/a ")
 
 
-# A fresh interpreter trains the exact decomposition, then times its first predict (kernels compiled or loaded).
+# A fresh interpreter trains a learner, then times its first predict (kernels compiled or loaded).
 _FIRST_CALL = """
 import time
 import numpy as np
 from decomposition import train
 from ik_env import PUMA560, PumaIKEnv, forward_kinematics
-from learners import exact_decomposition
+from learners import AdaptiveIK, exact_decomposition
 env = PumaIKEnv("paper-psom")
 env.reset(seed=0)
-exact = exact_decomposition(PUMA560.joint_limits)
-ik = train(exact, env, strategy="partially-overlapped", movements=64, random_state=0)
+learner, strategy = {LEARNER}
+ik = train(learner, env, strategy=strategy, movements=64, random_state=0)
 pose = forward_kinematics(PUMA560, env.robot.workspace.sample(1, np.random.default_rng(1))).to_array()
 start = time.perf_counter()
 ik.predict(pose)
@@ -268,17 +275,25 @@ print(first, time.perf_counter() - start)
 """
 
 
+_FIRST_LEARNERS = {
+    "exact decomposition": '(exact_decomposition(PUMA560.joint_limits), "partially-overlapped")',
+    "AdaptiveIK": '(AdaptiveIK(PUMA560), "standard")',
+}
+
+
 def _first_calls() -> None:
     """The first predict of a session: with an empty numba cache (compiling) and with the cache it left."""
-    print("\nFirst call of a session (exact decomposition, fresh interpreter; numba's cache in a new directory)")
-    with tempfile.TemporaryDirectory() as cache:
-        environment = {**os.environ, "NUMBA_CACHE_DIR": cache}
-        for label in ("empty cache (compiles)", "cache left by the run before (loads)"):
-            done = subprocess.run(
-                [sys.executable, "-c", _FIRST_CALL], env=environment, capture_output=True, text=True, check=True
-            )
-            first, second = map(float, done.stdout.split())
-            print(f"- {label}: first predict {first:.2f} s, the next {1e6 * second:.0f} us")
+    for name, learner in _FIRST_LEARNERS.items():
+        print(f"\nFirst call of a session ({name}, fresh interpreter; numba's cache in a new directory)")
+        with tempfile.TemporaryDirectory() as cache:
+            environment = {**os.environ, "NUMBA_CACHE_DIR": cache}
+            script = _FIRST_CALL.replace("{LEARNER}", learner)
+            for label in ("empty cache (compiles)", "cache left by the run before (loads)"):
+                done = subprocess.run(
+                    [sys.executable, "-c", script], env=environment, capture_output=True, text=True, check=True
+                )
+                first, second = map(float, done.stdout.split()[-2:])
+                print(f"- {label}: first predict {first:.2f} s, the next {1e6 * second:.0f} us")
 
 
 def _timed(function: Callable[[], object]) -> float:

@@ -40,8 +40,8 @@ def model_arrays(ik: Any) -> tuple:
     tuple
         ``calibrated`` (the calibrated chain's base (4, 4), links (6, 4, 4), theta offset (6,) rad,
         tool translation (3,) m and rotation (3, 3)), ``error`` (the error model's nominal chain,
-        its error transforms (7, 4, 4), their rotations' left Jacobians (7, 3, 3) and translations
-        (7, 3), and layer 2's geometric update (48,)), ``structure`` (compliance on, its 90
+        its error transforms (7, 4, 4), their rotations' updates as angular velocities (7, 3) rad,
+        their translations (7, 3) m, and layer 2's geometric update (48,)), ``structure`` (compliance on, its 90
         coefficients, gravity (3,) m/s^2, the harmonics K and their amplitudes (6, K, 2) rad),
         ``correction`` (layer 3's degree and coefficients (terms, 6)) and ``flags`` (3,) bool:
         which of the three parts there are.
@@ -55,14 +55,16 @@ def model_arrays(ik: Any) -> tuple:
     calibrated = chain_arrays(calibration.calibrated_geometry_)
     p, model = calibration.parameters_, layers.error_model
     pieces = [(p[6 + 6 * k : 9 + 6 * k], p[9 + 6 * k : 12 + 6 * k]) for k in range(7)]
+    update = np.asarray(layers.update * calibration.identifiable_, dtype=np.float64)
     error = (
         np.array(model.base, dtype=np.float64),
         np.array(model.links, dtype=np.float64),
         np.asarray(model.theta_offset + p[:6], dtype=np.float64),
         np.stack([_rigid(t, r) for t, r in pieces]),
-        np.stack([_left_jacobian(r) for _, r in pieces]),
+        # Each error rotation's update as an angular velocity in its frame: J_l(r) times the update.
+        np.stack([_left_jacobian(r) @ update[9 + 6 * k : 12 + 6 * k] for k, (_, r) in enumerate(pieces)]),
         np.stack([np.array(t, dtype=np.float64) for t, _ in pieces]),
-        np.asarray(layers.update * calibration.identifiable_, dtype=np.float64),
+        update,
     )
     structured = layers.structured
     width = 90 if layers.compliance else 0

@@ -36,39 +36,39 @@ __all__ = ["ANSWERED", "AVAILABLE", "FALL_BACK", "delta", "fixed_point", "soluti
 @jit
 def _geometric(error, L, q, out):
     """Adds layer 2's geometric update to out (6,): the error model's pose Jacobian at q times it."""
-    em_base, em_links, em_theta, E, left, shift, u = error
-    theta = q + em_theta
+    em_base, em_links, em_theta, E, turns, shift, u = error
     W, P = np.empty((6, 4, 4)), np.empty((7, 4, 4))
     A, T = np.empty((4, 4)), np.empty((4, 4))
     P[0] = em_base
     mul4(em_base, E[0], T)
     for i in range(6):
         W[i] = T
-        turn_link(theta[i], em_links[i], A)
+        turn_link(q[i] + em_theta[i], em_links[i], A)
         mul4(W[i], A, P[i + 1])
         mul4(P[i + 1], E[i + 1], T)
-    position = T[:3, 3].copy()
-    d, lever, column = np.zeros(6), np.empty(3), np.empty(3)
+    d = np.zeros(6)
     for i in range(6):  # the encoder offsets: joint i's column of the geometric Jacobian
-        for a in range(3):
-            lever[a] = position[a] - W[i, a, 3]
-        axis = W[i, :3, 2].copy()
-        cross(axis, lever, column)
-        for a in range(3):
-            d[a] += column[a] * u[i]
-            d[3 + a] += axis[a] * u[i]
+        x, y, z = W[i, 0, 2], W[i, 1, 2], W[i, 2, 2]
+        a, b, c = T[0, 3] - W[i, 0, 3], T[1, 3] - W[i, 1, 3], T[2, 3] - W[i, 2, 3]
+        d[0] += (y * c - z * b) * u[i]
+        d[1] += (z * a - x * c) * u[i]
+        d[2] += (x * b - y * a) * u[i]
+        d[3] += x * u[i]
+        d[4] += y * u[i]
+        d[5] += z * u[i]
+    w, lever = np.empty(3), np.empty(3)
     for k in range(7):  # each error transform: its translation, then its rotation vector
         start = 6 + 6 * k
-        PR = P[k, :3, :3].copy()
-        w = PR @ (left[k] @ u[start + 3 : start + 6])
-        pivot = P[k, :3, 3] + PR @ shift[k]
-        moved = PR @ u[start : start + 3]
-        for a in range(3):
-            lever[a] = position[a] - pivot[a]
-        cross(w, lever, column)
-        for a in range(3):
-            d[a] += moved[a] + column[a]
-            d[3 + a] += w[a]
+        for r in range(3):
+            w[r] = P[k, r, 0] * turns[k, 0] + P[k, r, 1] * turns[k, 1] + P[k, r, 2] * turns[k, 2]
+            pivot = P[k, r, 3] + P[k, r, 0] * shift[k, 0] + P[k, r, 1] * shift[k, 1] + P[k, r, 2] * shift[k, 2]
+            lever[r] = T[r, 3] - pivot
+            d[r] += P[k, r, 0] * u[start] + P[k, r, 1] * u[start + 1] + P[k, r, 2] * u[start + 2]
+        d[0] += w[1] * lever[2] - w[2] * lever[1]
+        d[1] += w[2] * lever[0] - w[0] * lever[2]
+        d[2] += w[0] * lever[1] - w[1] * lever[0]
+        for r in range(3):
+            d[3 + r] += w[r]
     for a in range(3):
         out[a] += d[a]
         out[3 + a] += L * d[3 + a]
@@ -136,11 +136,13 @@ def _smooth(correction, q, out):
             for v in range(width - 1, -1, -1):
                 basis[b * width + v] = x * values[j, v]
         size *= width
+    totals = np.zeros(6)
+    for t in range(coef.shape[0]):  # row by row: coef is C-ordered (terms, 6)
+        x = basis[t]
+        for o in range(6):
+            totals[o] += x * coef[t, o]
     for o in range(6):
-        total = 0.0
-        for t in range(coef.shape[0]):
-            total += basis[t] * coef[t, o]
-        out[o] += total
+        out[o] += totals[o]
 
 
 @jit

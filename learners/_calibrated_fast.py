@@ -23,6 +23,7 @@ from ik_env import ArmGeometry, rotation_from_rotvec
 from ik_env.closed_form import OPWStructure, invert
 from learners import _calibrated_kernels as kernels
 from learners._calibrated_model import _CORRECTIONS, reach_sphere
+from learners._calibrated_search import APART, INSET, MARGIN, SOLVED
 
 __all__ = ["ENABLED", "chain_arrays", "compiled_answers", "opw_arrays", "search_arrays"]
 
@@ -71,7 +72,6 @@ def search_arrays(ik: Any) -> tuple[tuple, tuple] | None:
     """
     if not (ENABLED and kernels.AVAILABLE and type(getattr(ik, "closed_form_", None)) is OPWStructure):
         return None
-    from learners.calibration import _APART, _INSET, _MARGIN, _SOLVED  # calibration imports this module
 
     objects = (ik.calibrated_geometry_, ik.closed_form_, ik.training_range_, ik._joints, ik._tree, ik.nominal)
     values = (float(ik.length_scale), int(ik.max_iter), int(ik.n_starts))
@@ -81,7 +81,7 @@ def search_arrays(ik: Any) -> tuple[tuple, tuple] | None:
     width = ik.joint_high_ - ik.joint_low_
     limits = ik.nominal.joint_limits
     low, high = (np.ascontiguousarray(limits[:, k], dtype=np.float64) for k in (0, 1))
-    inset = _INSET * (high - low)
+    inset = INSET * (high - low)
     joints = np.ascontiguousarray(ik._joints, dtype=np.float64)
     model = (
         opw_arrays(ik.closed_form_),
@@ -89,14 +89,14 @@ def search_arrays(ik: Any) -> tuple[tuple, tuple] | None:
         chain_arrays(ik.calibrated_geometry_),
         tuple(np.asarray(a, dtype=np.float64) for a in (ik.training_range_.joint_low, ik.training_range_.joint_high)),
         joints,
-        (ik.joint_low_ - _MARGIN * width, ik.joint_high_ + _MARGIN * width),
+        (ik.joint_low_ - MARGIN * width, ik.joint_high_ + MARGIN * width),
         np.ascontiguousarray(ik._tree.data, dtype=np.float64),
         np.clip(joints, low + inset, high - inset),
         int(ik.n_starts),
-        float(_APART),
+        float(APART),
         *reach_sphere(ik.calibrated_geometry_),
     )
-    settings = (values[0], low, high, inset, values[1], float(ik._lm()["tol"]), float(_SOLVED), int(_CORRECTIONS))
+    settings = (values[0], low, high, inset, values[1], float(ik._lm()["tol"]), float(SOLVED), int(_CORRECTIONS))
     ik._kernel_arrays = (objects, values, (model, settings))
     return model, settings
 

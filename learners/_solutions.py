@@ -8,6 +8,11 @@ its solutions. ``AdaptiveIK`` follows each of them through its fixed-point itera
 corrected model (``learners.adaptive``): the calibrated model asked for the query moved by minus
 the correction, from the previous answer, until the correction settles.
 
+Where ``CalibratedIK``'s compiled kernels apply (``learners._calibrated_fast``), the candidates of
+both come from them (``_calibrated_kernels.candidates``, ``_adaptive_kernels.solutions``): the same
+steps per row, stopping the damped least squares at the 1e-26 m^2 rounding floor; answers equal to
+the numpy path's to 1e-9 rad.
+
 Weighted and position-only queries: ``decomposition.weighted`` on the learner's own model, from
 ``q_hint`` or ``decomposition.weighted.search_starts``.
 """

@@ -24,7 +24,9 @@ lost to calibration by up to 5x on held-out poses.)
 
 IK solves the corrected model by fixed-point iteration on the calibrated one: the calibrated
 model is asked for the query moved by minus the correction at the current answer, a contraction
-because the correction (millimetres) changes slowly with the joints.
+because the correction (millimetres) changes slowly with the joints. Where ``CalibratedIK``'s
+compiled kernels apply, the calibrated start and the fixed point are one compiled call
+(``learners._adaptive_fast``), its answers the numpy path's to 1e-9 rad.
 """
 
 from __future__ import annotations

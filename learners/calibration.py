@@ -24,30 +24,17 @@ from ik_env.closed_form import OPWStructure
 from ik_env.offset_closed_form import ParallelAxesStructure
 from learners._calibrated_fast import compiled_answers
 from learners._calibrated_model import (
-    beyond_reach,
     bounded_refinement,
-    closed_form_starts,
     features,
     features_and_jacobian,
     identify,
 )
+from learners._calibrated_search import INSET, SOLVED, multi_start_answers
 from learners._error_model import PARAMETER_NAMES
-from learners._search import NumericInterval, levenberg_marquardt, multi_start_search
+from learners._search import NumericInterval, levenberg_marquardt
 from learners._solutions import CalibratedSolutions
 
 __all__ = ["PARAMETER_NAMES", "CalibratedIK"]
-
-# An IK answer whose residual (m: position, and length_scale times the rotation matrix) is below
-# this is exact: float64 rounding over a 2 m arm leaves 1e-15.
-_SOLVED = 1e-10
-# An answer counts as on the training data's branch inside their joint box widened by this fraction
-# of its width on each side: a dozen random samples fall short of their workspace's edges.
-_MARGIN = 0.25
-# Starts beyond a joint limit are moved inside it by this fraction of the joint's range.
-_INSET = 0.01
-# Training samples whose joints lie this far apart (rad, Euclidean over the six) start separate
-# searches: closer ones fall in the same basin.
-_APART = 0.3
 
 
 class CalibratedIK(CalibratedSolutions, RegressorMixin, BaseEstimator):
@@ -160,13 +147,23 @@ class CalibratedIK(CalibratedSolutions, RegressorMixin, BaseEstimator):
     range), then the joints of training samples near the query in pose (``n_starts``, apart from
     each other), start Levenberg-Marquardt searches on the calibrated model, inside the nominal
     joint limits, until one reaches the pose (1e-10 m) within the training joints' box widened by
-    a quarter. A query no start reaches gets a bounded trust-region solve from its best answer.
+    a quarter. A query no start reaches gets a bounded trust-region solve from its best answer;
+    one whose position lies beyond the calibrated model's reach sphere (the base frame's origin,
+    the sum of its link and tool lengths: :func:`learners._calibrated_model.reach_sphere`) cannot be
+    reached by any start, and is searched from the first closed-form start and the nearest
+    training sample only, unrefined (1-2 ms compiled, where the full search took about 1 s): its
+    residual (``return_residual``) says by how much it misses.
     Measured from 12 noise-free movements: every query of the PUMA's ``paper-psom`` and the OPW
     arms' reference boxes answered to 1e-10 mm; over the whole joint ranges, 11 of 48000 queries
     (next to a joint limit, or with the wrist centre near axis 1) end at a local minimum, worst
     3.7 mm. Without a closed form (``closed_form=False``, or chains of neither structure such as
     the CRX and the GoFa) the starts are the training samples only: exact on the reference boxes,
     less sure on wide ones.
+
+    Where numba imports and the nominal arm has the OPW closed form, ``predict`` and ``predict_all``
+    run these searches in compiled kernels (``learners._calibrated_fast``; ``PUMA_IK_COMPILED=0``
+    keeps numpy): the same steps, answers equal to the numpy path's to 1e-9 rad
+    (``tests/test_adaptive_compiled.py``), about 0.15 ms a single query where numpy takes 4 ms.
     """
 
     _parameter_constraints: ClassVar[dict[str, list]] = {
@@ -311,19 +308,19 @@ class CalibratedIK(CalibratedSolutions, RegressorMixin, BaseEstimator):
         targets = features(X, float(self.length_scale))
         low, high = self.nominal.joint_limits[:, 0], self.nominal.joint_limits[:, 1]
         # A start beyond a limit begins just inside it: one on the limit stops at a minimum there.
-        inset = _INSET * (high - low)
+        inset = INSET * (high - low)
         # The compiled kernel answers what it can (learners._calibrated_fast); numpy the rows left.
         joints, rest, refine, cost = compiled_answers(self, X, hint)
         if len(refine):
             searched = (targets[refine], joints[refine], cost[refine], low, high)
-            joints[refine] = bounded_refinement(self._forward, *searched, solved=_SOLVED)
+            joints[refine] = bounded_refinement(self._forward, *searched, solved=SOLVED)
         if hint is not None and len(rest):
             start = np.clip(hint[rest], low + inset, high - inset)
             s, cost = levenberg_marquardt(self._forward, targets[rest], start, low, high, **self._lm())
-            reached = np.sqrt(cost) <= _SOLVED
+            reached = np.sqrt(cost) <= SOLVED
             joints[rest[reached]], rest = s[reached], rest[~reached]
         if len(rest):
-            joints[rest] = self._answer(targets[rest], X[rest], low, high, inset)
+            joints[rest] = multi_start_answers(self, targets[rest], X[rest], low, high, inset)
         if not return_residual:
             return joints
         reached_pose = forward_kinematics(self.calibrated_geometry_, joints)
@@ -333,51 +330,6 @@ class CalibratedIK(CalibratedSolutions, RegressorMixin, BaseEstimator):
     def _lm(self) -> dict[str, Any]:
         """The Levenberg-Marquardt settings of every IK search."""
         return {"max_iter": int(self.max_iter), "tol": 1e-13}
-
-    def _answer(self, targets: NDArray, X: NDArray, low: NDArray, high: NDArray, inset: NDArray) -> NDArray:
-        """Joints (n, 6) for features ``targets`` (n, 12) of poses X (n, 12), without a hint (Notes).
-
-        The project's multi-start search (``learners._search``) from the closed form's solutions,
-        then the training samples: an answer solves a query when it reaches the pose and lies in
-        the training box widened by :data:`_MARGIN`; failing that, one that reaches the pose beats
-        one that does not, among those that do the one least beyond the box wins, and among the
-        others the lower residual.
-        """
-        joints = self._joints
-        width = self.joint_high_ - self.joint_low_
-        box_low, box_high = self.joint_low_ - _MARGIN * width, self.joint_high_ + _MARGIN * width
-
-        def apart(a: NDArray, b: NDArray) -> NDArray[np.bool_]:
-            return np.linalg.norm(joints[a] - joints[b], axis=1) >= _APART
-
-        def beyond_box(s: NDArray, cost: NDArray) -> NDArray[np.float64]:
-            # Reaching the pose comes first (an answer that does not is never preferred), then the box.
-            beyond = np.sum(np.maximum(box_low - s, 0.0) + np.maximum(s - box_high, 0.0), axis=1)
-            return np.where(np.sqrt(cost) <= _SOLVED, beyond, np.inf)
-
-        first, usable = np.zeros((len(X), 0, 6)), np.zeros((len(X), 0), dtype=bool)
-        if self.closed_form_ is not None:
-            model = (self.closed_form_, self.nominal, self.calibrated_geometry_)
-            first, usable = closed_form_starts(*model, self.training_range_, self._joint_tree, X, low, high, inset)
-        starts = np.clip(joints, low + inset, high - inset)
-
-        def search(rows: NDArray, n_starts: int, k: int | None) -> tuple[NDArray, NDArray]:
-            settings = {"apart": apart, "good_enough": _SOLVED, "penalty": beyond_box, **self._lm()}
-            hints = {"first": first[rows, :k], "first_usable": usable[rows, :k]} if first.shape[1] else {}
-            return multi_start_search(
-                self._forward, targets[rows], self._tree, starts, low, high, n_starts=n_starts, **settings, **hints
-            )
-
-        # A position beyond the model's reach sphere: no start reaches it, so its answer is the best of
-        # the first closed-form start and the nearest sample's, unrefined (the full search took 1 s).
-        far = beyond_reach(self.calibrated_geometry_, X[:, :3])
-        best, cost = np.empty((len(X), 6)), np.zeros(len(X))
-        if far.any():
-            best[far] = search(far, 1, 1)[0]
-        if (~far).any():
-            best[~far], cost[~far] = search(~far, int(self.n_starts), None)
-        # The batched search only clips its steps at the joint limits, which can stall it on one.
-        return bounded_refinement(self._forward, targets, best, cost, low, high, solved=_SOLVED)
 
     def outside(self, X: ArrayLike) -> NDArray[np.bool_]:
         """Whether each pose (n, 12) lies outside what the learner was trained on, shape (n,).

@@ -7,7 +7,8 @@ drawn uniformly in it): one query at a time (``predict`` on a (1, 12) array; the
 three), with the precision the answers reach on the analytic PUMA 560 (mean and largest position
 error in mm, mean orientation error in rad). The exact and the 1-NN decompositions are timed again
 by their numpy path (``decomposition._compiled.ENABLED`` off), and ``AdaptiveIK`` by its own
-(``learners._calibrated_fast.ENABLED`` off), in the same run. Then the control
+(``learners._calibrated_fast.ENABLED`` off), in the same run, and both ``AdaptiveIK`` and its
+``CalibratedIK`` on poses out of reach (moved 2.5 m from the origin). Then the control
 loops: following a slow path with the previous answer as ``q_hint``, and the env's ``reach`` mode
 with the exact learner answering each step (steps a second, env included). Last, the first call of a session: the exact
 decomposition's and ``AdaptiveIK``'s first ``predict`` in a fresh interpreter, once with an empty
@@ -36,6 +37,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -223,6 +225,7 @@ def main(argv: list[str] | None = None) -> None:
     if closed_form is not None:
         for name in ("exact decomposition", "AdaptiveIK"):
             print(f"- {name} single median / roboticstoolbox ikine_a median: {medians[name] / closed_form:.2f}")
+    print(_out_of_reach(learners["AdaptiveIK"][0], poses[:20]))
     print("\nControl loops (the exact decomposition)")
     exact = learners["exact decomposition"][0]
     seconds, (p_mean, p_max, o_mean) = _tracking(exact, PumaIKEnv("paper-psom"), 500, np.random.default_rng(3))
@@ -235,6 +238,33 @@ def main(argv: list[str] | None = None) -> None:
     print(f"- reach mode (ArmIKReach-v0's loop, PyBullet included): {rate:.0f} steps/s, {100 * success:.0f}% success")
     if not args.no_first_call:
         _first_calls()
+
+
+def _out_of_reach(ik: Any, poses: NDArray) -> str:
+    """Median single-query times of poses moved 2.5 m from the world origin (beyond the PUMA's reach).
+
+    ``AdaptiveIK`` and its ``CalibratedIK``, compiled and by their numpy path; each answer misses its
+    pose, as its self-check says (the warnings are silenced).
+    """
+    far = poses.copy()
+    far[:, :3] *= 2.5 / np.linalg.norm(far[:, :3], axis=1, keepdims=True)
+    times = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for compiled in (True, False):
+            _calibrated_fast.ENABLED = compiled
+            for name, learner in (("AdaptiveIK", ik), ("its CalibratedIK", ik.calibration_)):
+                times[name, compiled] = np.median(
+                    [_timed(lambda i=i, a=learner: a.predict(far[i : i + 1])) for i in range(len(far))]
+                )
+        _calibrated_fast.ENABLED = True
+        residual = ik.predict(far, return_residual=True)[1]
+    parts = [
+        f"{name} {1e3 * times[name, True]:.1f} ms (numpy path {1e3 * times[name, False]:.0f} ms)"
+        for name in ("AdaptiveIK", "its CalibratedIK")
+    ]
+    reach = f"- {len(far)} poses out of reach (2.5 m from the origin), median single query: {', '.join(parts)}"
+    return f"{reach}; self-check at least {1e3 * residual.min():.0f} mm"
 
 
 def _policy_row(poses: NDArray) -> str:

@@ -1,12 +1,11 @@
-"""``AdaptiveIK.predict`` after its calibrated start: the fixed point on the corrected model.
+"""``AdaptiveIK.predict``'s answers: the calibrated start, then the fixed point on the corrected model.
 
-By the compiled kernel (:mod:`learners._adaptive_kernels`) where it applies, else by numpy (the
-same steps batched: :func:`numpy_fixed_point`). The kernel hands back the rows it cannot finish
-as the numpy path would (a hint's search that does not reach its moved pose, which the numpy path
-answers by ``CalibratedIK``'s full multi-start search); the numpy path answers those from the same
-start. Both agree to rounding (``tests/test_adaptive_compiled.py``).
-
-The compiled path is on with ``CalibratedIK``'s (``learners._calibrated_fast.ENABLED``).
+By the compiled kernel (:func:`learners._adaptive_kernels.fixed_point`: ``CalibratedIK``'s search,
+then the fixed point, in one call) where ``CalibratedIK``'s kernels apply
+(``learners._calibrated_fast.ENABLED``, an OPW nominal arm), else by numpy: ``CalibratedIK.predict``,
+then :func:`numpy_fixed_point`, the same steps batched. A row the kernel hands back (a calibrated
+search it leaves unsolved, which the numpy path refines by scipy, or a singular damped system) is
+answered by the numpy path from the start. Both agree to 1e-9 rad (``tests/test_adaptive_compiled.py``).
 """
 
 from __future__ import annotations

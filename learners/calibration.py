@@ -151,8 +151,8 @@ class CalibratedIK(CalibratedSolutions, RegressorMixin, BaseEstimator):
     one whose position lies beyond the calibrated model's reach sphere (the base frame's origin,
     the sum of its link and tool lengths: :func:`learners._calibrated_model.reach_sphere`) cannot be
     reached by any start, and is searched from the first closed-form start and the nearest
-    training sample only, unrefined (1-2 ms compiled, where the full search took about 1 s): its
-    residual (``return_residual``) says by how much it misses.
+    training sample only, unrefined (0.4 ms compiled, 65 ms numpy, where the full search took about
+    1 s: ``benchmarks/bench_latency.py``): its residual (``return_residual``) says by how much it misses.
     Measured from 12 noise-free movements: every query of the PUMA's ``paper-psom`` and the OPW
     arms' reference boxes answered to 1e-10 mm; over the whole joint ranges, 11 of 48000 queries
     (next to a joint limit, or with the wrist centre near axis 1) end at a local minimum, worst
@@ -163,7 +163,8 @@ class CalibratedIK(CalibratedSolutions, RegressorMixin, BaseEstimator):
     Where numba imports and the nominal arm has the OPW closed form, ``predict`` and ``predict_all``
     run these searches in compiled kernels (``learners._calibrated_fast``; ``PUMA_IK_COMPILED=0``
     keeps numpy): the same steps, answers equal to the numpy path's to 1e-9 rad
-    (``tests/test_adaptive_compiled.py``), about 0.15 ms a single query where numpy takes 4 ms.
+    (``tests/test_adaptive_compiled.py``), about 0.1 ms a single query on the PUMA 560
+    (``benchmarks/bench_predict_all.py``).
     """
 
     _parameter_constraints: ClassVar[dict[str, list]] = {

@@ -78,12 +78,23 @@ def turn_link(theta, link, A):
 
 @jit
 def chain_frames(base, links, q, offset, T):
-    """World frames T (7, 4, 4) of a normalised chain (``ik_env.chain``) at joints q (6,) plus offset (6,)."""
-    T[0] = base
-    A = np.empty((4, 4))
+    """World frames T (7, 4, 4) of a normalised chain (``ik_env.chain``) at joints q (6,) plus offset (6,).
+
+    ``T[i + 1] = T[i] @ Rz(q_i + offset_i) @ links[i]``, the products of :func:`turn_link` and
+    :func:`mul4` written out in place (no array views in the loop: each costs a reference count).
+    """
+    for r in range(4):
+        for k in range(4):
+            T[0, r, k] = base[r, k]
     for i in range(6):
-        turn_link(q[i] + offset[i], links[i], A)
-        mul4(T[i], A, T[i + 1])
+        c, s = math.cos(q[i] + offset[i]), math.sin(q[i] + offset[i])
+        for k in range(4):
+            a0 = c * links[i, 0, k] - s * links[i, 1, k]
+            a1 = s * links[i, 0, k] + c * links[i, 1, k]
+            a2, a3 = links[i, 2, k], links[i, 3, k]
+            for r in range(3):
+                T[i + 1, r, k] = T[i, r, 0] * a0 + T[i, r, 1] * a1 + T[i, r, 2] * a2 + T[i, r, 3] * a3
+        T[i + 1, 3, 0], T[i + 1, 3, 1], T[i + 1, 3, 2], T[i + 1, 3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
 @jit

@@ -1,18 +1,20 @@
 """Latency of one IK answer inside a control loop: the learners against roboticstoolbox, one process.
 
-Run: ``python benchmarks/bench_latency.py [--queries N] [--steps N] [--no-first-call | --first-call-only]``. Every
-learner is trained on the ``paper-psom`` workspace and asked the same queries (poses of joints
-drawn uniformly in it): one query at a time (``predict`` on a (1, 12) array; the 50th, 95th and
-99th percentiles and the largest time), then all at once (the time per query of the batch, best of
-three), with the precision the answers reach on the analytic PUMA 560 (mean and largest position
-error in mm, mean orientation error in rad). The exact and the 1-NN decompositions are timed again
-by their numpy path (``decomposition._compiled.ENABLED`` off), and ``AdaptiveIK`` by its own
+Run: ``python benchmarks/bench_latency.py [--queries N] [--steps N] [--no-first-call |
+--first-call-only]``. Every learner is trained on the ``paper-psom`` workspace and asked the same
+queries (poses of joints drawn uniformly in it): one query at a time (``predict`` on a (1, 12)
+array; the 50th, 95th and 99th percentiles and the largest wall-clock time, and the median and 99th
+percentile of the thread's CPU time: on a shared machine a wall-clock tail is mostly preemption),
+then all at once (the time per query of the batch, best of three), with the precision the answers
+reach on the analytic PUMA 560 (mean and largest position error in mm, mean orientation error in
+rad). The exact and the 1-NN decompositions are timed again by their numpy path
+(``decomposition._compiled.ENABLED`` off), and ``AdaptiveIK`` by its own
 (``learners._calibrated_fast.ENABLED`` off), in the same run, and both ``AdaptiveIK`` and its
-``CalibratedIK`` on poses out of reach (moved 2.5 m from the origin). Then the control
-loops: following a slow path with the previous answer as ``q_hint``, and the env's ``reach`` mode
-with the exact learner answering each step (steps a second, env included). Last, the first call of a session: the exact
-decomposition's and ``AdaptiveIK``'s first ``predict`` in a fresh interpreter, once with an empty
-numba cache (the kernels compile) and once with the cache that run left (they load);
+``CalibratedIK`` on poses out of reach (moved 2.5 m from the origin). Then the control loops:
+following a slow path with the previous answer as ``q_hint``, and the env's ``reach`` mode with the
+exact learner answering each step (steps a second, env included). Last, the first call of a session:
+the exact decomposition's and ``AdaptiveIK``'s first ``predict`` in a fresh interpreter, once with
+an empty numba cache (the kernels compile) and once with the cache that run left (they load);
 ``--first-call-only`` runs that part alone.
 
 roboticstoolbox-python (the optional extra ``.[bench]``) answers its own PUMA 560, whose joint
@@ -77,13 +79,18 @@ def _learners(env: PumaIKEnv) -> dict[str, tuple[Any, str]]:
 
 
 def _single(answer: Callable[[int], object], n: int) -> NDArray:
+    """Each of n single answers' wall-clock and thread CPU seconds, shape (n, 2).
+
+    On a shared machine a wall-clock tail is mostly the query's thread waiting for a core (a
+    preemption costs milliseconds); its CPU time is what the query itself took.
+    """
     for i in range(min(5, n)):  # warm-up: kernels are built on the first query
         answer(i)
-    seconds = np.empty(n)
+    seconds = np.empty((n, 2))
     for i in range(n):
-        start = time.perf_counter()
+        cpu, start = time.thread_time(), time.perf_counter()
         answer(i)
-        seconds[i] = time.perf_counter() - start
+        seconds[i] = time.perf_counter() - start, time.thread_time() - cpu
     return seconds
 
 
@@ -97,9 +104,10 @@ def _precision(joints: NDArray, poses: NDArray) -> tuple[float, float, float]:
 def _row(name: str, single: NDArray, batched: float | None, precision: tuple[float, float, float], note: str) -> str:
     batch = "n/a" if batched is None else f"{1e6 * batched:.1f}"
     p_mean, p_max, o_mean = precision
-    p50, p95, p99, top = 1e6 * np.percentile(single, [50, 95, 99, 100])
+    p50, p95, p99, top = 1e6 * np.percentile(single[:, 0], [50, 95, 99, 100])
+    cpu50, cpu99 = 1e6 * np.percentile(single[:, 1], [50, 99])
     return (
-        f"| {name} | {p50:.0f} | {p95:.0f} | {p99:.0f} | {top:.0f} | {batch} | "
+        f"| {name} | {p50:.0f} | {p95:.0f} | {p99:.0f} | {top:.0f} | {cpu50:.0f} | {cpu99:.0f} | {batch} | "
         f"{p_mean:.2g} | {p_max:.2g} | {o_mean:.2g} | {note} |"
     )
 
@@ -126,7 +134,7 @@ def _roboticstoolbox(workspace_joints: NDArray, rng: np.random.Generator) -> tup
     def timed_row(name: str, solve: Callable[[int], Any], note: str) -> str:
         solutions = []
         single = _single(lambda i: solutions.append(solve(i)), len(targets))
-        medians.append(float(np.median(single)))
+        medians.append(float(np.median(single[:, 0])))
         found = solutions[-len(targets) :]  # the warm-up's answers come first
         errors = np.array([error(s.q, t) for s, t in zip(found, targets, strict=True) if s.success])
         rate = np.mean([s.success for s in found])
@@ -213,15 +221,15 @@ def main(argv: list[str] | None = None) -> None:
     env.close()
     print(f"{args.queries} queries on paper-psom, one process; single-query times and batched time per query in us\n")
     print(
-        "| learner | single p50 | p95 | p99 | max | batched (us/query) | pos mean (mm) | pos max (mm) "
-        "| ori mean (rad) | trained on |"
+        "| learner | single p50 | p95 | p99 | max | CPU p50 | CPU p99 | batched (us/query) | pos mean (mm) "
+        "| pos max (mm) | ori mean (rad) | trained on |"
     )
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     medians = {}
     for name, (ik, movements) in learners.items():
         single = _single(lambda i, ik=ik: ik.predict(poses[i : i + 1]), len(poses))
         batched = min(_timed(lambda ik=ik: ik.predict(poses)) for _ in range(3)) / len(poses)
-        medians[name] = float(np.median(single))
+        medians[name] = float(np.median(single[:, 0]))
         print(_row(name, single, batched, _precision(ik.predict(poses), poses), f"{movements} movements"))
     # The same learners by their numpy path.
     compiled, _compiled.ENABLED, _calibrated_fast.ENABLED = _compiled.ENABLED, False, False

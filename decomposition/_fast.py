@@ -209,7 +209,9 @@ class Kernels:
         self._built: dict[str, tuple[Any, Kernel, list[tuple[Any, str, Any]]]] = {}
         # decomposition._compiled's arguments of the compiled operation, what they were read from (objects,
         # attribute names, getattr defaults) and the values read.
-        self.compiled: tuple[Any, tuple[tuple, tuple, tuple], tuple] | None = None
+        self.compiled: tuple[Any, tuple[tuple[Any, ...], tuple[str, ...], tuple[None, ...]], tuple[Any, ...]] | None = (
+            None
+        )
 
     def ask(
         self, name: str, component: Any, X: NDArray[np.float64], width: int, hint: NDArray[np.float64] | None = None

@@ -130,7 +130,9 @@ class FittedDecomposition:
             kernels=kernels,
         )
 
-    def ask(self, name: str, X: NDArray[np.float64], width: int, hint: NDArray | None = None) -> NDArray[np.float64]:
+    def ask(
+        self, name: str, X: NDArray[np.float64], width: int, hint: NDArray[np.float64] | None = None
+    ) -> NDArray[np.float64]:
         """Component ``name``'s answer for inputs X, or a ValueError naming it.
 
         Parameters

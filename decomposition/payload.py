@@ -134,6 +134,10 @@ class AtPayload:
         payload held, theta (n, 3) rad -> X* (n, 3) m (``decomposition.fitted.forward_model``).
     """
 
+    component: Any
+    payload: float
+    forward_: Any
+
     def __init__(self, component: Any, payload: float) -> None:
         self.component, self.payload = component, float(payload)
         self._kernel, _ = kernel(component)

@@ -38,6 +38,13 @@ class BasisModel:
     ``trig_basis_jacobian`` (to the rounding of the matrix product), in a fraction of the calls.
     """
 
+    pipeline: Pipeline
+    harmonics: NDArray[np.float64]
+    width: int
+    linear: Any
+    joint: NDArray[np.int_]
+    derived: NDArray[np.int_]
+
     def __init__(self, pipeline: Pipeline, degree: int, joints: int, linear: Any) -> None:
         self.pipeline = pipeline
         self.harmonics = np.arange(1, degree + 1, dtype=np.float64)

@@ -27,6 +27,9 @@ from learners._search import NumericInterval, validated_rows
 
 __all__ = ["ConditionedBasis", "bound_model", "held_at"]
 
+Function = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+"""A forward model or its Jacobian as a function of the inputs (n, d)."""
+
 
 class ConditionedBasis(TransformerMixin, BaseEstimator):
     """Joints and conditions (n, m + k) -> the kinematic basis of the joints times [1, c_1, ..., c_k].
@@ -125,8 +128,8 @@ def bound_model(forward: Any, condition: NDArray[np.float64]) -> BasisModel | No
 
 
 def held_at(
-    condition: NDArray[np.float64], forward: Callable, jacobian: Callable | None, joints: int
-) -> tuple[Callable, Callable | None]:
+    condition: NDArray[np.float64], forward: Function, jacobian: Function | None, joints: int
+) -> tuple[Function, Function | None]:
     """A forward model of (y, c) and its Jacobian (or None) as functions of y alone, c held at ``condition`` (k,).
 
     The Jacobian keeps the first ``joints`` columns: the conditions are not solved for.

@@ -11,11 +11,10 @@ Why numba: it compiles these loops as written (no second language, no build step
 its wheels exist for every platform the project supports and its requirement on numpy
 (``<2.6,>=1.22`` for 0.68) matches the project's; ``cache=True`` keeps the machine code between
 sessions (in ``__pycache__`` beside this file, or numba's user cache directory where that is not
-writable). numba checks a cached function against its own file only: after an edit of this module
-in a development checkout, touch ``_nearest_kernels.py`` and ``_solution_kernels.py`` too (their
-kernels call these) or clear ``decomposition/__pycache__``; an installed release replaces every
-file. Cython or a C extension would need a compiler at install time; JAX or PyTorch cost
-hundreds of megabytes and more per-call overhead than the query itself.
+writable; numba checks a cached function against its own file only: after editing this module,
+touch ``_nearest_kernels.py`` and ``_solution_kernels.py``, which call it). Cython or a C extension
+would need a compiler at install time; JAX or PyTorch cost hundreds of megabytes and more per-call
+overhead than the query itself.
 
 Without numba (or with ``PUMA_IK_COMPILED=0`` in the environment) the functions below stay plain
 Python, and the estimators answer by their numpy path instead (``decomposition._compiled``).

@@ -164,6 +164,22 @@ def solve6(A, g, step):
 
 
 @jit
+def normal_equations(J, r, JtJ, g):
+    """g = J^T r (k,) and JtJ = J^T J (k, k) written, for J (d, k) and r (d,): the searches' step system."""
+    d, k = J.shape
+    for i in range(k):
+        total = 0.0
+        for o in range(d):
+            total += J[o, i] * r[o]
+        g[i] = total
+        for j in range(k):
+            total = 0.0
+            for o in range(d):
+                total += J[o, i] * J[o, j]
+            JtJ[i, j] = total
+
+
+@jit
 def levenberg_marquardt(calibrated, L, target, start, low, high, max_iter, tol, s):
     """``learners._search``'s search of one problem on the calibrated features; s (6,) is written.
 
@@ -180,16 +196,7 @@ def levenberg_marquardt(calibrated, L, target, start, low, high, max_iter, tol, 
     cost = np.dot(r, r)
     lam = _LAMBDA
     for _ in range(max_iter):
-        for i in range(6):
-            total = 0.0
-            for o in range(12):
-                total += J[o, i] * r[o]
-            g[i] = total
-            for j in range(6):
-                total = 0.0
-                for o in range(12):
-                    total += J[o, i] * J[o, j]
-                JtJ[i, j] = total
+        normal_equations(J, r, JtJ, g)
         for i in range(6):
             JtJ[i, i] += lam * (JtJ[i, i] + 1e-12)
         if not solve6(JtJ, g, step):
@@ -244,17 +251,9 @@ def damped_least_squares(calibrated, L, target, start, max_iter, tol, s):
         cost += r[o] * r[o]
     lam = _DAMPING
     for _ in range(max_iter):
+        normal_equations(J, r, JtJ, g)
         largest = 0.0
         for i in range(6):
-            total = 0.0
-            for o in range(12):
-                total += J[o, i] * r[o]
-            g[i] = total
-            for j in range(6):
-                total = 0.0
-                for o in range(12):
-                    total += J[o, i] * J[o, j]
-                JtJ[i, j] = total
             largest = max(largest, JtJ[i, i])
         for i in range(6):
             JtJ[i, i] += lam * JtJ[i, i] + _FLOOR * largest + 1e-300

@@ -10,7 +10,12 @@ from ik_env import PUMA560, ROBOTS, Perturbation, PumaIKEnv, forward_kinematics,
 from learners import AdaptiveIK, CalibratedIK, _adaptive_fast, _adaptive_kernels, _calibrated_fast, _calibrated_kernels
 from learners._calibrated_model import beyond_reach, reach_sphere
 
-pytestmark = pytest.mark.skipif(not _adaptive_kernels.AVAILABLE, reason="numba is not installed")
+# numba is a dependency, but the package keeps a numpy path for platforms without it
+# (learners._calibrated_fast); every test here compares the kernels against that path, so without
+# numba there is nothing to compare and the numpy path's own tests (test_adaptive.py) still run.
+pytestmark = pytest.mark.skipif(
+    not _adaptive_kernels.AVAILABLE, reason="numba is not installed: no compiled kernels to compare with the numpy path"
+)
 
 CHANGE = Perturbation(
     joint_offset=[0.0, 0.01, -0.01, 0.0, 0.02, 0.0],

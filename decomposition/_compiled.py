@@ -34,6 +34,7 @@ from sklearn.linear_model import LinearRegression, Ridge
 from sklearn.pipeline import Pipeline
 
 from decomposition._base import split_poses
+from decomposition._branch_search import searched_again, warm
 from decomposition._fast import Kernels, _Affine, _Nearest, _Pipeline, _Standardised, kernel
 from decomposition.branches import answer, box_starts
 from decomposition.residual import Residual
@@ -204,6 +205,9 @@ def _models(ik: Any, cache: Kernels) -> tuple | None:
         # query (a Python loop over the 30-50 sources cost 4 us of a 40 us answer).
         objects, names, values = zip(*read, strict=True) if read else ((), (), ())
         built = cache.compiled = (arguments, (objects, names, (None,) * len(names)), values)
+        compiled = kernels()
+        if arguments is not None and arguments[0] == "exact" and compiled is not None:
+            warm(compiled, arguments[1])  # the first query handed back would load them
     return built[0]
 
 
@@ -297,6 +301,8 @@ def compiled_answer(
         # singularity the kernels' search from the hint can settle on another branch, far from it.
         answered &= np.abs(joints - hints).max(axis=1) <= HINT_REACH
     back = np.flatnonzero(~answered)
+    if len(back) and hint is None and kind == "exact":  # their numpy searches, by the kernels
+        back = searched_again(ik, compiled, rows, back, arguments, joints, residual)
     if len(back):
         joints[back], residual[back] = numpy_answer(ik, rows[back], None if hint is None else hints[back], kept)
     return joints, residual

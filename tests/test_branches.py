@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from decomposition import DecomposedIK, branches, evaluate, train
+from decomposition import DecomposedIK, _compiled, branches, evaluate, train
 from decomposition.branches import TOLERANCE, box_starts, search_branches
 from ik_env import PUMA560, PumaIKEnv
 from learners import exact_decomposition
@@ -32,6 +32,7 @@ def test_an_answer_on_a_branch_the_wrist_cannot_complete_is_searched_again(exact
     assert after.n_outside_limits == 0
     with monkeypatch.context() as patch:
         patch.setattr(branches, "search_branches", _first_answers)
+        patch.setattr(_compiled, "ENABLED", False)  # the kernels' second search too (tests/test_handed_back.py)
         patch.setattr(ik, "on_failure", "nan")
         X = env.unwrapped.robot.true_pose(
             env.unwrapped.robot.workspace.sample(400, np.random.default_rng(3))

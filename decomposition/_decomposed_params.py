@@ -20,6 +20,7 @@ CONSTRAINTS: dict = {
     "nu_ref": [None, "array-like"],
     "nominal_geometry": [None, ArmGeometry],
     "residual": ["boolean"],
+    "residual_prior": [None, ArmGeometry],
     "payload_input": ["boolean"],
     "learn_omega0": ["boolean", StrOptions({"auto"})],
     "omega0_tolerance": [Interval(Real, 1, None, closed="neither")],

@@ -19,6 +19,7 @@ from decomposition._component import check_output, fit_component, partial_fit_co
 from decomposition.labels import relabel
 from decomposition.records import Memory, Records
 from decomposition.residual import residual_prototype
+from decomposition.residual_prior import PriorComponent, check_prior
 from ik_env import ArmGeometry, project_to_so3
 
 __all__ = ["COMPONENTS", "Components", "prototypes"]
@@ -71,13 +72,23 @@ class Components:
     @classmethod
     def of(cls, params: Mapping[str, Any], theta0: NDArray, nominal: ArmGeometry) -> Components:
         """The components of ``DecomposedIK``'s parameters (``get_params``); with ``residual``, about
-        ``theta0`` (3,) rad and the ``nominal`` arm (``decomposition.residual``)."""
+        ``theta0`` (3,) rad and the ``nominal`` arm (``decomposition.residual``), or the ``residual_prior``
+        near it (``decomposition.residual_prior``)."""
         regressors = prototypes(params)
         normalize, orientation, neighbours = params["normalize"], params["orientation"], params["neighbours"]
         if not params["residual"]:
             return cls(regressors, normalize, orientation, neighbours, payload_input=params["payload_input"])
+        prior, component = params.get("residual_prior"), None
+        if prior is not None:
+            check_prior(prior, nominal, theta0, orientation)
+
+            def component(kind: str) -> PriorComponent:
+                return PriorComponent(prior, kind, theta0, orientation, nominal=nominal)
+
         for name, prototype in regressors.items():
-            regressors[name] = residual_prototype(prototype, name, nominal, theta0, orientation, normalize)
+            regressors[name] = residual_prototype(
+                prototype, name, nominal, theta0, orientation, normalize, component=component
+            )
         return cls(regressors, normalize, orientation, neighbours, frozenset(COMPONENTS))
 
     def _fit(self, name: str, X: NDArray, Y: NDArray) -> Any:

@@ -68,6 +68,8 @@ class DecomposedIK(KernelCache, SolutionQueries, PoseRegressor):
         theta_0) plus a correction the regressor learns, so that a small change of the arm needs
         few movements (``decomposition.residual``). Needs an arm with a closed-form IK. Answers
         to poses ``outside`` the training data are then the nominal arm's corrected, not clipped.
+    residual_prior : ArmGeometry, optional
+        With ``residual``, the arm near the nominal one learned from instead (``decomposition.residual_prior``).
     learn_omega0 : bool or "auto"
         On-line, keep learning Omega_0 (paper Sec. III-C; ``decomposition.check_omega0``); "auto":
         suspend it once its residual stops falling, resume once it rises (``decomposition.online``).
@@ -153,6 +155,7 @@ class DecomposedIK(KernelCache, SolutionQueries, PoseRegressor):
         normalize: bool = True,
         nominal_geometry: ArmGeometry | None = None,
         residual: bool = False,
+        residual_prior: ArmGeometry | None = None,
         learn_omega0: bool | str = True,
         max_rounds: int = 50,
         neighbours: int = 6,
@@ -178,6 +181,7 @@ class DecomposedIK(KernelCache, SolutionQueries, PoseRegressor):
         self.normalize = normalize
         self.nominal_geometry = nominal_geometry
         self.residual = residual
+        self.residual_prior = residual_prior
         self.learn_omega0 = learn_omega0
         self.max_rounds = max_rounds
         self.neighbours = neighbours

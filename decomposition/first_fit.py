@@ -61,8 +61,13 @@ def fit_decomposition(
     residual, cross_point = params["residual"], params["cross_point"]
     if params["payload_input"]:
         check_payload_records(records, residual)
+    prior = params.get("residual_prior")
+    if prior is not None and not residual:
+        raise ValueError(f"residual_prior={prior.name!r} needs residual=True: it is the arm the corrections start from")
     if residual:
         check_nominal(records, nominal)
+        if prior is not None:
+            check_nominal(records, prior)
     offset = offset_from_records(records, cross_point, nominal)
     wrist_residual = check_wrist(records, nominal)
     components = Components.of(params, theta0, nominal)

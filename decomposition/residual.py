@@ -21,6 +21,9 @@ parameter, as ``learners.InverseByForward``) gets the correction on its forward 
 The inverse components' closed forms need an arm with one (``ik_env.opw_structure``:
 ortho-parallel arms with a spherical wrist).
 
+``DecomposedIK(residual=True, residual_prior=geometry)`` learns from a prior arm near the nominal
+one instead, such as a calibrated model (``decomposition.residual_prior``).
+
 A correction can only learn what is near the nominal arm: :func:`check_nominal` refuses records
 that the nominal's forward kinematics misses by far more than a change of the arm explains
 (another arm's data, or the default PUMA 560 for another arm).
@@ -29,6 +32,7 @@ that the nominal's forward kinematics misses by far more than a change of the ar
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -332,7 +336,14 @@ def _folded(correction: Any, nominal: NominalComponent, X: NDArray) -> Any:
 
 
 def residual_prototype(
-    prototype: Any, name: str, geometry: ArmGeometry, theta0: ArrayLike, orientation: str, normalize: bool
+    prototype: Any,
+    name: str,
+    geometry: ArmGeometry,
+    theta0: ArrayLike,
+    orientation: str,
+    normalize: bool,
+    *,
+    component: Callable[[str], NominalComponent] | None = None,
 ) -> Any:
     """The component ``name``'s regressor made to learn from the nominal arm.
 
@@ -353,6 +364,10 @@ def residual_prototype(
         phi_0's input.
     normalize : bool
         Standardise the correction (a ``Residual`` wrapper only).
+    component : callable, optional
+        The component of a kind (``"tau"``, ``"tau_forward"`` ...) the correction is learned from;
+        default ``NominalComponent(geometry, kind, theta0, orientation)`` (a prior arm's:
+        ``decomposition.residual_prior``).
 
     Returns
     -------
@@ -367,6 +382,8 @@ def residual_prototype(
         or a nominal arm without a closed form for tau or phi_0.
     """
     check_regressor(prototype, name)
+    if component is None:
+        component = functools.partial(NominalComponent, geometry, theta0=theta0, orientation=orientation)
     params = prototype.get_params(deep=False) if hasattr(prototype, "get_params") else {}
     if name in ("tau", "phi0") and "forward_estimator" in params:
         forward = params["forward_estimator"]
@@ -374,6 +391,5 @@ def residual_prototype(
             raise ValueError(
                 f"residual learning of {name} through a forward model needs its forward_estimator given explicitly"
             )
-        nominal = NominalComponent(geometry, f"{name}_forward", theta0, orientation)
-        return clone_regressor(prototype).set_params(forward_estimator=Residual(forward, nominal))
-    return Residual(prototype, NominalComponent(geometry, name, theta0, orientation), normalize=normalize)
+        return clone_regressor(prototype).set_params(forward_estimator=Residual(forward, component(f"{name}_forward")))
+    return Residual(prototype, component(name), normalize=normalize)

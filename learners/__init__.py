@@ -21,6 +21,7 @@ The stable-baselines3 agents live in ``learners.rl`` (imported on demand: it nee
 from importlib.metadata import version as _version
 
 from learners.adaptive import AdaptiveIK
+from learners.calibrated_decomposition import CalibratedDecomposition
 from learners.calibration import PARAMETER_NAMES, CalibratedIK
 from learners.compliance import compliance_columns
 from learners.conditioned import ConditionedBasis
@@ -37,6 +38,7 @@ __all__ = [
     "PARAMETER_NAMES",
     "PSOM",
     "AdaptiveIK",
+    "CalibratedDecomposition",
     "CalibratedIK",
     "ConditionedBasis",
     "InverseByForward",

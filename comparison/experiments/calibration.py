@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from argparse import ArgumentParser, Namespace
+from argparse import ArgumentParser, ArgumentTypeError, Namespace
 from typing import Any
 
 import numpy as np
@@ -10,18 +10,17 @@ import numpy as np
 from comparison import progress
 from comparison.experiment import REAL, result_check
 from comparison.experiments._calibration_figure import error_figure
+from comparison.experiments._calibration_summary import mean, success_part, summary
 from comparison.perturbations import PERTURBATIONS
 from comparison.reporting import (
     Report,
     error_statistics,
     group,
     markdown_table,
-    movements_for,
-    success_cell,
 )
 from decomposition import DecomposedIK, DirectIK, OffsetWristIK, evaluate, minimum_movements, train
 from ik_env import PUMA560, ROBOTS, ArmGeometry, ArmIKEnv, Perturbation, PumaIKEnv
-from learners import AdaptiveIK, CalibratedIK, exact_decomposition, residual_decomposition
+from learners import AdaptiveIK, CalibratedDecomposition, CalibratedIK, exact_decomposition, residual_decomposition
 
 NAME = "calibration"
 HELP = "CalibratedIK against learned IKs on geometric and non-geometric errors, with and without sensor noise"
@@ -59,6 +58,8 @@ LEARNERS = (
     "exact, degree 2, payload-aware",
     "residual exact",
     "residual 1-NN",
+    "calibrated residual exact",
+    "calibrated residual 1-NN",
     "1-NN decomposed",
     "1-NN standard",
     "elasto-geometric, payload-blind",
@@ -130,6 +131,8 @@ def make_learner(name: str, arm: ArmGeometry = PUMA560) -> Any:
         return residual_decomposition(limits)
     if name == "residual 1-NN":
         return DecomposedIK(residual=True)
+    if name.startswith("calibrated residual"):  # the residual decompositions learned from the calibrated model
+        return CalibratedDecomposition(arm, decomposition=None if "exact" in name else DecomposedIK(residual=True))
     if name == "1-NN decomposed":
         return DecomposedIK()
     if name == "1-NN standard":
@@ -139,8 +142,17 @@ def make_learner(name: str, arm: ArmGeometry = PUMA560) -> Any:
     raise ValueError(f"learner must be one of {LEARNERS}, got {name!r}")
 
 
+def _budget(text: str) -> int:
+    """A ``--budgets`` value: a positive number of movements."""
+    value = int(text)
+    if value < 1:
+        raise ArgumentTypeError(f"a budget is a positive number of movements, got {text!r}")
+    return value
+
+
 def add_arguments(parser: ArgumentParser) -> None:
-    """The experiment's own option: ``--learners`` (names of ``LEARNERS``; default all)."""
+    """The experiment's own options: ``--learners`` (names of ``LEARNERS``; default all), ``--kinds``,
+    ``--budgets`` and ``--robot``."""
     parser.add_argument(
         "--learners",
         nargs="+",
@@ -156,6 +168,15 @@ def add_arguments(parser: ArgumentParser) -> None:
         default=None,
         metavar="KIND",
         help="the errors to run, of: " + "; ".join(KINDS) + " (default: all, or the quick ones with --quick)",
+    )
+    parser.add_argument(
+        "--budgets",
+        nargs="+",
+        type=_budget,
+        default=None,
+        metavar="M",
+        help=f"the movement budgets, every learner at each it can start from (default {BUDGETS}, "
+        f"`residual exact` up to {RESIDUAL_EXACT_UP_TO})",
     )
     parser.add_argument(
         "--robot",
@@ -213,7 +234,8 @@ def specs(options: Namespace) -> list[dict[str, Any]]:
     robot = getattr(options, "robot", "puma560")
     where = {} if robot == "puma560" else {"robot": robot}  # the PUMA's specs stay as they were
     noises = ("noise-free",) if options.quick else tuple(NOISE)
-    budgets = QUICK_BUDGETS if options.quick else BUDGETS
+    given = getattr(options, "budgets", None)
+    budgets = tuple(given) if given else QUICK_BUDGETS if options.quick else BUDGETS
     learners = _learners(options)
     return [
         {"kind": kind, "noise": noise, "learner": learner, "movements": m, "seed": s, **where}
@@ -222,7 +244,7 @@ def specs(options: Namespace) -> list[dict[str, Any]]:
         for learner in learners
         for m in (sorted({*budgets, PAYLOAD_BUDGET}) if kind in PAYLOAD_RANGES and not options.quick else budgets)
         if m >= minimum_movements(STRATEGY[learner])
-        and not (learner == "residual exact" and m > RESIDUAL_EXACT_UP_TO)
+        and not (learner == "residual exact" and m > RESIDUAL_EXACT_UP_TO and not given)
         and not ("degree 2" in learner and m < DEGREE_2_FROM)
         and (learner not in (*BLIND, *AWARE) or kind in PAYLOAD_RANGES)
         for s in range(options.seeds)
@@ -284,42 +306,6 @@ check_result = result_check(RESULT)
 """The experiment's check of a result (``comparison.experiment.result_check``)."""
 
 
-def _mean(rows: list[dict[str, Any]], key: str) -> float:
-    return float(np.mean([r[key] for r in rows]))
-
-
-def _reached(curve: dict[int, float], target: float) -> str:
-    movements = sorted(curve)
-    needed = movements_for(movements, [curve[m] for m in movements], target)
-    return "not within the budgets" if not np.isfinite(needed) else f"{needed:.0f}"
-
-
-def _success_part(rows: list[dict[str, Any]]) -> str:
-    """``"; 87.5% succeed"`` for a cell's text, or nothing where the rows lack the success rate."""
-    cell = success_cell(rows)
-    return f"; {cell}% succeed" if cell else ""
-
-
-def _summary(rows: list[dict[str, Any]], noise: str) -> list[list[Any]]:
-    table = []
-    for (kind, learner), cell in group([r for r in rows if r["noise"] == noise], "kind", "learner").items():
-        by = {m: c for (m,), c in group(cell, "movements").items()}
-        curve = {m: _mean(c, "position_mean_mm") for m, c in by.items()}
-        row = [kind, learner, *(_reached(curve, t) for t in TARGETS_MM)]
-        for budget in (16, 400):
-            if budget in by:
-                c = by[budget]
-                row.append(
-                    f"{_mean(c, 'position_mean_mm'):.3g} / {_mean(c, 'position_p95_mm'):.3g} / "
-                    f"{_mean(c, 'position_max_mm'):.3g} mm; {_mean(c, 'orientation_mean_rad'):.2g} rad"
-                    + _success_part(c)
-                )
-            else:
-                row.append("-")
-        table.append(row)
-    return table
-
-
 def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
     """The Markdown report: per error kind, the movements each learner needs for each position target.
 
@@ -355,6 +341,8 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
         "`exact` (`learners.exact_decomposition`), `exact, degree 2` (its basis with second harmonics, 125 terms a",
         f"component, from {DEGREE_2_FROM} movements), `residual exact` (`learners.residual_decomposition`: the exact",
         "components learning from the nominal model), `residual 1-NN` (`DecomposedIK(residual=True)`),",
+        "`calibrated residual exact` and `calibrated residual 1-NN` (both learning from the calibrated model instead,",
+        "`learners.CalibratedDecomposition`),",
         "`1-NN decomposed` and `1-NN standard` (the paper's), `offset-wrist` (`decomposition.OffsetWristIK()`). "
         "Decomposed learners use the partially overlapped",
         "strategy.",
@@ -369,7 +357,8 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
         "within 1 mm and 0.01 rad of their query and inside the joint limits"
     )
     for noise in [n for n in NOISE if any(r["noise"] == n for r in rows)]:
-        lines += [f"## {noise}", "", f"Summary ({note}):", "", markdown_table(header, _summary(rows, noise)), ""]
+        table = markdown_table(header, summary(rows, noise, TARGETS_MM))
+        lines += [f"## {noise}", "", f"Summary ({note}):", "", table, ""]
     lines += ["## Mean errors at every budget", ""]
     budgets = sorted({r["movements"] for r in rows})
     for (kind, noise), cell in group(rows, "kind", "noise").items():
@@ -379,8 +368,8 @@ def report(rows: list[dict[str, Any]], options: Namespace) -> Report:
             table.append(
                 [learner]
                 + [
-                    f"{_mean(by[m], 'position_mean_mm'):.3g} mm / {_mean(by[m], 'orientation_mean_rad'):.2g} rad"
-                    + _success_part(by[m])
+                    f"{mean(by[m], 'position_mean_mm'):.3g} mm / {mean(by[m], 'orientation_mean_rad'):.2g} rad"
+                    + success_part(by[m])
                     if m in by
                     else "-"
                     for m in budgets

@@ -23,6 +23,7 @@ from decomposition.joint_solve import JointLearning
 from decomposition.payload import check_payload_records
 from decomposition.records import Records
 from decomposition.residual import check_nominal
+from decomposition.residual_prior import check_prior
 from decomposition.training_range import TrainingRange
 from decomposition.wrist import check_wrist
 from ik_env import ArmGeometry
@@ -67,6 +68,7 @@ def fit_decomposition(
     if residual:
         check_nominal(records, nominal)
         if prior is not None:
+            check_prior(prior, nominal, theta0, params["orientation"])
             check_nominal(records, prior)
     offset = offset_from_records(records, cross_point, nominal)
     wrist_residual = check_wrist(records, nominal)

@@ -23,7 +23,9 @@ point the records' cross-points are estimated at, and the correction takes up th
 
 :func:`check_prior` refuses a prior that is not near the nominal arm: one for which Newton's
 method, started from the nominal closed form, does not bring probe configurations around
-theta_0 back to themselves (another arm, or the nominal of another arm).
+theta_0 back to themselves. Measured with the PUMA 560 as the nominal: the arms of ``ik_env.ROBOTS``
+are refused but for two of the same layout (the ABB IRB 2400 and CRB 15000), whose inverses Newton's
+method does find; records such a prior does not explain are refused by ``check_nominal``.
 """
 
 from __future__ import annotations

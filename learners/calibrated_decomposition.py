@@ -78,7 +78,11 @@ class CalibratedDecomposition(RegressorMixin, BaseEstimator):
     movements_: int
 
     def __init__(
-        self, nominal: ArmGeometry, *, decomposition: DecomposedIK | None = None, calibration: dict | None = None
+        self,
+        nominal: ArmGeometry,
+        *,
+        decomposition: DecomposedIK | None = None,
+        calibration: dict[str, Any] | None = None,
     ) -> None:
         self.nominal = nominal
         self.decomposition = decomposition

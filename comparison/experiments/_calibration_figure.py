@@ -43,7 +43,7 @@ def error_figure(rows: list[dict[str, Any]], learners: Sequence[str], targets_mm
         rows_of_panels, columns, figsize=(5.6 * columns, 4.2 * rows_of_panels + head), squeeze=False
     )
     # matplotlib's ten colours, then more for the learners beyond them (the first ten keep theirs).
-    palette = [*plt.rcParams["axes.prop_cycle"].by_key()["color"], "black", "gold", "teal", "navy"]
+    palette = [*plt.rcParams["axes.prop_cycle"].by_key()["color"], "black", "gold", "teal", "navy", "crimson", "lime"]
     colours = dict(zip(learners, palette, strict=False))
     for ax, kind in zip(axes.flat, kinds, strict=False):
         for (noise, learner), cell in group([r for r in rows if r["kind"] == kind], "noise", "learner").items():

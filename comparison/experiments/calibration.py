@@ -58,13 +58,13 @@ LEARNERS = (
     "exact, degree 2, payload-aware",
     "residual exact",
     "residual 1-NN",
-    "calibrated residual exact",
-    "calibrated residual 1-NN",
     "1-NN decomposed",
     "1-NN standard",
     "elasto-geometric, payload-blind",
     "adaptive, payload-blind",
     "offset-wrist",
+    "calibrated residual exact",
+    "calibrated residual 1-NN",
 )
 # The payload-blind twins of the learners that take the payload: run where a payload varies only.
 BLIND = ("elasto-geometric, payload-blind", "adaptive, payload-blind")
@@ -74,8 +74,8 @@ AWARE = ("exact, payload-aware", "exact, degree 2, payload-aware")
 # that need no PUMA-specific model (masses for the elasto-geometric terms, a closed form for the
 # residual components).
 OTHER_ARM_LEARNERS = ("calibrated", "exact", "1-NN decomposed", "1-NN standard", "offset-wrist")
-# Run on the PUMA only when named (``--learners``): its stored results predate it.
-PUMA_ON_REQUEST = ("offset-wrist",)
+# Run on the PUMA only when named (``--learners``): its stored results predate them.
+PUMA_ON_REQUEST = ("offset-wrist", "calibrated residual exact", "calibrated residual 1-NN")
 STRATEGY = {
     name: "standard"
     if name in ("calibrated", "elasto-geometric", "adaptive", "1-NN standard", *BLIND)

@@ -39,7 +39,7 @@ from scipy.spatial.transform import Rotation
 
 from decomposition.cross_point import nominal_offset
 from decomposition.residual import NominalComponent, _zyz, closed_form
-from ik_env import ArmGeometry, frames, project_to_so3
+from ik_env import ArmGeometry, OPWStructure, frames, project_to_so3
 
 __all__ = ["CONVERGED", "PriorComponent", "check_prior"]
 
@@ -89,6 +89,13 @@ class PriorComponent(NominalComponent):
     bring within :data:`CONVERGED` (a point out of the prior's reach) is the best iterate.
     """
 
+    geometry: ArmGeometry
+    kind: str
+    orientation: str
+    theta0: NDArray[np.float64]
+    inverse: bool
+    offset: NDArray[np.float64]
+    structure: OPWStructure | None
     start: NominalComponent | None
     nominal: ArmGeometry
 

@@ -32,6 +32,7 @@ from decomposition.offset_wrist import OffsetWristIK
 from decomposition.protocols import DecompositionLearner, RecordLearner
 from decomposition.records import Memory, Records
 from decomposition.residual import NominalComponent, Residual
+from decomposition.residual_prior import PriorComponent
 from decomposition.scoring import pose_error_scorer
 from decomposition.self_check import SelfCheckError, SelfCheckWarning, pose_misfit
 from decomposition.solutions import PoseSolutions, Solutions
@@ -54,6 +55,7 @@ __all__ = [
     "OffsetWristIK",
     "Plan",
     "PoseSolutions",
+    "PriorComponent",
     "RecordLearner",
     "Records",
     "Residual",

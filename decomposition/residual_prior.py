@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
 from decomposition.cross_point import nominal_offset
-from decomposition.residual import NominalComponent, _zyz, closed_form
+from decomposition.residual import KINDS, NominalComponent, _zyz, closed_form
 from ik_env import ArmGeometry, OPWStructure, frames, project_to_so3
 
 __all__ = ["CONVERGED", "PriorComponent", "check_prior"]
@@ -112,11 +112,11 @@ class PriorComponent(NominalComponent):
             raise TypeError(f"residual_prior must be an ik_env.ArmGeometry, got {type(geometry).__name__}")
         if not isinstance(nominal, ArmGeometry):
             raise TypeError(f"nominal must be an ik_env.ArmGeometry, got {type(nominal).__name__}")
+        if kind not in KINDS:
+            raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
         inverse = kind in ("tau", "phi0")
-        # The nominal component checks kind and, for an inverse, that the nominal has a closed form.
+        # The nominal component refuses a nominal arm without a closed form.
         self.start = NominalComponent(nominal, kind, theta0, orientation) if inverse else None
-        if not inverse:
-            NominalComponent(geometry, kind, theta0, orientation)  # the kind's check
         self.geometry, self.kind, self.orientation, self.nominal = geometry, kind, orientation, nominal
         self.theta0 = np.asarray(theta0, dtype=np.float64)
         self.inverse = inverse

@@ -14,6 +14,7 @@ what the nominal model leaves out.
 from __future__ import annotations
 
 import copy
+from operator import methodcaller
 from typing import Any, ClassVar
 
 import numpy as np
@@ -128,8 +129,9 @@ class CalibratedDecomposition(RegressorMixin, BaseEstimator):
         return self._prototype().references(default)
 
     # --- learning ---------------------------------------------------------------------------------
-    def _fitted(self, calibration: CalibratedIK, learn: Any) -> None:
-        """Fit the decomposition with ``calibration``'s arm as prior (``learn(decomposition)``), then set all."""
+    def _fitted(self, calibration: CalibratedIK, learn: Any, **kept: Any) -> None:
+        """Fit the decomposition with ``calibration``'s arm as prior (``learn(decomposition)``), then set all
+        (and ``kept``: the records a later ``partial_fit_records`` adds to)."""
         geometry = calibration.calibrated_geometry_
         decomposition = clone(self._prototype()).set_params(residual_prior=geometry, nominal_geometry=self.nominal)
         learn(decomposition)
@@ -138,6 +140,7 @@ class CalibratedDecomposition(RegressorMixin, BaseEstimator):
             calibrated_geometry_=geometry,
             decomposition_=decomposition,
             movements_=int(decomposition.movements_),
+            **kept,
         )
 
     def _calibration(self) -> CalibratedIK:
@@ -154,8 +157,8 @@ class CalibratedDecomposition(RegressorMixin, BaseEstimator):
         self
         """
         calibration = self._calibration().fit(X, y)
-        self._fitted(calibration, lambda decomposition: decomposition.fit(X, y))
-        self._records = None
+        learn = methodcaller("fit", X, y)
+        self._fitted(calibration, learn, _records=None, _reference=None)
         return self
 
     def fit_records(
@@ -178,8 +181,8 @@ class CalibratedDecomposition(RegressorMixin, BaseEstimator):
         if not isinstance(records, Records):
             raise TypeError(f"records must be decomposition.Records, got {type(records).__name__}")
         calibration = self._calibration().fit(records.pose.to_array(), records.joints)
-        self._fitted(calibration, lambda decomposition: decomposition.fit_records(records, reference=reference))
-        self._records, self._reference = records, reference
+        learn = methodcaller("fit_records", records, reference=reference)
+        self._fitted(calibration, learn, _records=records, _reference=reference)
         return self
 
     def partial_fit_records(self, records: Records) -> CalibratedDecomposition:
@@ -200,8 +203,8 @@ class CalibratedDecomposition(RegressorMixin, BaseEstimator):
         calibration = copy.copy(self.calibration_)  # partial_fit replaces its attributes, never changes them
         calibration.partial_fit(records.pose.to_array(), records.joints)
         every, reference = Records.concatenate([self._records, records]), self._reference
-        self._fitted(calibration, lambda decomposition: decomposition.fit_records(every, reference=reference))
-        self._records = every
+        learn = methodcaller("fit_records", every, reference=reference)
+        self._fitted(calibration, learn, _records=every, _reference=reference)
         return self
 
     # --- answering --------------------------------------------------------------------------------

@@ -316,3 +316,15 @@ def test_the_calibration_experiment_runs_the_calibrated_prior_learners_at_the_bu
     }
     default = calibration.specs(Namespace(quick=False, seeds=1, learners=["residual exact"], kinds=["bent gripper"]))
     assert max(s["movements"] for s in default) == calibration.RESIDUAL_EXACT_UP_TO
+
+
+def test_fit_on_arbitrary_samples_calibrates_then_fits_the_decomposition_on_them():
+    robot = NumpyPuma(PERTURBATIONS["encoder shift"], workspace="paper-psom")
+    q = WORKSPACE.sample(30, np.random.default_rng(12))
+    ik = CalibratedDecomposition(PUMA560, decomposition=DecomposedIK(residual=True))
+    ik.fit(forward_kinematics(robot.geometry, q).to_array(), q)
+    assert ik.movements_ == 30
+    assert ik.calibration_.position_rms_ < 1e-9  # m: the calibrated arm is the robot
+    assert ik.decomposition_.residual_prior is ik.calibrated_geometry_
+    with pytest.raises(ValueError, match="partial_fit_records continues a fit_records fit"):
+        ik.partial_fit_records(Records.observed(q[:5], robot.move(q[:5])))

@@ -2,7 +2,7 @@
 (learners.CalibratedDecomposition)."""
 
 import pickle
-from argparse import Namespace
+from argparse import ArgumentTypeError, Namespace
 
 import numpy as np
 import pytest
@@ -328,3 +328,9 @@ def test_fit_on_arbitrary_samples_calibrates_then_fits_the_decomposition_on_them
     assert ik.decomposition_.residual_prior is ik.calibrated_geometry_
     with pytest.raises(ValueError, match="partial_fit_records continues a fit_records fit"):
         ik.partial_fit_records(Records.observed(q[:5], robot.move(q[:5])))
+
+
+@pytest.mark.parametrize("text", ["0", "-6"])
+def test_a_budget_that_is_no_positive_number_of_movements_is_refused(text):
+    with pytest.raises(ArgumentTypeError, match=f"a budget is a positive number of movements, got '{text}'"):
+        calibration._budget(text)

@@ -46,7 +46,10 @@ __all__ = ["CONVERGED", "PriorComponent", "check_prior"]
 CONVERGED = 1e-10
 """Misfit (m for tau, rad for phi_0) of the prior's forward function at which Newton's method stops."""
 
-_MAX_ITER = 20  # from the nominal closed form a calibrated model's inverse takes 3-5 steps
+# From the nominal closed form most rows converge in 5-7 steps (a prior with a 30 mm longer link and
+# 1 mrad of twist: tests/test_calibrated_decomposition.py); a candidate that cannot reach its point
+# takes all of them.
+_MAX_ITER = 20
 # Damping of the least-squares steps (squared singular value, of m/rad or rad/rad): negligible
 # against a regular Jacobian's (about 0.01 to 1), it keeps the steps bounded at the wrist singularity.
 _DAMPING = 1e-14
@@ -188,7 +191,7 @@ def _newton(misfit_and_jacobian: Callable[[NDArray, NDArray], tuple[NDArray, NDA
     """Damped Newton steps from ``start`` (m, 3) rad to a zero of the misfit: each row's best iterate (m, 3).
 
     ``misfit_and_jacobian(x, rows)`` gives the misfit (r, 3) and its Jacobian (r, 3, 3) of rows ``rows``
-    at ``x`` (r, 3); rows within ``CONVERGED`` stop.
+    at ``x`` (r, 3); a row stops once its misfit is below 1e-13 (one step past ``CONVERGED``).
     """
     x = start.copy()
     rows = np.arange(len(x))

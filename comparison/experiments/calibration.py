@@ -175,8 +175,8 @@ def add_arguments(parser: ArgumentParser) -> None:
         type=_budget,
         default=None,
         metavar="M",
-        help=f"the movement budgets, every learner at each it can start from (default {BUDGETS}, "
-        f"`residual exact` up to {RESIDUAL_EXACT_UP_TO})",
+        help=f"the movement budgets, every learner at each it can start from (default {BUDGETS}, where "
+        f"`residual exact` stops at {RESIDUAL_EXACT_UP_TO})",
     )
     parser.add_argument(
         "--robot",

@@ -54,6 +54,13 @@ class CalibratedDecomposition(RegressorMixin, BaseEstimator):
     calibration : dict, optional
         Parameters of the ``CalibratedIK`` (``length_scale``, ``rcond``, ``closed_form``,
         ``n_starts``, ``max_iter``).
+    calibration_starts : bool
+        ``predict`` without a ``q_hint`` gives the calibration's answers as the hints: the
+        decomposition's searches start there (``DecomposedIK.predict``'s ``q_hint``), and where its
+        own forward models reach the pose from them, its answer is the one on their branch. The
+        answers are the decomposition's, self-checked by its models. False: its searches start from
+        its training samples only, which below the 40 movements the exact basis needs on
+        ``paper-psom`` miss 41-99% of the queries (``docs/results.md``).
 
     Attributes
     ----------
@@ -71,6 +78,7 @@ class CalibratedDecomposition(RegressorMixin, BaseEstimator):
         "nominal": [ArmGeometry],
         "decomposition": [None, DecomposedIK],
         "calibration": [None, dict],
+        "calibration_starts": ["boolean"],
     }
 
     calibration_: CalibratedIK
@@ -84,10 +92,12 @@ class CalibratedDecomposition(RegressorMixin, BaseEstimator):
         *,
         decomposition: DecomposedIK | None = None,
         calibration: dict[str, Any] | None = None,
+        calibration_starts: bool = True,
     ) -> None:
         self.nominal = nominal
         self.decomposition = decomposition
         self.calibration = calibration
+        self.calibration_starts = calibration_starts
 
     # --- what the strategies ask ------------------------------------------------------------------
     def _prototype(self) -> DecomposedIK:
@@ -218,7 +228,8 @@ class CalibratedDecomposition(RegressorMixin, BaseEstimator):
         X : array-like, shape (n, 12)
             Poses: position (m), then rotation row-major.
         q_hint : array-like, shape (n, 6), rad, optional
-            The previous answer in a control loop.
+            The previous answer in a control loop; default the calibration's answers where
+            ``calibration_starts``.
         return_residual : bool
             Also return each answer's self-check by the decomposition's own forward models (m).
 
@@ -229,6 +240,8 @@ class CalibratedDecomposition(RegressorMixin, BaseEstimator):
             Only with ``return_residual``.
         """
         check_is_fitted(self)
+        if q_hint is None and self.calibration_starts:
+            q_hint = self.calibration_.predict(X)  # validates X, naming it
         return self.decomposition_.predict(X, q_hint=q_hint, return_residual=return_residual)
 
     def predict_pose(self, joints: ArrayLike) -> Pose:

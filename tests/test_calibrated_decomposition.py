@@ -239,8 +239,14 @@ def test_with_the_exact_basis_it_is_the_nominal_residual_decomposition_once_the_
         movements=64,
         random_state=1,
     )
-    queries = forward_kinematics(robot.geometry, WORKSPACE.sample(30, np.random.default_rng(6))).to_array()
-    np.testing.assert_allclose(ik.predict(queries), nominal.predict(queries), atol=1e-7)
+    q = WORKSPACE.sample(30, np.random.default_rng(6))
+    mine, theirs = ik.predict_pose(q), nominal.predict_pose(q)
+    np.testing.assert_allclose(mine.position, theirs.position, atol=1e-9)
+    np.testing.assert_allclose(mine.rotation, theirs.rotation, atol=1e-9)
+    # Both reach every query; from the calibration's starts a few answers take the other wrist flip.
+    queries = forward_kinematics(robot.geometry, q)
+    for answers in (ik.predict(queries.to_array()), nominal.predict(queries.to_array())):
+        assert np.abs(forward_kinematics(robot.geometry, answers).position - queries.position).max() < 1e-9
 
 
 def test_same_seed_same_result_and_it_clones_and_pickles(calibrated_1nn):
@@ -334,3 +340,18 @@ def test_fit_on_arbitrary_samples_calibrates_then_fits_the_decomposition_on_them
 def test_a_budget_that_is_no_positive_number_of_movements_is_refused(text):
     with pytest.raises(ArgumentTypeError, match=f"a budget is a positive number of movements, got '{text}'"):
         calibration._budget(text)
+
+
+@pytest.mark.parametrize("movements", [6, 12])
+def test_from_the_calibrations_starts_the_exact_basis_is_exact_from_few_movements(movements):
+    # The exact basis's searches from its few training samples miss most queries; from the calibration's
+    # answers its forward models (the calibrated arm, corrections of rounding) reach every one.
+    ik, robot = _trained(movements=movements)
+    result = evaluate(ik, robot, n_queries=200, random_state=5)
+    assert result.position_mean < 1e-6  # mm
+    assert result.success_rate == 1.0
+    queries = forward_kinematics(robot.geometry, WORKSPACE.sample(20, np.random.default_rng(3))).to_array()
+    _, residual = ik.predict(queries, return_residual=True)
+    assert residual.max() < 1e-9  # m: the decomposition's own self-check
+    hint = ik.calibration_.predict(queries)
+    np.testing.assert_array_equal(ik.predict(queries), ik.decomposition_.predict(queries, q_hint=hint))

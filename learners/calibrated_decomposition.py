@@ -8,7 +8,8 @@ learns each component as that calibrated arm's plus a correction
 (``DecomposedIK(residual_prior=...)``: ``decomposition.residual_prior``). Where the change is
 geometric the calibrated arm is the robot and the corrections have nothing left to learn; where
 it is not, they learn what the calibrated model leaves out, as the residual decomposition learns
-what the nominal model leaves out.
+what the nominal model leaves out. ``predict`` starts the decomposition's searches from the
+calibration's answers (``calibration_starts``); its answers are the decomposition's.
 """
 
 from __future__ import annotations

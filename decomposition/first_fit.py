@@ -23,6 +23,7 @@ from decomposition.joint_solve import JointLearning
 from decomposition.payload import check_payload_records
 from decomposition.records import Records
 from decomposition.residual import check_nominal
+from decomposition.residual_prior import check_prior
 from decomposition.training_range import TrainingRange
 from decomposition.wrist import check_wrist
 from ik_env import ArmGeometry
@@ -61,8 +62,14 @@ def fit_decomposition(
     residual, cross_point = params["residual"], params["cross_point"]
     if params["payload_input"]:
         check_payload_records(records, residual)
+    prior = params.get("residual_prior")
+    if prior is not None and not residual:
+        raise ValueError(f"residual_prior={prior.name!r} needs residual=True: it is the arm the corrections start from")
     if residual:
         check_nominal(records, nominal)
+        if prior is not None:
+            check_prior(prior, nominal, theta0, params["orientation"])
+            check_nominal(records, prior)
     offset = offset_from_records(records, cross_point, nominal)
     wrist_residual = check_wrist(records, nominal)
     components = Components.of(params, theta0, nominal)

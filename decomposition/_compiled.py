@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
-from operator import is_not
 from types import ModuleType
 from typing import Any
 
@@ -53,7 +52,8 @@ ENABLED = os.environ.get("PUMA_IK_COMPILED", "1") != "0"
 # (the numpy path) cost less (a 200-pose batch on 4000 samples: 62 us a query against 12).
 _NEAREST_ROWS = 8
 _PROBE = np.array([[0.3, -1.1, 2.0], [-2.5, 0.7, -0.2], [1.9, 2.8, -3.0]])
-_loaded: list[ModuleType | None] = []
+_loaded: list[Any] = []  # the operation's module (or None without numba), the nearest-neighbour operation
+_NO_HINT = np.zeros((1, 6))  # the operation reads a hint only with has_hint: one row stands for all
 
 
 def kernels() -> ModuleType | None:
@@ -65,8 +65,10 @@ def kernels() -> ModuleType | None:
     """
     if not _loaded:
         from decomposition import _kernels
+        from decomposition._nearest_kernels import nearest_operation
 
-        _loaded.append(_kernels if _kernels.AVAILABLE else None)
+        # The nearest-neighbour operation is kept too, so that a query runs no import statement (1 us).
+        _loaded.extend([_kernels if _kernels.AVAILABLE else None, nearest_operation])
     return _loaded[0]
 
 
@@ -195,16 +197,47 @@ def _build(ik: Any) -> tuple[tuple | None, list]:
     return ("nearest", (frame, *nearest)), read
 
 
+def _sources(read: list) -> tuple:
+    """What ``_models`` reads again at each query: (dicts, names) and the values, then (objects, names, defaults)
+    and the values.
+
+    A source that is an entry of its object's ``__dict__`` (or absent from it and from its class: ``None``) is
+    read from that dict, by ``dict.get``; any other (a property, a slot) by ``getattr``. A missing attribute
+    costs ``getattr`` an exception (1 us); a Python loop over the 30-50 sources cost 4 us of a 40 us answer.
+    """
+    unique = {(id(o), name): (o, name, value) for o, name, value in read}.values()  # each source once
+    direct, other = [], []
+    for o, name, value in unique:
+        entries = getattr(o, "__dict__", None)
+        absent = value is None and entries is not None and name not in entries and not hasattr(type(o), name)
+        (direct if absent or (entries is not None and entries.get(name, o) is value) else other).append(
+            (o, name, value)
+        )
+    dicts = tuple(vars(o) for o, _, _ in direct)
+    columns = [tuple(column) for column in zip(*other, strict=True)] if other else [(), (), ()]
+    return (
+        (dicts, tuple(name for _, name, _ in direct)),
+        tuple(value for _, _, value in direct),
+        (columns[0], columns[1], (None,) * len(other)),
+        columns[2],
+    )
+
+
 def _models(ik: Any, cache: Kernels) -> tuple | None:
     """``_build``'s arguments, kept on the estimator's ``cache`` (``decomposition._fast``) while their sources stand."""
     built = cache.compiled
-    if built is None or any(map(is_not, map(getattr, *built[1]), built[2])):
-        arguments, read = _build(ik)
-        # What was read, as columns (objects, names, defaults) and values: checked by C-level maps at every
-        # query (a Python loop over the 30-50 sources cost 4 us of a 40 us answer).
-        objects, names, values = zip(*read, strict=True) if read else ((), (), ())
-        built = cache.compiled = (arguments, (objects, names, (None,) * len(names)), values)
-    return built[0]
+    if built is not None:
+        _, (dicts, direct, objects, other) = built
+        try:
+            # A tuple comparison is by identity first: an unchanged source costs no comparison of values, a
+            # replaced array compares by value (ambiguous beyond one element).
+            if tuple(map(dict.get, *dicts)) == direct and tuple(map(getattr, *objects)) == other:
+                return built[0]
+        except ValueError:  # a replaced array: rebuilt
+            pass
+    arguments, read = _build(ik)
+    cache.compiled = (arguments, _sources(read))
+    return arguments
 
 
 def numpy_answer(
@@ -264,7 +297,7 @@ def compiled_answer(
     """
     if not ENABLED or not hasattr(ik, "tau_"):
         return None
-    rows = validated_rows(ik, X)
+    rows = validated_rows(ik, X, finite=False)  # the kernels refuse a value not finite (BAD_ROTATION)
     if rows is None:
         return None
     try:
@@ -280,14 +313,12 @@ def compiled_answer(
         return None
     rows, n = np.ascontiguousarray(rows), len(rows)
     joints, residual, status = np.empty((n, 6)), np.empty(n), np.empty(n, dtype=np.int8)
-    hints = np.zeros((n, 6)) if hint is None else np.ascontiguousarray(hint)
+    hints = _NO_HINT if hint is None else np.ascontiguousarray(hint)
     if kind == "exact":
-        compiled.operation(rows, hint is not None, hints, *arguments, joints, residual, status)
+        missed = compiled.operation(rows, hint is not None, hints, *arguments, joints, residual, status)
     else:  # a nearest-neighbour table takes no hint
-        from decomposition._nearest_kernels import nearest_operation
-
-        nearest_operation(rows, *arguments, joints, residual, status)
-    if hint is None and not status.any():  # every row answered (ANSWERED is 0): the checks below cost 6 us
+        missed = _loaded[1](rows, *arguments, joints, residual, status)
+    if hint is None and not missed:  # every row answered: the checks below cost 6 us
         return joints, residual
     if (status == compiled.BAD_ROTATION).any():
         return None

@@ -244,14 +244,18 @@ class SolutionQueries:
             forward models (``learners.exact_decomposition``); a component without one (a
             nearest-neighbour table) gives its one answer.
         """
+        # Imported here: decomposition._compiled imports the branch search, which imports this module.
+        from decomposition._compiled import compiled_solvers
+        from decomposition._compiled_solutions import compiled_solutions
+
+        fast = compiled_solutions(self, X, q_hint, self._component_kernels()) if hasattr(self, "tau_") else None
+        if fast is not None:
+            return fast
         X = self._validate_query(X)
         _blind_only(self, "predict_all")
         limits = self.nominal_geometry_.joint_limits
         hint = check_hint(q_hint, len(X), 6, limits)
         position, rotation = split_poses(X)
-        # Imported here: decomposition._compiled imports the branch search, which imports this module.
-        from decomposition._compiled import compiled_solvers
-
         return decomposition_solutions(
             self.fitted_decomposition(),
             position,

@@ -207,11 +207,11 @@ class Kernels:
 
     def __init__(self) -> None:
         self._built: dict[str, tuple[Any, Kernel, list[tuple[Any, str, Any]]]] = {}
-        # decomposition._compiled's arguments of the compiled operation, what they were read from (objects,
-        # attribute names, getattr defaults) and the values read.
-        self.compiled: tuple[Any, tuple[tuple[Any, ...], tuple[str, ...], tuple[None, ...]], tuple[Any, ...]] | None = (
-            None
-        )
+        # decomposition._compiled's arguments of the compiled operation, and what they were read from, with the
+        # values read (``decomposition._compiled._sources``).
+        self.compiled: tuple[Any, tuple[Any, ...]] | None = None
+        # decomposition._compiled_solutions's arguments: what they were built from, and they (None: not an OPW arm).
+        self.solutions: tuple[tuple[Any, ...], tuple[Any, ...] | None] | None = None
 
     def ask(
         self, name: str, component: Any, X: NDArray[np.float64], width: int, hint: NDArray[np.float64] | None = None

@@ -12,15 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from decomposition._kernels import (
-    ANSWERED,
-    FALL_BACK,
-    _jit,
-    _product,
-    orientation_features,
-    project_to_so3,
-    query_status,
-)
+from decomposition._kernels import ANSWERED, BAD_ROTATION, FALL_BACK, _jit, orientation_features, pose_of, query_status
+from ik_env.kernels import product3, project_to_so3
 
 
 @_jit
@@ -63,12 +56,16 @@ def _nearest(model, x, out):
 @_jit
 def nearest_operation(X, frame, tau, omega0, phi0, joints, residual, status):
     """The 1-NN decomposition's answer for each pose row X (n, 12): ``decomposition._kernels.operation``'s
-    outputs and statuses; the residuals are NaN (no self-check without tau's forward model)."""
+    outputs and statuses, and how many rows were not answered; the residuals are NaN (no self-check without tau's
+    forward model)."""
     t, landmarks, limit, five, rotation_tolerance = frame[0], frame[1], frame[2], frame[3], frame[4]
     cross, theta, nu, values = np.empty(3), np.empty(3), np.empty(3), np.empty(9)
     features, omega = np.empty(phi0[0].shape[1]), np.empty((3, 3))
+    R, A, missed = np.empty((3, 3)), np.empty((3, 3)), 0
     for row in range(X.shape[0]):
-        p, R = X[row, :3], X[row, 3:].copy().reshape(3, 3)
+        p, status[row], missed = X[row, :3], BAD_ROTATION, missed + 1
+        if not pose_of(X, row, R):
+            continue
         status[row] = query_status(R, p, t, landmarks, limit, rotation_tolerance, cross)
         if status[row] != ANSWERED:
             continue
@@ -77,7 +74,10 @@ def nearest_operation(X, frame, tau, omega0, phi0, joints, residual, status):
         if not project_to_so3(values.reshape(3, 3), omega):
             status[row] = FALL_BACK
             continue
-        orientation_features(_product(omega, R, False), five, features)
+        missed -= 1
+        product3(omega, R, False, A)
+        orientation_features(A, five, features)
         _nearest(phi0, features, nu)
         joints[row, :3], joints[row, 3:] = theta, nu
         residual[row] = np.nan
+    return missed

@@ -92,7 +92,7 @@ def sensed_cross_points(value: ArrayLike, n: int) -> NDArray[np.float64]:
     return cross
 
 
-def validated_rows(estimator: Any, X: Any) -> NDArray[np.float64] | None:
+def validated_rows(estimator: Any, X: Any, finite: bool = True) -> NDArray[np.float64] | None:
     """X as it is when it is what ``validate_data(estimator, X, reset=False)`` would return unchanged, else None.
 
     A finite, float64, 2-D ndarray with the fitted number of columns, for an estimator fitted
@@ -106,6 +106,9 @@ def validated_rows(estimator: Any, X: Any) -> NDArray[np.float64] | None:
         The fitted estimator the rows are a query of (its ``n_features_in_``).
     X : object
         The query, as the user gave it: poses (n, 12) for the IK estimators.
+    finite : bool
+        Check that every value is finite; ``False`` leaves it to the caller (a compiled kernel that
+        reads every value anyway, and hands a non-finite query back to ``validate_data``).
 
     Returns
     -------
@@ -119,7 +122,7 @@ def validated_rows(estimator: Any, X: Any) -> NDArray[np.float64] | None:
         and X.shape[0] > 0
         and X.shape[1] == getattr(estimator, "n_features_in_", -1)
         and not hasattr(estimator, "feature_names_in_")
-        and np.isfinite(X).all()
+        and (not finite or np.isfinite(X).all())
     ):
         return X
     return None

@@ -15,6 +15,8 @@ import math
 
 import numpy as np
 
+from ik_env.kernels import opw_branch as _opw_branch  # the OPW closed form, shared with decomposition
+from ik_env.kernels import opw_solve
 from learners._chain_kernels import (
     ANSWERED,
     AVAILABLE,
@@ -29,9 +31,6 @@ from learners._chain_kernels import (
 
 __all__ = ["ANSWERED", "AVAILABLE", "FALL_BACK", "REFINE", "answer", "candidates", "opw_solve", "search"]
 
-_TINY = np.finfo(np.float64).tiny
-_SINGULAR = 1e-10  # ik_env.closed_form's: |sin t5| below which t4 is set, not measured
-
 
 @jit
 def _model_frame(opw, T, model):
@@ -39,76 +38,6 @@ def _model_frame(opw, T, model):
     half = np.empty((4, 4))
     mul4(opw[1], T, half)
     mul4(half, opw[2], model)
-
-
-@jit
-def _opw_branch(opw, model, i, q):
-    """Solution i (0-7, ``OPWStructure.solve``'s columns) of a pose in the model frame: q (6,) written.
-
-    Returns whether it is reachable. ``opw``: (lengths a1, a2, b, c2, c3; base inverse (4, 4);
-    flange inverse (4, 4); signs (6,); offsets (6,); theta offset (6,)), as
-    ``learners._calibrated_fast.opw_arrays`` reads them.
-    """
-    lengths, _, _, signs, offsets, theta_offset = opw
-    a1, a2, b, c2, c3 = lengths[0], lengths[1], lengths[2], lengths[3], lengths[4]
-    cx, cy, cz = model[0, 3], model[1, 3], model[2, 3]
-    # The paper's n_x1, and the distance s from joint 2 to the wrist centre, in front of axis 1 or behind.
-    nx1 = math.sqrt(max(cx * cx + cy * cy - b * b, 0.0)) - a1
-    k2 = a2 * a2 + c3 * c3
-    k = math.sqrt(k2)
-    azimuth, lateral = math.atan2(cy, cx), math.atan2(b, nx1 + a1)
-    arm = i % 4
-    reach = nx1 if arm < 2 else nx1 + 2.0 * a1
-    s = math.hypot(reach, cz)
-    t1 = azimuth - lateral if arm < 2 else azimuth + lateral - math.pi
-    shoulder_cos = (s * s + c2 * c2 - k2) / max(2.0 * s * c2, _TINY)
-    elbow_cos = (s * s - c2 * c2 - k2) / (2.0 * c2 * k)
-    # Rounding puts a stretched arm's cosines 1e-16 beyond 1: that is still reach.
-    reachable = abs(shoulder_cos) <= 1.0 + 1e-12 and abs(elbow_cos) <= 1.0 + 1e-12
-    shoulder = math.acos(min(max(shoulder_cos, -1.0), 1.0))
-    elbow = math.acos(min(max(elbow_cos, -1.0), 1.0))
-    forearm = math.atan2(a2, c3)
-    up = math.atan2(reach, cz)
-    if arm == 0:
-        t2, t3 = up - shoulder, elbow - forearm
-    elif arm == 1:
-        t2, t3 = up + shoulder, -elbow - forearm
-    elif arm == 2:
-        t2, t3 = -up - shoulder, elbow - forearm
-    else:
-        t2, t3 = -up + shoulder, -elbow - forearm
-    # The wrist: Rz(t4) Ry(t5) Rz(t6) = (Rz(t1) Ry(t2 + t3))^T R0, a ZYZ Euler decomposition.
-    c1, s1, c, sn = math.cos(t1), math.sin(t1), math.cos(t2 + t3), math.sin(t2 + t3)
-    # R36 = R03^T R0, the entries used (no array: this runs 24 times a query).
-    r00 = c1 * c * model[0, 0] + s1 * c * model[1, 0] - sn * model[2, 0]
-    r01 = c1 * c * model[0, 1] + s1 * c * model[1, 1] - sn * model[2, 1]
-    r02 = c1 * c * model[0, 2] + s1 * c * model[1, 2] - sn * model[2, 2]
-    r10, r11 = -s1 * model[0, 0] + c1 * model[1, 0], -s1 * model[0, 1] + c1 * model[1, 1]
-    r12 = -s1 * model[0, 2] + c1 * model[1, 2]
-    r22 = c1 * sn * model[0, 2] + s1 * sn * model[1, 2] + c * model[2, 2]
-    sin5 = math.hypot(r02, r12)
-    t5 = math.atan2(sin5, r22)
-    hinted = signs[3] * theta_offset[3] - offsets[3]  # joint 4 commanded 0 at the singularity
-    t4 = hinted if sin5 < _SINGULAR else math.atan2(r12, r02)
-    # Rz(t4)^T R36 = Ry(t5) Rz(t6) has the row (sin t6, cos t6, 0).
-    c4, s4 = math.cos(t4), math.sin(t4)
-    t6 = math.atan2(-s4 * r00 + c4 * r10, -s4 * r01 + c4 * r11)
-    if i >= 4:  # the wrist flipped
-        t4, t5, t6 = t4 + math.pi, -t5, t6 + math.pi
-    angles = (t1, t2, t3, t4, t5, t6)
-    for j in range(6):
-        chain = signs[j] * (angles[j] + offsets[j])
-        q[j] = math.atan2(math.sin(chain), math.cos(chain)) - theta_offset[j]
-    return reachable
-
-
-@jit
-def opw_solve(opw, T, solutions, reachable):
-    """``OPWStructure.solve`` of one tool pose T (4, 4): solutions (8, 6) rad and reachable (8,) written."""
-    model = np.empty((4, 4))
-    _model_frame(opw, T, model)
-    for i in range(8):
-        reachable[i] = _opw_branch(opw, model, i, solutions[i])
 
 
 @jit

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from decomposition import DecomposedIK, _compiled, train
+from decomposition._compiled_solutions import compiled_solutions
 from ik_env import PUMA560, PumaIKEnv, forward_kinematics, geodesic_angle, project_to_so3, trig_basis
 from learners import exact_decomposition, residual_decomposition
 
@@ -43,10 +44,10 @@ def nearest():
     return ik, poses
 
 
-def _numpy_path(ik, *args, **kwargs):
+def _numpy_path(ik, *args, method="predict", **kwargs):
     compiled, _compiled.ENABLED = _compiled.ENABLED, False
     try:
-        return ik.predict(*args, **kwargs)
+        return getattr(ik, method)(*args, **kwargs)
     finally:
         _compiled.ENABLED = compiled
 
@@ -107,8 +108,11 @@ def _bad_inputs(poses):
     tilted[1, 3] += 1e-3  # no rotation matrix
     nan = poses[:2].copy()
     nan[0, 5] = np.nan
+    infinite = poses[:2].copy()
+    infinite[1, 0] = np.inf  # a position: the kernels read it, validate_data refuses it
     return [
         (nan, None),
+        (infinite, None),
         (tilted, None),
         (poses[:2, :11], None),
         (poses[:2].astype(str), None),
@@ -119,14 +123,15 @@ def _bad_inputs(poses):
     ]
 
 
-@pytest.mark.parametrize("case", range(8))
-def test_both_paths_refuse_the_same_inputs_with_the_same_error(exact, case):
+@pytest.mark.parametrize("method", ["predict", "predict_all"])
+@pytest.mark.parametrize("case", range(9))
+def test_both_paths_refuse_the_same_inputs_with_the_same_error(exact, case, method):
     ik, _, poses = exact
     X, hint = _bad_inputs(poses)[case]
     with pytest.raises((TypeError, ValueError)) as fast:
-        ik.predict(X, q_hint=hint)
+        getattr(ik, method)(X, q_hint=hint)
     with pytest.raises((TypeError, ValueError)) as slow:
-        _numpy_path(ik, X, q_hint=hint)
+        _numpy_path(ik, X, q_hint=hint, method=method)
     assert type(fast.value) is type(slow.value)
     assert str(fast.value) == str(slow.value)
 
@@ -150,7 +155,7 @@ def test_the_kernels_compute_what_their_numpy_originals_do():
     coef, intercept = rng.normal(size=(5, 125)), rng.normal(size=5)
     q = rng.uniform(-3, 3, 3)
     f, J = np.empty(5), np.empty((5, 3))
-    _kernels.basis_model(q, 2, coef, intercept, f, J, np.empty((3, 5)), np.empty((3, 5)))
+    _kernels.basis_model(q, 2, coef, intercept, f, J, *_kernels.workspace(5, 2)[2])
     np.testing.assert_allclose(f, coef @ trig_basis(q[None], 2)[0] + intercept, rtol=1e-12, atol=1e-12)
     step = 1e-6
     for j in range(3):
@@ -219,11 +224,14 @@ def test_the_nearest_search_finds_the_first_nearest_row_as_brute_force_does():
         assert out[0] == np.flatnonzero(distances == distances.min())[0]
 
 
-def test_every_solution_by_the_kernels_is_the_numpy_paths(exact):
-    ik, _, poses = exact
-    assert _compiled.compiled_solvers(ik, ik._component_kernels()) is not None
-    fast = ik.predict_all(poses[:20])
-    slow = _numpy_path_all(ik, poses[:20])
+@pytest.mark.parametrize("hinted", [False, True])
+def test_every_solution_by_the_kernels_is_the_numpy_paths(exact, hinted):
+    ik, joints, poses = exact
+    assert _compiled.compiled_solvers(ik, ik._component_kernels()) is not None  # the numpy path's searches
+    hint = joints[:20] if hinted else None
+    assert compiled_solutions(ik, poses[:20], hint, ik._component_kernels()) is not None  # all in one kernel
+    fast = ik.predict_all(poses[:20], q_hint=hint)
+    slow = _numpy_path(ik, poses[:20], q_hint=hint, method="predict_all")
     np.testing.assert_array_equal(fast.count, slow.count)
     assert fast.count.min() == 8
     turned = np.angle(np.exp(1j * (fast.joints - slow.joints)))
@@ -232,11 +240,3 @@ def test_every_solution_by_the_kernels_is_the_numpy_paths(exact):
     # flat wrist direction) reach the pose with residuals apart by up to that times the arm's 1 m reach.
     np.testing.assert_allclose(fast.residual, slow.residual, rtol=0, atol=_JOINTS * 1.0)
     np.testing.assert_array_equal(fast.inside_limits, slow.inside_limits)
-
-
-def _numpy_path_all(ik, poses):
-    compiled, _compiled.ENABLED = _compiled.ENABLED, False
-    try:
-        return ik.predict_all(poses)
-    finally:
-        _compiled.ENABLED = compiled

@@ -130,7 +130,7 @@ def main(argv: list[str] | None = None) -> None:
             same, worst = _agreement(solutions, poses)
             print(
                 f"| {name} | {_us(every)} | {1e6 * batched:.0f} | {1e6 * np.median(one):.0f} | "
-                f"{np.median(every[0]) / np.median(closed[0]):.0f}x | {solutions.count.mean():.2f} | "
+                f"{np.median(every[0]) / np.median(closed[0]):.2g}x | {solutions.count.mean():.2f} | "
                 f"{same} of {len(poses)} | {worst:.1e} | {movements} |"
             )
     print(f"| closed form, nominal (numpy, 8 solutions) | {_us(closed)} | | | 1x | | | | |")

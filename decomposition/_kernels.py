@@ -16,8 +16,8 @@ writable; numba checks a cached function against its own file only: after editin
 would need a compiler at install time; JAX or PyTorch cost hundreds of megabytes and more per-call
 overhead than the query itself.
 
-Without numba (or with ``PUMA_IK_COMPILED=0`` in the environment) the functions below stay plain
-Python, and the estimators answer by their numpy path instead (``decomposition._compiled``).
+Without numba (or with ``PUMA_IK_COMPILED=0``) the functions below stay plain Python, and the
+estimators answer by their numpy path instead (``decomposition._compiled``).
 
 Every function mirrors a numpy original: ``basis_model`` is ``learners._basis_model.BasisModel``,
 ``levenberg_marquardt`` is ``learners._search._one_problem``, ``search`` is the hint and nearest
@@ -55,8 +55,7 @@ except ImportError:  # the numpy path answers instead (``decomposition._compiled
 
 
 ANSWERED, FALL_BACK, BAD_ROTATION = 0, 1, 2
-"""Per-row status of :func:`operation`: BAD_ROTATION for a row not finite or whose rotation block is not clearly
-proper (the numpy path's checks refuse or answer the query)."""
+"""Per-row status of :func:`operation`; BAD_ROTATION: a value not finite, or a rotation block not clearly proper."""
 
 # learners._search's Levenberg-Marquardt constants: the first damping and the one at which it stops.
 _LAMBDA, _LAMBDA_MAX, _COST_MIN = 1e-3, 1e10, 1e-26
@@ -124,11 +123,16 @@ def basis_values(q, degree, coef, intercept, f, basis):
 
 
 @_jit
+def basis_work(degree):
+    """Work arrays (fac, dfac, terms) of :func:`basis_model` and :func:`basis_values`."""
+    return np.empty((3, 2 * degree + 1)), np.empty((3, 2 * degree + 1)), np.empty((4, (2 * degree + 1) ** 3))
+
+
+@_jit
 def workspace(d, degree):
     """Work arrays of :func:`levenberg_marquardt` for a map of d outputs: allocated once a call, not per search."""
-    w = 2 * degree + 1
     vectors = (np.empty(d), np.empty(d), np.empty(d), np.empty(d), np.empty(3), np.empty(3), np.empty(3))
-    basis = (np.empty((3, w)), np.empty((3, w)), np.empty((4, w**3)))
+    basis = basis_work(degree)
     searched = (np.empty(3), np.empty(3), np.empty(2))  # :func:`search`'s answer, start and (cost, penalty)
     return vectors, (np.empty((d, 3)), np.empty((d, 3)), np.empty((3, 3))), basis, searched
 
@@ -276,8 +280,7 @@ def search(target, has_first, first, model, out, work):
 
 @_jit
 def rotation_of(map_, q, R, values, basis):
-    """A linear map (coef, intercept, degree) of the basis answering 9 rotation elements, at q (3,), projected
-    onto SO(3) into R; ``values`` (9,) and ``basis`` (:func:`workspace`'s third part) are work space."""
+    """A basis map (coef, intercept, degree) of 9 rotation elements at q (3,) rad, projected onto SO(3) into R."""
     coef, intercept, degree = map_
     basis_values(q, degree, coef, intercept, values, basis)
     return project_to_so3(values.reshape(3, 3), R)
@@ -319,9 +322,7 @@ def proper(R, accepted):
     drift = 0.0
     for i in range(3):
         for j in range(3):
-            total = 0.0
-            for k in range(3):
-                total += R[k, i] * R[k, j]
+            total = R[0, i] * R[0, j] + R[1, i] * R[1, j] + R[2, i] * R[2, j]
             drift = max(drift, abs(total - (1.0 if i == j else 0.0)))
     return drift <= accepted and abs(determinant3(R) - 1.0) <= accepted
 
@@ -333,9 +334,8 @@ def orientation_features(A, five, features):
         features[0], features[1], features[2] = A[0, 2], A[1, 2], A[2, 2]
         features[3], features[4] = A[2, 0], A[2, 1]
     else:
-        for i in range(3):
-            for j in range(3):
-                features[3 * i + j] = A[i, j]
+        for i in range(9):
+            features[i] = A[i // 3, i % 3]
 
 
 @_jit
@@ -372,7 +372,7 @@ def operation(X, has_hint, hint, frame, tau, omega0, phi0, phi0_inverse, joints,
     R, omega, reference, values = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty(9)
     A = np.empty((3, 3))
     tau_work, phi_work = workspace(3, tau[7]), workspace(d_phi, phi0[7])
-    omega_basis, inverse_basis = workspace(9, omega0[2])[2], workspace(9, phi0_inverse[2])[2]
+    omega_basis, inverse_basis = basis_work(omega0[2]), basis_work(phi0_inverse[2])
     missed = 0
     for row in range(X.shape[0]):
         p, status[row], missed = X[row, :3], BAD_ROTATION, missed + 1

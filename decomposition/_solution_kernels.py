@@ -22,6 +22,7 @@ import numpy as np
 from decomposition._kernels import (
     _STRICTER,
     _jit,
+    basis_work,
     levenberg_marquardt,
     orientation_features,
     pose_of,
@@ -167,7 +168,7 @@ def every_solution(X, frame, tau, omega0, phi0, phi0_inverse, nominal, limits, c
     opw, offset, centre, arm = nominal
     d_phi = phi0[0].shape[0]
     tau_work, phi_work = workspace(3, tau[7]), workspace(d_phi, phi0[7])
-    omega_basis, inverse_basis = workspace(9, omega0[2])[2], workspace(9, phi0_inverse[2])[2]
+    omega_basis, inverse_basis = basis_work(omega0[2]), basis_work(phi0_inverse[2])
     unbounded_low, unbounded_high = np.full(3, -np.inf), np.full(3, np.inf)
     R, omega, reference, turned = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
     A = np.empty((3, 3))

@@ -150,6 +150,15 @@ def test_a_component_refitted_in_place_is_seen(exact):
         linear.coef_ = original
 
 
+def test_the_arguments_are_kept_while_their_sources_stand(exact, nearest):
+    for ik in (exact[0], nearest[0]):
+        cache = ik._component_kernels()
+        first = _compiled._models(ik, cache)
+        assert _compiled._models(ik, cache) is first  # every source read again, none changed: not rebuilt
+        ik.tool_offset_ = ik.tool_offset_.copy()  # an equal array, another object: rebuilt
+        assert _compiled._models(ik, cache) is not first
+
+
 def test_the_kernels_compute_what_their_numpy_originals_do():
     rng = np.random.default_rng(3)
     coef, intercept = rng.normal(size=(5, 125)), rng.normal(size=5)

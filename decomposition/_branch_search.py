@@ -41,19 +41,21 @@ class _Searches:
     def __init__(self, kernels: ModuleType, arguments: tuple) -> None:
         self.k = kernels
         self.frame, self.tau, self.omega0, self.phi0, self.phi0_inverse = arguments
+        self.work = {id(model): kernels.workspace(model[0].shape[0], model[7]) for model in (self.tau, self.phi0)}
 
     def forward(self, model: tuple, s: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """A search model's forward map at s (3,) rad: f (d,) and df/ds (d, 3)."""
         coef, intercept, degree = model[0], model[1], model[7]
         f, J = np.empty(coef.shape[0]), np.empty((coef.shape[0], 3))
-        work = np.empty((3, 2 * degree + 1))
-        self.k.basis_model(np.ascontiguousarray(s, dtype=np.float64), degree, coef, intercept, f, J, work, work.copy())
+        q = np.ascontiguousarray(s, dtype=np.float64)
+        self.k.basis_model(q, degree, coef, intercept, f, J, *self.k.basis_work(degree))
         return f, J
 
     def inverse(self, model: tuple, target: NDArray[np.float64], hint: NDArray[np.float64] | None) -> NDArray | None:
         """``InverseByForward.predict`` of one target (d,) from ``hint`` (3,) rad or its nearest start; None if NaN."""
         out = np.empty(3)
-        if self.k.search(target, hint is not None, _NO_HINT if hint is None else hint, model, out):
+        first = _NO_HINT if hint is None else hint
+        if self.k.search(target, hint is not None, first, model, out, self.work[id(model)]):
             return out
         # Nothing within the good-enough level and the limits: InverseByForward's last resort, from
         # its best answer (the kernels' search leaves it in ``out``), on the box within the limits.
@@ -78,25 +80,31 @@ class _Searches:
             out = solution.x
         return np.clip(out, limits[:, 0], limits[:, 1]) if has_limits else out
 
+    def rotation(self, map_: tuple, q: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        """A rotation map (coef, intercept, degree) at q (3,) rad, projected onto SO(3); None where it cannot be."""
+        R = np.empty((3, 3))
+        ok = self.k.rotation_of(map_, np.ascontiguousarray(q), R, np.empty(9), self.k.basis_work(map_[2]))
+        return R if ok else None
+
     def answer(
         self, p: NDArray[np.float64], R: NDArray[np.float64], cross: NDArray[np.float64], hint: NDArray | None
     ) -> tuple[float, NDArray[np.float64], NDArray[np.float64]] | None:
         """tau from ``hint`` (or its nearest start), phi_0 from its nearest: misfit (m), theta, nu; None for NaN."""
         t, five, length = self.frame[0], self.frame[3], self.frame[6]
         theta = self.inverse(self.tau, cross, hint)
-        omega, reference = np.empty((3, 3)), np.empty((3, 3))
-        if theta is None or not self.k._rotation_of(self.omega0, theta, omega):
+        omega = None if theta is None else self.rotation(self.omega0, theta)
+        if omega is None:
             return None
-        A = self.k._product(omega, R, False)
+        A = np.empty((3, 3))
+        self.k.product3(omega, R, False, A)
         features = np.empty(self.phi0[0].shape[0])
         self.k.orientation_features(A, five, features)
         nu = self.inverse(self.phi0, features, None)
-        if nu is None or not self.k._rotation_of(self.phi0_inverse, nu, reference):
+        reference = None if nu is None else self.rotation(self.phi0_inverse, nu)
+        if reference is None:
             return None
-        angle = self.k.geodesic_angle(reference, A)
-        f, _ = self.forward(self.tau, theta)
-        position = f + self.k._product(omega, reference, True) @ t
-        misfit = max(math.sqrt(float(np.sum((position - p) ** 2))), length * angle)
+        basis = self.k.basis_work(self.tau[7])
+        misfit = self.k.self_check(theta, omega, reference, A, p, self.tau, t, length, np.empty(3), basis)
         return (misfit, theta, nu) if math.isfinite(misfit) else None
 
 
@@ -107,16 +115,22 @@ def warm(kernels: ModuleType, arguments: tuple) -> None:
     loaded from numba's cache at their first call, they take 0.3-0.7 s, which would fall on the
     first query handed back, at any time of a control loop, instead of on the first query.
     """
-    k, frame, tau, omega0, phi0, phi0_inverse = kernels, *arguments
-    R, features, out = np.eye(3), np.empty(phi0[0].shape[0]), np.empty(3)
-    k.query_status(R, np.zeros(3), frame[0], frame[1], frame[2], frame[4], np.empty(3))
-    k.orientation_features(k._product(R, R, False), frame[3], features)
+    searches, R = _Searches(kernels, arguments), np.eye(3)
+    frame, tau, phi0 = searches.frame, searches.tau, searches.phi0
+    kernels.query_status(R, np.zeros(3), frame[0], frame[1], frame[2], frame[4], np.empty(3))
+    features = np.empty(phi0[0].shape[0])
+    kernels.orientation_features(R, frame[3], features)
     for model, target in ((tau, np.zeros(3)), (phi0, features)):
-        k.search(target, True, np.zeros(3), model, out)
-        _Searches(kernels, arguments).forward(model, out)
-    k._rotation_of(omega0, out, R)
-    k._rotation_of(phi0_inverse, out, R)
-    k.geodesic_angle(R, R)
+        out = np.empty(3)
+        kernels.search(target, True, np.zeros(3), model, out, searches.work[id(model)])
+        searches.forward(model, out)
+    omega, reference = (
+        searches.rotation(searches.omega0, np.zeros(3)),
+        searches.rotation(searches.phi0_inverse, np.zeros(3)),
+    )
+    if omega is not None and reference is not None:
+        basis = kernels.basis_work(tau[7])
+        kernels.self_check(np.zeros(3), omega, reference, R, np.zeros(3), tau, frame[0], frame[6], np.empty(3), basis)
 
 
 def searched_again(

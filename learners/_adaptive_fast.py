@@ -16,12 +16,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from decomposition.self_check import pose_misfit
+from decomposition.validation import ROTATION_TOLERANCE, check_hint, validated_rows
 from ik_env import geodesic_angle, rotation_from_rotvec
-from learners import _adaptive_kernels as kernels
 from learners._calibrated_fast import chain_arrays, search_arrays
+from learners._chain_kernels import ANSWERED
 from learners._error_model import _left_jacobian, _rigid
+from learners._packed_kernels import LEAVES, adaptive_query, pack, proper_rotations
 
-__all__ = ["corrected_answers", "model_arrays", "numpy_fixed_point"]
+__all__ = ["corrected_answers", "fast_answers", "model_arrays", "numpy_fixed_point", "packed_model"]
 
 
 # Fixed-point iterations of the IK: each divides the correction's error by about 1e3 (mm of
@@ -29,6 +31,8 @@ __all__ = ["corrected_answers", "model_arrays", "numpy_fixed_point"]
 # once the correction no longer changes (1e-13 m, rounding), at most this many.
 MAX_ITERATIONS = 10
 SETTLED = 1e-13
+
+_NO_HINT = np.zeros((1, 6))
 
 
 def model_arrays(ik: Any) -> tuple:
@@ -85,6 +89,53 @@ def model_arrays(ik: Any) -> tuple:
     return arrays
 
 
+def packed_model(ik: Any) -> tuple[NDArray[np.float64], NDArray[np.int64]] | None:
+    """A fitted ``AdaptiveIK``'s whole model packed for :func:`learners._packed_kernels.adaptive_query`, or None.
+
+    None where ``CalibratedIK``'s kernels do not apply (``learners._calibrated_fast.search_arrays``).
+    Built once per fit and setting (cached on ``ik``, with the two tuples it packs).
+    """
+    search = search_arrays(ik.calibration_)
+    if search is None:
+        return None
+    corrected = model_arrays(ik)
+    cached = getattr(ik, "_packed_arrays", None)
+    if cached is not None and cached[0] is search and cached[1] is corrected:
+        return cached[2]
+    packed = pack((*search, corrected, (MAX_ITERATIONS, SETTLED)))
+    if len(packed[1]) != LEAVES:  # the layout adaptive_query reads
+        raise RuntimeError(f"AdaptiveIK's kernel model has {len(packed[1])} arrays and numbers, not {LEAVES}")
+    ik._packed_arrays = (search, corrected, packed)
+    return packed
+
+
+def fast_answers(ik: Any, X: Any, payload: Any, q_hint: Any) -> tuple[NDArray, NDArray] | None:
+    """``AdaptiveIK.predict``'s joints (n, 6) rad and self-checks (n,) m in one compiled call, or None.
+
+    The arguments as the user gave them. None, for ``predict``'s numpy-side checks to refuse or
+    convert them, where X is not already a finite float64 (n, 12) array
+    (``decomposition.validation.validated_rows``), the hint or the payload is refused, a rotation
+    block is not clearly proper (:func:`learners._packed_kernels.proper_rotation`), or the kernels
+    do not apply: a valid query costs none of the numpy checks (30 us of a 50 us answer).
+    """
+    calibration = getattr(ik, "calibration_", None)
+    rows = None if calibration is None else validated_rows(calibration, X)
+    if rows is None:
+        return None
+    packed = packed_model(ik)
+    if packed is None:
+        return None
+    try:
+        hint = check_hint(q_hint, len(rows), 6, ik.nominal.joint_limits)
+        mass = ik._payload(payload, len(rows), ik.payload_input_)
+    except (TypeError, ValueError):  # refused by the numpy path, after its checks of X
+        return None
+    rows = np.ascontiguousarray(rows)
+    if not proper_rotations(rows, ROTATION_TOLERANCE):
+        return None
+    return _compiled(ik, packed, rows, hint, mass)
+
+
 def corrected_answers(ik: Any, X: NDArray, hint: NDArray | None, mass: NDArray) -> tuple[NDArray, NDArray]:
     """Joints (n, 6) rad putting ``ik``'s corrected model at validated poses X (n, 12), and their self-checks (n,) m.
 
@@ -99,20 +150,23 @@ def corrected_answers(ik: Any, X: NDArray, hint: NDArray | None, mass: NDArray) 
     mass : ndarray, shape (n,), kg
         Each answer's payload.
     """
-    calibration = ik.calibration_
-    search = search_arrays(calibration)
-    if search is None:
-        return numpy_fixed_point(ik, X, calibration.predict(X, q_hint=hint), mass)
+    packed = packed_model(ik)
+    if packed is None:
+        return numpy_fixed_point(ik, X, ik.calibration_.predict(X, q_hint=hint), mass)
+    return _compiled(ik, packed, X, hint, mass)
+
+
+def _compiled(ik: Any, packed: tuple, X: NDArray, hint: NDArray | None, mass: NDArray) -> tuple[NDArray, NDArray]:
+    """The packed kernel's answers to validated queries, the rows it hands back by the numpy path."""
     n = len(X)
     joints, residual, status = np.empty((n, 6)), np.empty(n), np.empty(n, dtype=np.int64)
-    given = np.zeros((1, 6)) if hint is None else np.ascontiguousarray(hint, dtype=np.float64)
+    given = _NO_HINT if hint is None else np.ascontiguousarray(hint, dtype=np.float64)
     X = np.ascontiguousarray(X, dtype=np.float64)
-    fixed = (MAX_ITERATIONS, SETTLED)
     mass = np.ascontiguousarray(mass, dtype=np.float64)
-    kernels.fixed_point(model_arrays(ik), *search, fixed, X, hint is not None, given, mass, joints, residual, status)
-    back = np.flatnonzero(status != kernels.ANSWERED)
-    if len(back):  # a calibrated search left unsolved: the numpy path's steps, from the start
-        start = calibration.predict(X[back], q_hint=None if hint is None else hint[back])
+    adaptive_query(*packed, X, hint is not None, given, mass, joints, residual, status)
+    if status.any():  # ANSWERED is 0: a calibrated search left unsolved, answered by numpy from the start
+        back = np.flatnonzero(status != ANSWERED)
+        start = ik.calibration_.predict(X[back], q_hint=None if hint is None else hint[back])
         joints[back], residual[back] = numpy_fixed_point(ik, X[back], start, mass[back])
     return joints, residual
 

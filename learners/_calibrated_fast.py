@@ -98,7 +98,7 @@ def search_arrays(ik: Any) -> tuple[tuple, tuple] | None:
     )
     settings = (values[0], low, high, inset, values[1], float(ik._lm()["tol"]), float(SOLVED), int(_CORRECTIONS))
     ik._kernel_arrays = (objects, values, (model, settings))
-    return model, settings
+    return ik._kernel_arrays[2]  # the same tuple at every call while it holds: its users cache on it
 
 
 def compiled_answers(

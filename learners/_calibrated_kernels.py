@@ -1,12 +1,14 @@
 """``CalibratedIK.predict``'s common case compiled by numba, one query at a time.
 
 For an arm whose nominal closed form is the OPW one (:class:`ik_env.closed_form.OPWStructure`):
-the hint's search, then the nominal arm's eight solutions corrected for the calibrated model and
-ordered like the training data (``learners._calibrated_model.closed_form_starts``), each starting
-the Levenberg-Marquardt search of ``learners._search`` on the calibrated model until one answer
-reaches the pose inside the widened training box (``CalibratedIK``'s Notes). The same arithmetic as
-the numpy path, written out per row. A query none of these starts solves is handed back: the
-numpy path answers it from the start (further starts from training samples, the bounded refinement).
+the hint's search, then the nominal arm's eight solutions ordered like the training data
+(``learners._calibrated_model.closed_form_starts``), each corrected for the calibrated model only
+when its turn comes (most queries are solved by the first: the other seven corrections cost more
+than the search) and starting the Levenberg-Marquardt search of ``learners._search`` on the
+calibrated model, until one answer reaches the pose inside the widened training box
+(``CalibratedIK``'s Notes). The same arithmetic as the numpy path, written out per row. A query
+none of these starts solves is handed back: the numpy path answers it from the start (further
+starts from training samples, the bounded refinement).
 """
 
 from __future__ import annotations
@@ -20,11 +22,12 @@ from learners._chain_kernels import (
     AVAILABLE,
     FALL_BACK,
     REFINE,
-    chain_frames,
+    chain_pose,
     damped_least_squares,
     jit,
     levenberg_marquardt,
     mul4,
+    rigid_inverse,
 )
 
 __all__ = ["ANSWERED", "AVAILABLE", "FALL_BACK", "REFINE", "answer", "candidates", "opw_solve", "search"]
@@ -112,77 +115,56 @@ def opw_solve(opw, T, solutions, reachable):
 
 
 @jit
-def _pose(chain, q, T, out):
-    """The tool pose out (4, 4) of a chain (``learners._chain_kernels.features``'s tuple) at joints q."""
-    base, links, offset, tool_t, tool_R = chain
-    chain_frames(base, links, q, offset, T)
-    for a in range(3):
-        out[a, 3] = T[6, a, 3] + T[6, a, 0] * tool_t[0] + T[6, a, 1] * tool_t[1] + T[6, a, 2] * tool_t[2]
-        for b in range(3):
-            out[a, b] = T[6, a, 0] * tool_R[0, b] + T[6, a, 1] * tool_R[1, b] + T[6, a, 2] * tool_R[2, b]
-    out[3, :3], out[3, 3] = 0.0, 1.0
+def _turned(training, low, high, solution, turned):
+    """``solution`` (6,) rad turned as ``learners._calibrated_model.closed_form_starts`` turns it: turned (6,) written.
 
-
-@jit
-def _rigid_inverse(T, out):
-    for a in range(3):
-        for b in range(3):
-            out[a, b] = T[b, a]
-        out[a, 3] = -(T[0, a] * T[0, 3] + T[1, a] * T[1, 3] + T[2, a] * T[2, 3])
-    out[3, :3], out[3, 3] = 0.0, 1.0
-
-
-@jit
-def closed_form_starts(opw, nominal, calibrated, training, joints, T_goal, low, high, inset, corrections, starts):
-    """``learners._calibrated_model.closed_form_starts`` of one pose T_goal (4, 4): starts (16, 6) written.
-
-    Returns usable (16,) bool. ``training``: the training joints' box, low (6,) and high (6,) rad;
-    ``joints`` (N, 6): the training joints.
+    Each angle moves by whole turns to the one nearest the middle of the training box (low, high),
+    or, beyond a joint limit, to the next inside. Returns whether every angle is inside the limits.
     """
-    solutions, reachable = np.empty((8, 6)), np.empty(8, dtype=np.bool_)
-    opw_solve(opw, T_goal, solutions, reachable)
-    frames, model = np.empty((7, 4, 4)), np.empty((4, 4))
-    at_nominal, at_calibrated = np.empty((4, 4)), np.empty((4, 4))
-    inverse, difference, asked = np.empty((4, 4)), np.empty((4, 4)), np.empty((4, 4))
-    for _ in range(corrections):
-        # The nominal arm asked, on each branch, for the pose that puts the calibrated one at the goal
-        # if their difference stayed as at the last answer: a Newton step on the branch.
-        for branch in range(8):
-            _pose(nominal, solutions[branch], frames, at_nominal)
-            _pose(calibrated, solutions[branch], frames, at_calibrated)
-            _rigid_inverse(at_nominal, inverse)
-            mul4(inverse, at_calibrated, difference)
-            _rigid_inverse(difference, inverse)
-            mul4(T_goal, inverse, asked)
-            _model_frame(opw, asked, model)
-            reachable[branch] = _opw_branch(opw, model, branch, solutions[branch])
     box_low, box_high = training
     turn = 2.0 * math.pi
-    turned = np.empty((8, 6))
+    inside = True
+    for j in range(6):
+        middle = (box_low[j] + box_high[j]) / 2.0
+        t = solution[j] + turn * np.rint((middle - solution[j]) / turn)
+        if t > high[j] and t - turn >= low[j]:
+            t -= turn
+        if t < low[j] and t + turn <= high[j]:
+            t += turn
+        turned[j] = t
+        inside = inside and low[j] <= t <= high[j]
+    return inside
+
+
+@jit
+def branch_order(opw, training, joints, T_goal, low, high, solutions, order):
+    """The nominal closed form's solutions (8, 6) rad of T_goal (4, 4) and their order (8,) as IK starts.
+
+    ``learners._calibrated_model.closed_form_starts``'s order: reachable and inside the limits first,
+    then least beyond the training joints' box (low, high), then nearest a training joint (N, 6),
+    all of the nominal solutions (each branch is corrected for the calibrated model only when its
+    search is asked for: :func:`branch_start`).
+    """
+    box_low, box_high = training
+    reachable, turned = np.empty(8, dtype=np.bool_), np.empty(6)
+    opw_solve(opw, T_goal, solutions, reachable)
     primary, beyond, nearest = np.empty(8), np.empty(8), np.empty(8)
     for i in range(8):
-        inside = True
+        inside = _turned(training, low, high, solutions[i], turned)
         outside = 0.0
         for j in range(6):
-            middle = (box_low[j] + box_high[j]) / 2.0
-            t = solutions[i, j] + turn * np.rint((middle - solutions[i, j]) / turn)
-            if t > high[j] and t - turn >= low[j]:
-                t -= turn
-            if t < low[j] and t + turn <= high[j]:
-                t += turn
-            turned[i, j] = t
-            inside = inside and low[j] <= t <= high[j]
-            outside += max(box_low[j] - t, 0.0) + max(t - box_high[j], 0.0)
+            outside += max(box_low[j] - turned[j], 0.0) + max(turned[j] - box_high[j], 0.0)
         primary[i] = 0.0 if (reachable[i] and inside) else 1.0
         beyond[i] = outside
         closest = np.inf
         for n in range(joints.shape[0]):
             total = 0.0
             for j in range(6):
-                total += (turned[i, j] - joints[n, j]) ** 2
+                total += (turned[j] - joints[n, j]) ** 2
             closest = min(closest, total)
         nearest[i] = math.sqrt(closest)
-    order = np.arange(8)
+    for i in range(8):
+        order[i] = i
     for i in range(1, 8):  # a stable insertion sort: np.lexsort's order of the three keys
         key = order[i]
         j = i - 1
@@ -197,16 +179,70 @@ def closed_form_starts(opw, nominal, calibrated, training, joints, T_goal, low, 
             order[j + 1] = other
             j -= 1
         order[j + 1] = key
+
+
+@jit
+def branch_start(opw, nominal, calibrated, training, T_goal, low, high, inset, corrections, branch, q, start, other):
+    """One branch's nominal solution q (6,) corrected for the calibrated model, as IK starts.
+
+    Writes start (6,) (turned as :func:`_turned`, moved inside the limits by ``inset``) and other
+    (6,) (turned once more past a limit), and returns whether other differs from start: a
+    solution beyond a joint limit in every turn starts once from each side of the gap. q is changed.
+    """
+    frames, model = np.empty((7, 4, 4)), np.empty((4, 4))
+    at_nominal, at_calibrated = np.empty((4, 4)), np.empty((4, 4))
+    inverse, difference, asked = np.empty((4, 4)), np.empty((4, 4)), np.empty((4, 4))
+    for _ in range(corrections):
+        # The nominal arm asked, on the branch, for the pose that puts the calibrated one at the goal
+        # if their difference stayed as at the last answer: a Newton step on the branch.
+        chain_pose(nominal, q, frames, at_nominal)
+        chain_pose(calibrated, q, frames, at_calibrated)
+        rigid_inverse(at_nominal, inverse)
+        mul4(inverse, at_calibrated, difference)
+        rigid_inverse(difference, inverse)
+        mul4(T_goal, inverse, asked)
+        _model_frame(opw, asked, model)
+        _opw_branch(opw, model, branch, q)
+    turned, turn = np.empty(6), 2.0 * math.pi
+    _turned(training, low, high, q, turned)
+    differs = False
+    for j in range(6):
+        t = turned[j]
+        o = t - turn if t > high[j] else (t + turn if t < low[j] else t)
+        differs = differs or o != t
+        start[j] = min(max(t, low[j] + inset[j]), high[j] - inset[j])
+        other[j] = min(max(o, low[j] + inset[j]), high[j] - inset[j])
+    return differs
+
+
+@jit
+def closed_form_starts(opw, nominal, calibrated, training, joints, T_goal, low, high, inset, corrections, starts):
+    """``learners._calibrated_model.closed_form_starts`` of one pose T_goal (4, 4): starts (16, 6) written.
+
+    Returns usable (16,) bool. ``training``: the training joints' box, low (6,) and high (6,) rad;
+    ``joints`` (N, 6): the training joints. Every branch corrected (``predict_all``'s candidates);
+    :func:`search` corrects them one at a time, as its searches need them.
+    """
+    solutions, order = np.empty((8, 6)), np.empty(8, dtype=np.int64)
+    branch_order(opw, training, joints, T_goal, low, high, solutions, order)
     usable = np.ones(16, dtype=np.bool_)
     for i in range(8):
-        differs = False
-        for j in range(6):
-            t = turned[order[i], j]
-            o = t - turn if t > high[j] else (t + turn if t < low[j] else t)
-            differs = differs or o != t
-            starts[i, j] = min(max(t, low[j] + inset[j]), high[j] - inset[j])
-            starts[8 + i, j] = min(max(o, low[j] + inset[j]), high[j] - inset[j])
-        usable[8 + i] = differs
+        b = order[i]
+        usable[8 + i] = branch_start(
+            opw,
+            nominal,
+            calibrated,
+            training,
+            T_goal,
+            low,
+            high,
+            inset,
+            corrections,
+            b,
+            solutions[b],
+            starts[i],
+            starts[8 + i],
+        )
     return usable
 
 
@@ -241,8 +277,9 @@ def search(model, settings, X, has_hint, hint, best, best_cost_penalty):
     joints (N, 6), widened box (low, high), training features (N, 12), their starts (N, 6) inside
     the limits, ``n_starts``, the joint distance ``apart`` (rad) further starts keep, the reach
     sphere's centre (3,) m and radius m), as ``learners._calibrated_fast`` builds them. The hint's
-    search (``has_hint``), then the closed form's sixteen starts, then the training samples nearest
-    in features; beyond the reach sphere the first closed-form start and the nearest sample only.
+    search (``has_hint``), then the closed form's sixteen starts (each branch corrected when its
+    first start's turn comes), then the training samples nearest in features; beyond the reach
+    sphere the first closed-form start and the nearest sample only.
     Returns ``ANSWERED`` where an answer solves the query (or it is beyond reach), ``REFINE`` where
     none does (best is the best found, to refine by the bounded solve), ``FALL_BACK`` where a
     damped system was singular.
@@ -269,15 +306,22 @@ def search(model, settings, X, has_hint, hint, best, best_cost_penalty):
     for a in range(3):
         distance += (X[a] - centre[a]) ** 2
     beyond = math.sqrt(distance) > radius + 1e-9  # learners._calibrated_model.beyond_reach
-    starts = np.empty((16, 6))
-    usable = closed_form_starts(
-        opw, nominal, calibrated, training, joints, T_goal, low, high, inset, corrections, starts
-    )
-    best[:] = starts[0]
+    solutions, order = np.empty((8, 6)), np.empty(8, dtype=np.int64)
+    branch_order(opw, training, joints, T_goal, low, high, solutions, order)
+    others, differs = np.empty((8, 6)), np.zeros(8, dtype=np.bool_)
     best_cost_penalty[0], best_cost_penalty[1] = np.inf, np.inf
-    for k in range(1 if beyond else 16):  # beyond the reach sphere: the first start only
-        if usable[k]:
-            done = _attempt(model, settings, target, starts[k], s, best, best_cost_penalty)
+    for k in range(1 if beyond else 8):  # beyond the reach sphere: the first start only
+        b = order[k]
+        branch = (corrections, b, solutions[b], start, others[k])
+        differs[k] = branch_start(opw, nominal, calibrated, training, T_goal, low, high, inset, *branch)
+        if k == 0:
+            best[:] = start
+        done = _attempt(model, settings, target, start, s, best, best_cost_penalty)
+        if done != 0:
+            return ANSWERED if done > 0 else FALL_BACK
+    for k in range(0 if beyond else 8):  # then those turned once more past a limit
+        if differs[k]:
+            done = _attempt(model, settings, target, others[k], s, best, best_cost_penalty)
             if done != 0:
                 return ANSWERED if done > 0 else FALL_BACK
     # The training samples nearest in features, then next-nearest ones apart from the starts before.

@@ -135,10 +135,11 @@ def closed_form_starts(
     Each angle is moved by whole turns to the one nearest the middle of the training box, or, if
     that is beyond a joint limit, to the next inside. Solutions reachable and inside the limits
     come first, then those inside the training box (or least beyond it), then those nearest a
-    training sample's joints: the training data's configuration branch. The others still start
-    searches, later: the calibrated arm may reach what the nominal one does not. A solution beyond a
-    joint limit in every turn starts once from each side of the gap (the eight solutions, then the
-    eight turned once more), each start moved inside the limits by ``inset``.
+    training sample's joints: the training data's configuration branch (the order of the nominal
+    solutions, before each is corrected twice for the calibrated model). The others still start
+    searches, later: the calibrated arm may reach what the nominal one does not. A solution beyond
+    a joint limit in every turn starts once from each side of the gap (the eight solutions, then
+    the eight turned once more), each start moved inside the limits by ``inset``.
 
     Parameters
     ----------
@@ -166,6 +167,15 @@ def closed_form_starts(
     n, branch = len(X), np.arange(8)
     goal = homogeneous(X[:, :3], X[:, 3:].reshape(-1, 3, 3))[:, None]
     solutions, reachable = closed_form.solve(X[:, :3], X[:, 3:].reshape(-1, 3, 3))
+    # Ordered on the nominal solutions, so that a search can correct its branch alone when its turn
+    # comes (the compiled kernel does): the correction moves a solution by millimetres' worth.
+    turned, inside = _turned(solutions, training, low, high)
+    beyond = np.sum(
+        np.maximum(training.joint_low - turned, 0.0) + np.maximum(turned - training.joint_high, 0.0), axis=2
+    )
+    nearest, _ = training_joints.query(turned.reshape(-1, 6))
+    # Lexicographic: unreachable or beyond the limits, then beyond the training box, then the nearest.
+    key = np.lexsort((nearest.reshape(beyond.shape), beyond, ~(reachable & inside)), axis=-1)
     for _ in range(_CORRECTIONS):
         # Ask the nominal arm, on each branch, for the pose that puts the calibrated one at X if
         # their tool-side difference stayed as at the last answer: a Newton step on the branch.
@@ -175,26 +185,26 @@ def closed_form_starts(
             at_calibrated.position, at_calibrated.rotation
         )
         asked = (goal @ invert(difference).reshape(n, 8, 4, 4)).reshape(-1, 4, 4)
-        every, every_reachable = closed_form.solve(asked[:, :3, 3], asked[:, :3, :3])
+        every, _ = closed_form.solve(asked[:, :3, 3], asked[:, :3, :3])
         solutions = every.reshape(n, 8, 8, 6)[:, branch, branch]
-        reachable = every_reachable.reshape(n, 8, 8)[:, branch, branch]
-    middle = (training.joint_low + training.joint_high) / 2.0
-    turned = solutions + 2.0 * np.pi * np.round((middle - solutions) / (2.0 * np.pi))
-    turned = np.where((turned > high) & (turned - 2.0 * np.pi >= low), turned - 2.0 * np.pi, turned)
-    turned = np.where((turned < low) & (turned + 2.0 * np.pi <= high), turned + 2.0 * np.pi, turned)
-    inside = np.all((turned >= low) & (turned <= high), axis=2)
-    beyond = np.sum(
-        np.maximum(training.joint_low - turned, 0.0) + np.maximum(turned - training.joint_high, 0.0), axis=2
-    )
-    nearest, _ = training_joints.query(turned.reshape(-1, 6))
-    # Lexicographic: unreachable or beyond the limits, then beyond the training box, then the nearest.
-    key = np.lexsort((nearest.reshape(beyond.shape), beyond, ~(reachable & inside)), axis=-1)
-    solutions = np.take_along_axis(turned, key[:, :, None], axis=1)
+    solutions = np.take_along_axis(_turned(solutions, training, low, high)[0], key[:, :, None], axis=1)
     other = np.where(solutions > high, solutions - 2.0 * np.pi, solutions)
     other = np.where(solutions < low, solutions + 2.0 * np.pi, other)
     differs = np.any(other != solutions, axis=2)
     usable = np.concatenate([np.ones(differs.shape, dtype=bool), differs], axis=1)
     return np.clip(np.concatenate([solutions, other], axis=1), low + inset, high - inset), usable
+
+
+def _turned(
+    solutions: NDArray, training: TrainingRange, low: NDArray, high: NDArray
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Solutions (n, 8, 6) rad turned nearest the training box's middle, or next inside a limit, and
+    whether each (n, 8) lies inside the limits."""
+    middle = (training.joint_low + training.joint_high) / 2.0
+    turned = solutions + 2.0 * np.pi * np.round((middle - solutions) / (2.0 * np.pi))
+    turned = np.where((turned > high) & (turned - 2.0 * np.pi >= low), turned - 2.0 * np.pi, turned)
+    turned = np.where((turned < low) & (turned + 2.0 * np.pi <= high), turned + 2.0 * np.pi, turned)
+    return turned, np.all((turned >= low) & (turned <= high), axis=2)
 
 
 def reach_sphere(geometry: ArmGeometry) -> tuple[NDArray[np.float64], float]:

@@ -107,6 +107,28 @@ def tool_pose(T, tool_t, tool_R, p, R):
 
 
 @jit
+def chain_pose(chain, q, T, out):
+    """The tool pose out (4, 4) of a chain (:func:`features`'s tuple) at joints q."""
+    base, links, offset, tool_t, tool_R = chain
+    chain_frames(base, links, q, offset, T)
+    for a in range(3):
+        out[a, 3] = T[6, a, 3] + T[6, a, 0] * tool_t[0] + T[6, a, 1] * tool_t[1] + T[6, a, 2] * tool_t[2]
+        for b in range(3):
+            out[a, b] = T[6, a, 0] * tool_R[0, b] + T[6, a, 1] * tool_R[1, b] + T[6, a, 2] * tool_R[2, b]
+    out[3, :3], out[3, 3] = 0.0, 1.0
+
+
+@jit
+def rigid_inverse(T, out):
+    """out (4, 4) = T^-1 for a rigid transform T (4, 4)."""
+    for a in range(3):
+        for b in range(3):
+            out[a, b] = T[b, a]
+        out[a, 3] = -(T[0, a] * T[0, 3] + T[1, a] * T[1, 3] + T[2, a] * T[2, 3])
+    out[3, :3], out[3, 3] = 0.0, 1.0
+
+
+@jit
 def cross(a, b, out):
     out[0] = a[1] * b[2] - a[2] * b[1]
     out[1] = a[2] * b[0] - a[0] * b[2]

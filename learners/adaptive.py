@@ -49,7 +49,7 @@ from decomposition.self_check import FAILURE_POLICIES, TOLERANCE, apply_failure_
 from decomposition.validation import check_hint, pose_queries
 from ik_env import ArmGeometry, Pose, forward_kinematics, rotation_from_rotvec, trig_basis
 from ik_env.loads import carried_payloads
-from learners._adaptive_fast import corrected_answers
+from learners._adaptive_fast import corrected_answers, fast_answers
 from learners._adaptive_layers import N_COMPLIANCE, Layers
 from learners._error_model import ErrorModel
 from learners._ridge import free_ridge, grouped_free_ridge, loo_ridge
@@ -343,11 +343,14 @@ class AdaptiveIK(AdaptiveSolutions, RegressorMixin, BaseEstimator):
         residual : ndarray, shape (n,), m
             Only with ``return_residual``.
         """
-        check_is_fitted(self)
-        X = pose_queries(self.calibration_, X)  # CalibratedIK.predict's checks, naming the arguments
-        hint = check_hint(q_hint, len(X), 6, self.nominal.joint_limits)
-        mass = self._payload(payload, len(X), self.payload_input_)
-        joints, residual = corrected_answers(self, X, hint, mass)
+        answered = fast_answers(self, X, payload, q_hint)  # a valid query in one compiled call
+        if answered is None:
+            check_is_fitted(self)
+            X = pose_queries(self.calibration_, X)  # CalibratedIK.predict's checks, naming the arguments
+            hint = check_hint(q_hint, len(X), 6, self.nominal.joint_limits)
+            mass = self._payload(payload, len(X), self.payload_input_)
+            answered = corrected_answers(self, X, hint, mass)
+        joints, residual = answered
         joints = apply_failure_policy(
             joints, residual, float(self.self_check_tolerance), self.on_failure, type(self).__name__
         )

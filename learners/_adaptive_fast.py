@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from decomposition.self_check import pose_misfit
-from decomposition.validation import ROTATION_TOLERANCE, check_hint, validated_rows
+from decomposition.validation import ROTATION_TOLERANCE, check_hint
 from ik_env import geodesic_angle, rotation_from_rotvec
 from learners._calibrated_fast import chain_arrays, search_arrays
 from learners._chain_kernels import ANSWERED
@@ -113,15 +113,23 @@ def fast_answers(ik: Any, X: Any, payload: Any, q_hint: Any) -> tuple[NDArray, N
     """``AdaptiveIK.predict``'s joints (n, 6) rad and self-checks (n,) m in one compiled call, or None.
 
     The arguments as the user gave them. None, for ``predict``'s numpy-side checks to refuse or
-    convert them, where X is not already a finite float64 (n, 12) array
-    (``decomposition.validation.validated_rows``), the hint or the payload is refused, a rotation
+    convert them, where X is not already a finite float64 (n, 12) array (as
+    ``decomposition.validation.validated_rows`` asks), the hint or the payload is refused, a rotation
     block is not clearly proper (:func:`learners._packed_kernels.proper_rotation`), or the kernels
     do not apply: a valid query costs none of the numpy checks (30 us of a 50 us answer).
     """
     calibration = getattr(ik, "calibration_", None)
-    rows = None if calibration is None else validated_rows(calibration, X)
-    if rows is None:
+    # validated_rows's checks but its finiteness, which proper_rotations checks in the kernel (1.5 us)
+    if not (
+        type(X) is np.ndarray
+        and X.dtype == np.float64
+        and X.ndim == 2
+        and X.shape[0] > 0
+        and X.shape[1] == getattr(calibration, "n_features_in_", -1)
+        and not hasattr(calibration, "feature_names_in_")
+    ):
         return None
+    rows = X
     packed = packed_model(ik)
     if packed is None:
         return None
@@ -163,8 +171,8 @@ def _compiled(ik: Any, packed: tuple, X: NDArray, hint: NDArray | None, mass: ND
     given = _NO_HINT if hint is None else np.ascontiguousarray(hint, dtype=np.float64)
     X = np.ascontiguousarray(X, dtype=np.float64)
     mass = np.ascontiguousarray(mass, dtype=np.float64)
-    adaptive_query(*packed, X, hint is not None, given, mass, joints, residual, status)
-    if status.any():  # ANSWERED is 0: a calibrated search left unsolved, answered by numpy from the start
+    if adaptive_query(*packed, X, hint is not None, given, mass, joints, residual, status):
+        # Rows handed back (a calibrated search left unsolved): the numpy path's steps from the start.
         back = np.flatnonzero(status != ANSWERED)
         start = ik.calibration_.predict(X[back], q_hint=None if hint is None else hint[back])
         joints[back], residual[back] = numpy_fixed_point(ik, X[back], start, mass[back])

@@ -146,23 +146,17 @@ def branch_order(opw, training, joints, T_goal, low, high, solutions, order):
     search is asked for: :func:`branch_start`).
     """
     box_low, box_high = training
-    reachable, turned = np.empty(8, dtype=np.bool_), np.empty(6)
+    reachable, turned = np.empty(8, dtype=np.bool_), np.empty((8, 6))
     opw_solve(opw, T_goal, solutions, reachable)
-    primary, beyond, nearest = np.empty(8), np.empty(8), np.empty(8)
+    primary, beyond = np.empty(8), np.empty(8)
+    nearest = np.full(8, -1.0)  # asked only where the first two keys tie (a 6N-term loop each)
     for i in range(8):
-        inside = _turned(training, low, high, solutions[i], turned)
+        inside = _turned(training, low, high, solutions[i], turned[i])
         outside = 0.0
         for j in range(6):
-            outside += max(box_low[j] - turned[j], 0.0) + max(turned[j] - box_high[j], 0.0)
+            outside += max(box_low[j] - turned[i, j], 0.0) + max(turned[i, j] - box_high[j], 0.0)
         primary[i] = 0.0 if (reachable[i] and inside) else 1.0
         beyond[i] = outside
-        closest = np.inf
-        for n in range(joints.shape[0]):
-            total = 0.0
-            for j in range(6):
-                total += (turned[j] - joints[n, j]) ** 2
-            closest = min(closest, total)
-        nearest[i] = math.sqrt(closest)
     for i in range(8):
         order[i] = i
     for i in range(1, 8):  # a stable insertion sort: np.lexsort's order of the three keys
@@ -170,15 +164,29 @@ def branch_order(opw, training, joints, T_goal, low, high, solutions, order):
         j = i - 1
         while j >= 0:
             other = order[j]
-            later = primary[other] > primary[key] or (
-                primary[other] == primary[key]
-                and (beyond[other] > beyond[key] or (beyond[other] == beyond[key] and nearest[other] > nearest[key]))
-            )
+            later = primary[other] > primary[key] or (primary[other] == primary[key] and beyond[other] > beyond[key])
+            if primary[other] == primary[key] and beyond[other] == beyond[key]:
+                for b in (other, key):
+                    if nearest[b] < 0.0:
+                        nearest[b] = _nearest(turned[b], joints)
+                later = nearest[other] > nearest[key]
             if not later:
                 break
             order[j + 1] = other
             j -= 1
         order[j + 1] = key
+
+
+@jit
+def _nearest(q, joints):
+    """The distance (rad, Euclidean over the six) from q (6,) to the nearest of joints (N, 6)."""
+    closest = np.inf
+    for n in range(joints.shape[0]):
+        total = 0.0
+        for j in range(6):
+            total += (q[j] - joints[n, j]) ** 2
+        closest = min(closest, total)
+    return math.sqrt(closest)
 
 
 @jit

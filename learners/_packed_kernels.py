@@ -12,13 +12,14 @@ numpy check (20 us): a block not clearly within its tolerance is left for the nu
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from learners._adaptive_kernels import fixed_point
-from learners._chain_kernels import jit
+from learners._chain_kernels import ANSWERED, jit
 
 __all__ = ["LEAVES", "adaptive_query", "pack", "proper_rotation", "proper_rotations"]
 
@@ -172,8 +173,11 @@ def proper_rotation(X, tolerance):
 
 @jit
 def proper_rotations(X, tolerance):
-    """Whether every pose of X (n, 12) has a rotation block clearly within ``tolerance`` of a rotation."""
+    """Whether every pose of X (n, 12) is finite with a rotation block clearly within ``tolerance`` of one."""
     for n in range(X.shape[0]):
+        for a in range(12):
+            if not math.isfinite(X[n, a]):
+                return False
         if not proper_rotation(X[n], tolerance):
             return False
     return True
@@ -183,7 +187,12 @@ def proper_rotations(X, tolerance):
 def adaptive_query(buffer, index, X, has_hint, hint, mass, joints, residual, status):
     """``learners._adaptive_kernels.fixed_point`` of poses X (n, 12) on the model packed by :func:`pack`.
 
-    Writes joints (n, 6) rad, residual (n,) m and status (n,) as ``fixed_point`` does.
+    Writes joints (n, 6) rad, residual (n,) m and status (n,) as ``fixed_point`` does; returns the
+    number of rows handed back (status not ``ANSWERED``).
     """
     model, settings, corrected, fixed = _unpack(buffer, index)
     fixed_point(corrected, model, settings, fixed, X, has_hint, hint, mass, joints, residual, status)
+    handed = 0
+    for n in range(X.shape[0]):
+        handed += status[n] != ANSWERED
+    return handed

@@ -1,14 +1,24 @@
 """The compiled answers of ``AdaptiveIK`` and ``CalibratedIK`` against their numpy path, to rounding."""
 
+import copy
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from decomposition import SelfCheckError, train
+from decomposition.validation import ROTATION_TOLERANCE, check_rotations
 from ik_env import PUMA560, ROBOTS, Perturbation, PumaIKEnv, forward_kinematics, opw_structure
-from learners import AdaptiveIK, CalibratedIK, _adaptive_fast, _adaptive_kernels, _calibrated_fast, _calibrated_kernels
-from learners._calibrated_model import beyond_reach, reach_sphere
+from learners import (
+    AdaptiveIK,
+    CalibratedIK,
+    _adaptive_fast,
+    _adaptive_kernels,
+    _calibrated_fast,
+    _calibrated_kernels,
+    _packed_kernels,
+)
+from learners._calibrated_model import beyond_reach, closed_form_starts, reach_sphere
 
 # numba is a dependency, but the package keeps a numpy path for platforms without it
 # (learners._calibrated_fast); every test here compares the kernels against that path, so without
@@ -194,3 +204,112 @@ def test_bad_input_is_refused_alike(trained):
             _calibrated_fast.ENABLED = enabled
         messages.append((str(hint_error.value), str(shape_error.value)))
     assert messages[0] == messages[1]
+
+
+def _bad_inputs(X, q):
+    tilted = X[:2].copy()
+    tilted[1, 3] += 1e-3  # no rotation matrix
+    nan = X[:2].copy()
+    nan[0, 5] = np.nan
+    beyond = q[:2].copy()
+    beyond[1, 2] = 10.0  # outside joint 3's limits
+    return [
+        (nan, None, None),
+        (tilted, None, None),
+        (X[:2, :11], None, None),
+        (X[:2].astype(str), None, None),
+        (X[:2], np.zeros((2, 5)), None),
+        (X[:2], np.full((2, 6), np.nan), None),
+        (X[:2], beyond, None),
+        (X[:2], "joints", None),
+        (X[:2], None, [-1.0, 0.0]),
+        (X[:2], None, np.zeros(3)),
+        (tilted, np.zeros((3, 6)), None),  # X is refused first, on both paths
+        (X[:2], np.zeros((3, 6)), [-1.0, 0.0]),  # then the hint
+    ]
+
+
+@pytest.mark.parametrize("case", range(12))
+def test_both_paths_refuse_the_same_inputs_with_the_same_error(trained, case):
+    ik, X, q = trained
+    X, hint, payload = _bad_inputs(X, q)[case]
+    enabled = _calibrated_fast.ENABLED
+    errors = []
+    for path in (True, False):
+        _calibrated_fast.ENABLED = path
+        try:
+            with pytest.raises((TypeError, ValueError)) as error:
+                ik.predict(X, payload=payload, q_hint=hint)
+        finally:
+            _calibrated_fast.ENABLED = enabled
+        errors.append((type(error.value), str(error.value)))
+    assert errors[0] == errors[1]
+
+
+def test_a_valid_query_takes_one_compiled_call_and_answers_as_the_numpy_path(trained):
+    ik, X, q = trained
+    payload = np.full(1, 5.0)
+    hint = np.clip(q[4:5] + 0.05, PUMA560.joint_limits[:, 0], PUMA560.joint_limits[:, 1])
+    for given in (None, hint):
+        fast = _adaptive_fast.fast_answers(ik, X[4:5], payload, given)
+        assert fast is not None
+        numpy = _both(lambda given=given: ik.predict(X[4:5], payload=payload, q_hint=given, return_residual=True))[1]
+        _assert_same(fast, numpy)
+    # A list, or a hint the numpy checks refuse, is left to those checks.
+    assert _adaptive_fast.fast_answers(ik, X[4:5].tolist(), payload, None) is None
+    assert _adaptive_fast.fast_answers(ik, X[4:5], payload, np.full((1, 6), np.nan)) is None
+
+
+def test_a_rotation_block_near_the_tolerance_is_judged_by_the_numpy_check(trained):
+    ik, X, _ = trained
+    payload = np.full(1, 5.0)
+    # R diag(1 + s, 1 - s, 1): |R^T R - I| = 2 s + s^2 just inside the tolerance, det 1 - s^2.
+    s = np.sqrt(1.0 + (1.0 - 5e-7) * ROTATION_TOLERANCE) - 1.0
+    near = X[6:7].copy()
+    near[0, 3:] = (near[0, 3:].reshape(3, 3) * [1.0 + s, 1.0 - s, 1.0]).reshape(9)
+    check_rotations(near)  # the numpy check accepts it
+    assert not _packed_kernels.proper_rotations(near, ROTATION_TOLERANCE)
+    assert _adaptive_fast.fast_answers(ik, near, payload, None) is None
+    # Both paths answer it (no start reaches a block that is no rotation: which answer each keeps
+    # then is not compared here).
+    for joints in _both(lambda: ik.predict(near, payload=payload)):
+        assert np.isfinite(joints).all()
+    # The kernel's check never accepts what the numpy one refuses (errors around the tolerance).
+    rng = np.random.default_rng(5)
+    blocks = np.repeat(X[:1], 2000, axis=0)
+    blocks[:, 3:] += rng.normal(0.0, 1.0, (2000, 9)) * ROTATION_TOLERANCE * rng.uniform(0.0, 2.0, (2000, 1))
+    for row in blocks:
+        if _packed_kernels.proper_rotations(row[None], ROTATION_TOLERANCE):
+            check_rotations(row[None])  # raises if the numpy check refuses it
+
+
+def test_the_compiled_starts_are_the_numpy_path_s(trained):
+    """The closed form's starts in the same order (on the nominal solutions), each corrected alike."""
+    ik, X, _ = trained
+    calibration = ik.calibration_
+    model, settings = _calibrated_fast.search_arrays(calibration)
+    low, high, inset, corrections = settings[1], settings[2], settings[3], settings[7]
+    geometry = (calibration.closed_form_, calibration.nominal, calibration.calibrated_geometry_)
+    expected, usable = closed_form_starts(
+        *geometry, calibration.training_range_, calibration._joint_tree, X, low, high, inset
+    )
+    starts = np.empty((16, 6))
+    for i in range(len(X)):
+        T = np.eye(4)
+        T[:3, 3], T[:3, :3] = X[i, :3], X[i, 3:].reshape(3, 3)
+        found = _calibrated_kernels.closed_form_starts(*model[:5], T, low, high, inset, corrections, starts)
+        np.testing.assert_array_equal(found, usable[i])
+        np.testing.assert_allclose(starts[usable[i]], expected[i][usable[i]], rtol=0.0, atol=1e-12)
+
+
+def test_a_refitted_adaptive_ik_is_answered_by_its_new_model(trained):
+    ik, X, q = trained
+    ik = copy.deepcopy(ik)
+    payload = np.full(len(X), 5.0)
+    first = ik.predict(X, payload=payload)
+    packed = _adaptive_fast.packed_model(ik)
+    ik.fit(forward_kinematics(PUMA560, q).to_array(), q)  # the nominal arm, unloaded: another model
+    assert _adaptive_fast.packed_model(ik) is not packed
+    compiled, numpy = _both(lambda: ik.predict(X, payload=payload))
+    np.testing.assert_allclose(compiled, numpy, rtol=0.0, atol=1e-9)
+    assert np.abs(compiled - first).max() > 1e-3

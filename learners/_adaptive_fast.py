@@ -46,7 +46,7 @@ def model_arrays(ik: Any) -> tuple:
         its error transforms (7, 4, 4), their rotations' updates as angular velocities (7, 3) rad,
         their translations (7, 3) m, and layer 2's geometric update (48,)), ``structure`` (compliance on, its 90
         coefficients, gravity (3,) m/s^2, the harmonics K and their amplitudes (6, K, 2) rad),
-        ``correction`` (layer 3's degree and coefficients (terms, 6)) and ``flags`` (3,) bool:
+        ``correction`` (layer 3's degree and coefficients, transposed: (6, terms)) and ``flags`` (3,) bool:
         which of the three parts there are.
     """
     layers = ik._layers
@@ -82,7 +82,7 @@ def model_arrays(ik: Any) -> tuple:
         int(waves.shape[1]),
         np.ascontiguousarray(waves, dtype=np.float64),
     )
-    smooth = np.zeros((1, 6)) if layers.correction is None else np.ascontiguousarray(layers.correction)
+    smooth = np.zeros((6, 1)) if layers.correction is None else np.ascontiguousarray(layers.correction.T)
     flags = np.array([bool(layers.update.any()), structured is not None, layers.correction is not None])
     arrays = (calibrated, error, structure, (int(layers.degree), smooth), flags)
     ik._kernel_arrays = (key, arrays)

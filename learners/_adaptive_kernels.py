@@ -25,6 +25,7 @@ from learners._chain_kernels import (
     features,
     jit,
     mul4,
+    reassociating_jit,
     rotation_of,
     tool_pose,
     turn_link,
@@ -120,7 +121,7 @@ def _structured(calibrated, structure, L, q, mass, out):
 
 @jit
 def _smooth(correction, q, out):
-    """Adds layer 3's correction to out (6,): ``ik_env.trig_basis(q, degree) @ coef``."""
+    """Adds layer 3's correction to out (6,): ``ik_env.trig_basis(q, degree) @ coef`` (coef given as (6, terms))."""
     degree, coef = correction
     width = 2 * degree + 1
     values = np.empty((6, width))
@@ -128,7 +129,7 @@ def _smooth(correction, q, out):
         values[j, 0] = 1.0
         for k in range(1, degree + 1):
             values[j, 2 * k - 1], values[j, 2 * k] = math.cos(k * q[j]), math.sin(k * q[j])
-    basis = np.empty(coef.shape[0])
+    basis = np.empty(coef.shape[1])
     basis[0], size = 1.0, 1
     for j in range(6):  # the first joint's factor varies slowest; in place, from the end
         for b in range(size - 1, -1, -1):
@@ -136,13 +137,17 @@ def _smooth(correction, q, out):
             for v in range(width - 1, -1, -1):
                 basis[b * width + v] = x * values[j, v]
         size *= width
-    totals = np.zeros(6)
-    for t in range(coef.shape[0]):  # row by row: coef is C-ordered (terms, 6)
-        x = basis[t]
-        for o in range(6):
-            totals[o] += x * coef[t, o]
+    _weighted_sums(coef, basis, out)
+
+
+@reassociating_jit
+def _weighted_sums(coef, basis, out):
+    """out (6,) += coef (6, terms) @ basis (terms,), each sum in SIMD lanes (half the time of one in order)."""
     for o in range(6):
-        out[o] += totals[o]
+        total = 0.0
+        for t in range(basis.shape[0]):
+            total += coef[o, t] * basis[t]
+        out[o] += total
 
 
 @jit

@@ -137,12 +137,13 @@ class CalibratedIK(CalibratedSolutions, RegressorMixin, BaseEstimator):
 
     IK (``predict``): where the nominal arm has a closed form (Brandstötter, Angerer & Hofbaur
     2014 for spherical wrists, see :mod:`ik_env.closed_form`; the UR family's offset wrists, see
-    :mod:`ik_env.offset_closed_form`; eight solutions per pose), each of its eight branches
-    is corrected twice for the calibrated model (the nominal arm is asked for the pose that puts
-    the calibrated one at the query, given their difference at the last answer), and its
-    solutions are ordered: reachable and inside the joint limits first, then inside the box of
-    the training joints (or least beyond it), then nearest a training sample's joints, so the
-    training data's configuration branch comes first. These (a solution beyond a joint limit in
+    :mod:`ik_env.offset_closed_form`; eight solutions per pose), its solutions are ordered:
+    reachable and inside the joint limits first, then inside the box of the training joints (or
+    least beyond it), then nearest a training sample's joints, so the training data's
+    configuration branch comes first; each is then corrected twice for the calibrated model (the
+    nominal arm is asked for the pose that puts the calibrated one at the query, given their
+    difference at the last answer; the compiled kernel corrects a branch only when its search
+    comes, as the order is the nominal solutions'). These (a solution beyond a joint limit in
     every turn once from each side of the gap, each start moved inside the limits by 1% of the
     range), then the joints of training samples near the query in pose (``n_starts``, apart from
     each other), start Levenberg-Marquardt searches on the calibrated model, inside the nominal

@@ -10,6 +10,7 @@ answered by the numpy path from the start. Both agree to 1e-9 rad (``tests/test_
 
 from __future__ import annotations
 
+from operator import is_not
 from typing import Any
 
 import numpy as np
@@ -53,7 +54,7 @@ def model_arrays(ik: Any) -> tuple:
     calibration = layers.calibration
     key = (layers, calibration.parameters_, calibration.calibrated_geometry_)
     cached = getattr(ik, "_kernel_arrays", None)
-    if cached is not None and all(a is b for a, b in zip(cached[0], key, strict=True)):
+    if cached is not None and not any(map(is_not, cached[0], key)):  # C-level: 1 us less than a generator
         return cached[1]
     calibrated = chain_arrays(calibration.calibrated_geometry_)
     p, model = calibration.parameters_, layers.error_model

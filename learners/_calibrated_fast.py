@@ -14,6 +14,7 @@ path from the start. Answers agree with the numpy path's to rounding
 from __future__ import annotations
 
 import os
+from operator import is_not
 from typing import Any
 
 import numpy as np
@@ -76,7 +77,7 @@ def search_arrays(ik: Any) -> tuple[tuple, tuple] | None:
     objects = (ik.calibrated_geometry_, ik.closed_form_, ik.training_range_, ik._joints, ik._tree, ik.nominal)
     values = (float(ik.length_scale), int(ik.max_iter), int(ik.n_starts))
     cached = getattr(ik, "_kernel_arrays", None)
-    if cached is not None and cached[1] == values and all(a is b for a, b in zip(cached[0], objects, strict=True)):
+    if cached is not None and cached[1] == values and not any(map(is_not, cached[0], objects)):
         return cached[2]
     width = ik.joint_high_ - ik.joint_low_
     limits = ik.nominal.joint_limits

@@ -6,9 +6,10 @@ single-problem Levenberg-Marquardt search of ``learners._search``, with the same
 Without numba the functions stay plain Python and the numpy paths answer instead.
 
 numba's on-disk cache (``cache=True``) keys a compiled function on its own source file only: after
-an edit here, the kernels of the two modules that call these keep their cached copies until their
-own files change (touch them, or clear ``learners/__pycache__``). An installed release replaces
-every file, and with them the cache.
+an edit here, the kernels of the modules that call these (``learners._calibrated_kernels``,
+``learners._adaptive_kernels``, and ``learners._packed_kernels``, which calls both) keep their
+cached copies until their own files change (touch them, or clear ``learners/__pycache__``). An
+installed release replaces every file, and with them the cache.
 """
 
 from __future__ import annotations

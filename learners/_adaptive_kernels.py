@@ -83,9 +83,9 @@ def _structured(calibrated, structure, L, q, mass, out):
     T, tool, R = np.empty((7, 4, 4)), np.empty(3), np.empty((3, 3))
     chain_frames(base, links, q, offset, T)
     tool_pose(T, tool_t, tool_R, tool, R)
-    jac, lever, column, weight = np.empty((6, 6)), np.empty(3), np.empty(3), np.empty(3)
+    jac, lever, column, weight, axis = np.empty((6, 6)), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     for i in range(6):
-        axis = T[i, :3, 2].copy()
+        axis[0], axis[1], axis[2] = T[i, 0, 2], T[i, 1, 2], T[i, 2, 2]  # no copy: twelve allocations a call
         for a in range(3):
             lever[a] = tool[a] - T[i, a, 3]
         cross(axis, lever, column)
@@ -95,7 +95,7 @@ def _structured(calibrated, structure, L, q, mass, out):
     if compliance:
         pair = 0
         for i in range(6):
-            axis = T[i, :3, 2].copy()
+            axis[0], axis[1], axis[2] = T[i, 0, 2], T[i, 1, 2], T[i, 2, 2]
             cross(gravity, axis, weight)  # joint i's torque of a force g at lever x is x . (g x z_i)
             at_origin = T[i, 0, 3] * weight[0] + T[i, 1, 3] * weight[1] + T[i, 2, 3] * weight[2]
             torque = 0.0

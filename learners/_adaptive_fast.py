@@ -136,7 +136,7 @@ def fast_answers(ik: Any, X: Any, payload: Any, q_hint: Any) -> tuple[NDArray, N
         return None
     try:
         hint = check_hint(q_hint, len(rows), 6, ik.nominal.joint_limits)
-        mass = ik._payload(payload, len(rows), ik.payload_input_)
+        mass = np.zeros(len(rows)) if payload is None else ik._payload(payload, len(rows), ik.payload_input_)
     except (TypeError, ValueError):  # refused by the numpy path, after its checks of X
         return None
     rows = np.ascontiguousarray(rows)

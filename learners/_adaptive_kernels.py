@@ -24,6 +24,7 @@ from learners._chain_kernels import (
     damped_least_squares,
     features,
     jit,
+    mul3,
     mul4,
     reassociating_jit,
     rotation_of,
@@ -121,7 +122,12 @@ def _structured(calibrated, structure, L, q, mass, out):
 
 @jit
 def _smooth(correction, q, out):
-    """Adds layer 3's correction to out (6,): ``ik_env.trig_basis(q, degree) @ coef`` (coef given as (6, terms))."""
+    """Adds layer 3's correction to out (6,): ``ik_env.trig_basis(q, degree) @ coef`` (coef given as (6, terms)).
+
+    The basis is the product of each joint's factors (1, cos k q, sin k q), the first joint's
+    varying slowest: a term is the product of a factor of joints 1-3 and one of joints 4-6, so the
+    sums run over the two halves' (2 degree + 1)^3 products without the (2 degree + 1)^6 basis.
+    """
     degree, coef = correction
     width = 2 * degree + 1
     values = np.empty((6, width))
@@ -129,24 +135,27 @@ def _smooth(correction, q, out):
         values[j, 0] = 1.0
         for k in range(1, degree + 1):
             values[j, 2 * k - 1], values[j, 2 * k] = math.cos(k * q[j]), math.sin(k * q[j])
-    basis = np.empty(coef.shape[1])
-    basis[0], size = 1.0, 1
-    for j in range(6):  # the first joint's factor varies slowest; in place, from the end
-        for b in range(size - 1, -1, -1):
-            x = basis[b]
-            for v in range(width - 1, -1, -1):
-                basis[b * width + v] = x * values[j, v]
-        size *= width
-    _weighted_sums(coef, basis, out)
+    half = width * width * width
+    first, second = np.empty(half), np.empty(half)
+    for x in range(width):
+        for y in range(width):
+            for z in range(width):
+                first[(x * width + y) * width + z] = values[0, x] * values[1, y] * values[2, z]
+                second[(x * width + y) * width + z] = values[3, x] * values[4, y] * values[5, z]
+    _weighted_sums(coef, first, second, out)
 
 
 @reassociating_jit
-def _weighted_sums(coef, basis, out):
-    """out (6,) += coef (6, terms) @ basis (terms,), each sum in SIMD lanes (half the time of one in order)."""
+def _weighted_sums(coef, first, second, out):
+    """out (6,) += sum over a, b of coef[:, a h + b] first[a] second[b] (h the halves' length), in SIMD lanes."""
+    half = second.shape[0]
     for o in range(6):
         total = 0.0
-        for t in range(basis.shape[0]):
-            total += coef[o, t] * basis[t]
+        for a in range(first.shape[0]):
+            inner = 0.0
+            for b in range(half):
+                inner += coef[o, a * half + b] * second[b]
+            total += first[a] * inner
         out[o] += total
 
 
@@ -201,8 +210,8 @@ def fixed_point(corrected, search_model, settings, fixed, X, has_hint, hint, mas
                 break
             previous[:] = d
             # The calibrated model is asked for the query moved by minus the correction, from q.
-            rotation_of(-d[3:] / L, turn)
-            moved[:, :] = turn @ goal
+            _correction_turn(d, -1.0, L, turn)
+            mul3(turn, goal, moved)
             for a in range(3):
                 target[a] = X[n, a] - d[a]
                 for b in range(3):
@@ -219,13 +228,23 @@ def fixed_point(corrected, search_model, settings, fixed, X, has_hint, hint, mas
 
 
 @jit
+def _correction_turn(d, sign, L, turn):
+    """turn (3, 3) = the rotation of sign times the correction d's weighted rotation vector d[3:] / L."""
+    v = np.empty(3)
+    for a in range(3):
+        v[a] = sign * d[3 + a] / L
+    rotation_of(v, turn)
+
+
+@jit
 def _misfit(calibrated, L, q, d, X, goal):
     """The corrected model's self-check (m, ``decomposition.pose_misfit``) at q with correction d, against X (12,)."""
     f, J, T, p, R = np.empty(12), np.empty((12, 6)), np.empty((7, 4, 4)), np.empty(3), np.empty((3, 3))
     turn, M = np.empty((3, 3)), np.empty((3, 3))
     features(calibrated, q, L, f, J, T, p, R)
-    rotation_of(d[3:] / L, turn)
-    moved = turn @ R
+    moved = np.empty((3, 3))
+    _correction_turn(d, 1.0, L, turn)
+    mul3(turn, R, moved)
     distance = 0.0
     for a in range(3):
         distance += (p[a] + d[a] - X[a]) ** 2
@@ -253,7 +272,7 @@ def solutions(corrected, search_model, settings, fixed, X, mass, reached_misfit,
     misfit = np.empty((X.shape[0], 8))
     candidates(search_model, settings, X, joints, misfit, status)
     d, previous, target = np.empty(6), np.empty(6), np.empty(12)
-    turn, goal = np.empty((3, 3)), np.empty((3, 3))
+    turn, goal, moved = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
     for n in range(X.shape[0]):
         for a in range(3):
             for b in range(3):
@@ -272,8 +291,8 @@ def solutions(corrected, search_model, settings, fixed, X, mass, reached_misfit,
                     finished = True
                     break
                 previous[:] = d
-                rotation_of(-d[3:] / L, turn)
-                moved = turn @ goal
+                _correction_turn(d, -1.0, L, turn)
+                mul3(turn, goal, moved)
                 for a in range(3):
                     target[a] = X[n, a] - d[a]
                     for b in range(3):

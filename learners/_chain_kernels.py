@@ -62,6 +62,14 @@ def rotation_of(v, R):
 
 
 @jit
+def mul3(A, B, out):
+    """out (3, 3) = A @ B, written out: numba's matmul calls BLAS, microseconds for nine sums."""
+    for r in range(3):
+        for k in range(3):
+            out[r, k] = A[r, 0] * B[0, k] + A[r, 1] * B[1, k] + A[r, 2] * B[2, k]
+
+
+@jit
 def mul4(A, B, out):
     """out (4, 4) = A @ B for rigid transforms (bottom row 0 0 0 1), written out: no BLAS call."""
     for r in range(3):

@@ -22,7 +22,7 @@ from ik_env import geodesic_angle, rotation_from_rotvec
 from learners._calibrated_fast import chain_arrays, search_arrays
 from learners._chain_kernels import ANSWERED
 from learners._error_model import _left_jacobian, _rigid
-from learners._packed_kernels import LEAVES, adaptive_query, pack, proper_rotations
+from learners._packed_kernels import LEAVES, adaptive_query, pack
 
 __all__ = ["corrected_answers", "fast_answers", "model_arrays", "numpy_fixed_point", "packed_model"]
 
@@ -116,7 +116,7 @@ def fast_answers(ik: Any, X: Any, payload: Any, q_hint: Any) -> tuple[NDArray, N
     The arguments as the user gave them. None, for ``predict``'s numpy-side checks to refuse or
     convert them, where X is not already a finite float64 (n, 12) array (as
     ``decomposition.validation.validated_rows`` asks), the hint or the payload is refused, a rotation
-    block is not clearly proper (:func:`learners._packed_kernels.proper_rotation`), or the kernels
+    block is not clearly proper (:func:`learners._packed_kernels.proper_rotations`), or the kernels
     do not apply: a valid query costs none of the numpy checks (30 us of a 50 us answer).
     """
     calibration = getattr(ik, "calibration_", None)
@@ -139,10 +139,7 @@ def fast_answers(ik: Any, X: Any, payload: Any, q_hint: Any) -> tuple[NDArray, N
         mass = np.zeros(len(rows)) if payload is None else ik._payload(payload, len(rows), ik.payload_input_)
     except (TypeError, ValueError):  # refused by the numpy path, after its checks of X
         return None
-    rows = np.ascontiguousarray(rows)
-    if not proper_rotations(rows, ROTATION_TOLERANCE):
-        return None
-    return _compiled(ik, packed, rows, hint, mass)
+    return _compiled(ik, packed, rows, hint, mass, ROTATION_TOLERANCE)
 
 
 def corrected_answers(ik: Any, X: NDArray, hint: NDArray | None, mass: NDArray) -> tuple[NDArray, NDArray]:
@@ -162,17 +159,23 @@ def corrected_answers(ik: Any, X: NDArray, hint: NDArray | None, mass: NDArray) 
     packed = packed_model(ik)
     if packed is None:
         return numpy_fixed_point(ik, X, ik.calibration_.predict(X, q_hint=hint), mass)
-    return _compiled(ik, packed, X, hint, mass)
+    answered = _compiled(ik, packed, X, hint, mass, np.inf)  # validated: no rotation is refused
+    return answered if answered is not None else numpy_fixed_point(ik, X, ik.calibration_.predict(X, hint), mass)
 
 
-def _compiled(ik: Any, packed: tuple, X: NDArray, hint: NDArray | None, mass: NDArray) -> tuple[NDArray, NDArray]:
-    """The packed kernel's answers to validated queries, the rows it hands back by the numpy path."""
+def _compiled(
+    ik: Any, packed: tuple, X: NDArray, hint: NDArray | None, mass: NDArray, tolerance: float
+) -> tuple[NDArray, NDArray] | None:
+    """The packed kernel's answers, the rows it hands back by the numpy path; None where it refuses a pose."""
     n = len(X)
     joints, residual, status = np.empty((n, 6)), np.empty(n), np.empty(n, dtype=np.int64)
     given = _NO_HINT if hint is None else np.ascontiguousarray(hint, dtype=np.float64)
     X = np.ascontiguousarray(X, dtype=np.float64)
     mass = np.ascontiguousarray(mass, dtype=np.float64)
-    if adaptive_query(*packed, X, hint is not None, given, mass, joints, residual, status):
+    handed = adaptive_query(*packed, tolerance, X, hint is not None, given, mass, joints, residual, status)
+    if handed < 0:
+        return None
+    if handed:
         # Rows handed back (a calibrated search left unsolved): the numpy path's steps from the start.
         back = np.flatnonzero(status != ANSWERED)
         start = ik.calibration_.predict(X[back], q_hint=None if hint is None else hint[back])

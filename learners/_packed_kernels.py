@@ -5,9 +5,10 @@ numbers of ``AdaptiveIK``'s model (``learners._adaptive_fast.model_arrays`` and
 ``learners._calibrated_fast.search_arrays``) cost 15 us a call, a single query's whole budget.
 :func:`pack` lays them out once per fit in one float64 buffer with an index of (offset, ndim,
 shape) rows; :func:`adaptive_query` takes views of it in the same order (no copy) and runs
-``learners._adaptive_kernels.fixed_point``. :func:`proper_rotations` checks queries' rotation
-blocks as ``decomposition.validation.check_rotations`` does, so that a single query skips that
-numpy check (20 us): a block not clearly within its tolerance is left for the numpy check to judge.
+``learners._adaptive_kernels.fixed_point``, first checking the queries' rotation blocks as
+``decomposition.validation.check_rotations`` does (:func:`proper_rotations`), so that a single
+query skips that numpy check (20 us): a block not clearly within its tolerance is left for the
+numpy check to judge.
 """
 
 from __future__ import annotations
@@ -184,12 +185,16 @@ def proper_rotations(X, tolerance):
 
 
 @jit
-def adaptive_query(buffer, index, X, has_hint, hint, mass, joints, residual, status):
+def adaptive_query(buffer, index, tolerance, X, has_hint, hint, mass, joints, residual, status):
     """``learners._adaptive_kernels.fixed_point`` of poses X (n, 12) on the model packed by :func:`pack`.
 
-    Writes joints (n, 6) rad, residual (n,) m and status (n,) as ``fixed_point`` does; returns the
+    Returns -1, answering nothing, where a pose is not finite or its rotation block not clearly
+    within ``tolerance`` of a rotation (:func:`proper_rotations`; ``inf`` for validated poses); else
+    writes joints (n, 6) rad, residual (n,) m and status (n,) as ``fixed_point`` does and returns the
     number of rows handed back (status not ``ANSWERED``).
     """
+    if not proper_rotations(X, tolerance):
+        return -1
     model, settings, corrected, fixed = _unpack(buffer, index)
     fixed_point(corrected, model, settings, fixed, X, has_hint, hint, mass, joints, residual, status)
     handed = 0

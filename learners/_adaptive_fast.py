@@ -10,18 +10,21 @@ answered by the numpy path from the start. Both agree to 1e-9 rad (``tests/test_
 
 from __future__ import annotations
 
+from operator import is_not
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from decomposition.self_check import pose_misfit
+from decomposition.validation import ROTATION_TOLERANCE, check_hint
 from ik_env import geodesic_angle, rotation_from_rotvec
-from learners import _adaptive_kernels as kernels
 from learners._calibrated_fast import chain_arrays, search_arrays
+from learners._chain_kernels import ANSWERED
 from learners._error_model import _left_jacobian, _rigid
+from learners._packed_kernels import LEAVES, adaptive_query, pack
 
-__all__ = ["corrected_answers", "model_arrays", "numpy_fixed_point"]
+__all__ = ["corrected_answers", "fast_answers", "model_arrays", "numpy_fixed_point", "packed_model"]
 
 
 # Fixed-point iterations of the IK: each divides the correction's error by about 1e3 (mm of
@@ -29,6 +32,8 @@ __all__ = ["corrected_answers", "model_arrays", "numpy_fixed_point"]
 # once the correction no longer changes (1e-13 m, rounding), at most this many.
 MAX_ITERATIONS = 10
 SETTLED = 1e-13
+
+_NO_HINT = np.zeros((1, 6))
 
 
 def model_arrays(ik: Any) -> tuple:
@@ -42,14 +47,14 @@ def model_arrays(ik: Any) -> tuple:
         its error transforms (7, 4, 4), their rotations' updates as angular velocities (7, 3) rad,
         their translations (7, 3) m, and layer 2's geometric update (48,)), ``structure`` (compliance on, its 90
         coefficients, gravity (3,) m/s^2, the harmonics K and their amplitudes (6, K, 2) rad),
-        ``correction`` (layer 3's degree and coefficients (terms, 6)) and ``flags`` (3,) bool:
+        ``correction`` (layer 3's degree and coefficients, transposed: (6, terms)) and ``flags`` (3,) bool:
         which of the three parts there are.
     """
     layers = ik._layers
     calibration = layers.calibration
     key = (layers, calibration.parameters_, calibration.calibrated_geometry_)
     cached = getattr(ik, "_kernel_arrays", None)
-    if cached is not None and all(a is b for a, b in zip(cached[0], key, strict=True)):
+    if cached is not None and not any(map(is_not, cached[0], key)):  # C-level: 1 us less than a generator
         return cached[1]
     calibrated = chain_arrays(calibration.calibrated_geometry_)
     p, model = calibration.parameters_, layers.error_model
@@ -78,11 +83,63 @@ def model_arrays(ik: Any) -> tuple:
         int(waves.shape[1]),
         np.ascontiguousarray(waves, dtype=np.float64),
     )
-    smooth = np.zeros((1, 6)) if layers.correction is None else np.ascontiguousarray(layers.correction)
+    smooth = np.zeros((6, 1)) if layers.correction is None else np.ascontiguousarray(layers.correction.T)
     flags = np.array([bool(layers.update.any()), structured is not None, layers.correction is not None])
     arrays = (calibrated, error, structure, (int(layers.degree), smooth), flags)
     ik._kernel_arrays = (key, arrays)
     return arrays
+
+
+def packed_model(ik: Any) -> tuple[NDArray[np.float64], NDArray[np.int64]] | None:
+    """A fitted ``AdaptiveIK``'s whole model packed for :func:`learners._packed_kernels.adaptive_query`, or None.
+
+    None where ``CalibratedIK``'s kernels do not apply (``learners._calibrated_fast.search_arrays``).
+    Built once per fit and setting (cached on ``ik``, with the two tuples it packs).
+    """
+    search = search_arrays(ik.calibration_)
+    if search is None:
+        return None
+    corrected = model_arrays(ik)
+    cached = getattr(ik, "_packed_arrays", None)
+    if cached is not None and cached[0] is search and cached[1] is corrected:
+        return cached[2]
+    packed = pack((*search, corrected, (MAX_ITERATIONS, SETTLED)))
+    if len(packed[1]) != LEAVES:  # the layout adaptive_query reads
+        raise RuntimeError(f"AdaptiveIK's kernel model has {len(packed[1])} arrays and numbers, not {LEAVES}")
+    ik._packed_arrays = (search, corrected, packed)
+    return packed
+
+
+def fast_answers(ik: Any, X: Any, payload: Any, q_hint: Any) -> tuple[NDArray, NDArray] | None:
+    """``AdaptiveIK.predict``'s joints (n, 6) rad and self-checks (n,) m in one compiled call, or None.
+
+    The arguments as the user gave them. None, for ``predict``'s numpy-side checks to refuse or
+    convert them, where X is not already a finite float64 (n, 12) array (as
+    ``decomposition.validation.validated_rows`` asks), the hint or the payload is refused, a rotation
+    block is not clearly proper (:func:`learners._packed_kernels.proper_rotations`), or the kernels
+    do not apply: a valid query costs none of the numpy checks (30 us of a 50 us answer).
+    """
+    calibration = getattr(ik, "calibration_", None)
+    # validated_rows's checks but its finiteness, which proper_rotations checks in the kernel (1.5 us)
+    if not (
+        type(X) is np.ndarray
+        and X.dtype == np.float64
+        and X.ndim == 2
+        and X.shape[0] > 0
+        and X.shape[1] == getattr(calibration, "n_features_in_", -1)
+        and not hasattr(calibration, "feature_names_in_")
+    ):
+        return None
+    rows = X
+    packed = packed_model(ik)
+    if packed is None:
+        return None
+    try:
+        hint = check_hint(q_hint, len(rows), 6, ik.nominal.joint_limits)
+        mass = np.zeros(len(rows)) if payload is None else ik._payload(payload, len(rows), ik.payload_input_)
+    except (TypeError, ValueError):  # refused by the numpy path, after its checks of X
+        return None
+    return _compiled(ik, packed, rows, hint, mass, ROTATION_TOLERANCE)
 
 
 def corrected_answers(ik: Any, X: NDArray, hint: NDArray | None, mass: NDArray) -> tuple[NDArray, NDArray]:
@@ -99,20 +156,29 @@ def corrected_answers(ik: Any, X: NDArray, hint: NDArray | None, mass: NDArray) 
     mass : ndarray, shape (n,), kg
         Each answer's payload.
     """
-    calibration = ik.calibration_
-    search = search_arrays(calibration)
-    if search is None:
-        return numpy_fixed_point(ik, X, calibration.predict(X, q_hint=hint), mass)
+    packed = packed_model(ik)
+    if packed is None:
+        return numpy_fixed_point(ik, X, ik.calibration_.predict(X, q_hint=hint), mass)
+    answered = _compiled(ik, packed, X, hint, mass, np.inf)  # validated: no rotation is refused
+    return answered if answered is not None else numpy_fixed_point(ik, X, ik.calibration_.predict(X, hint), mass)
+
+
+def _compiled(
+    ik: Any, packed: tuple, X: NDArray, hint: NDArray | None, mass: NDArray, tolerance: float
+) -> tuple[NDArray, NDArray] | None:
+    """The packed kernel's answers, the rows it hands back by the numpy path; None where it refuses a pose."""
     n = len(X)
     joints, residual, status = np.empty((n, 6)), np.empty(n), np.empty(n, dtype=np.int64)
-    given = np.zeros((1, 6)) if hint is None else np.ascontiguousarray(hint, dtype=np.float64)
+    given = _NO_HINT if hint is None else np.ascontiguousarray(hint, dtype=np.float64)
     X = np.ascontiguousarray(X, dtype=np.float64)
-    fixed = (MAX_ITERATIONS, SETTLED)
     mass = np.ascontiguousarray(mass, dtype=np.float64)
-    kernels.fixed_point(model_arrays(ik), *search, fixed, X, hint is not None, given, mass, joints, residual, status)
-    back = np.flatnonzero(status != kernels.ANSWERED)
-    if len(back):  # a calibrated search left unsolved: the numpy path's steps, from the start
-        start = calibration.predict(X[back], q_hint=None if hint is None else hint[back])
+    handed = adaptive_query(*packed, tolerance, X, hint is not None, given, mass, joints, residual, status)
+    if handed < 0:
+        return None
+    if handed:
+        # Rows handed back (a calibrated search left unsolved): the numpy path's steps from the start.
+        back = np.flatnonzero(status != ANSWERED)
+        start = ik.calibration_.predict(X[back], q_hint=None if hint is None else hint[back])
         joints[back], residual[back] = numpy_fixed_point(ik, X[back], start, mass[back])
     return joints, residual
 

@@ -6,9 +6,10 @@ single-problem Levenberg-Marquardt search of ``learners._search``, with the same
 Without numba the functions stay plain Python and the numpy paths answer instead.
 
 numba's on-disk cache (``cache=True``) keys a compiled function on its own source file only: after
-an edit here, the kernels of the two modules that call these keep their cached copies until their
-own files change (touch them, or clear ``learners/__pycache__``). An installed release replaces
-every file, and with them the cache.
+an edit here, the kernels of the modules that call these (``learners._calibrated_kernels``,
+``learners._adaptive_kernels``, and ``learners._packed_kernels``, which calls both) keep their
+cached copies until their own files change (touch them, or clear ``learners/__pycache__``). An
+installed release replaces every file, and with them the cache.
 """
 
 from __future__ import annotations
@@ -22,11 +23,15 @@ try:
 
     AVAILABLE = True
     jit = numba.njit(cache=True, nogil=True)
+    # Long sums whose order may change (SIMD lanes): rounding moves by 1e-16 of the terms, no more.
+    reassociating_jit = numba.njit(cache=True, nogil=True, fastmath={"reassoc"})
 except ImportError:  # the numpy path answers instead (``learners._adaptive_fast``)
     AVAILABLE = False
 
     def jit(function):  # type: ignore[no-untyped-def]
         return function
+
+    reassociating_jit = jit
 
 
 ANSWERED, FALL_BACK, REFINE = 0, 1, 2
@@ -54,6 +59,14 @@ def rotation_of(v, R):
     R[0, 1], R[1, 0] = -a * z + b * x * y, a * z + b * x * y
     R[0, 2], R[2, 0] = a * y + b * x * z, -a * y + b * x * z
     R[1, 2], R[2, 1] = -a * x + b * y * z, a * x + b * y * z
+
+
+@jit
+def mul3(A, B, out):
+    """out (3, 3) = A @ B, written out: numba's matmul calls BLAS, microseconds for nine sums."""
+    for r in range(3):
+        for k in range(3):
+            out[r, k] = A[r, 0] * B[0, k] + A[r, 1] * B[1, k] + A[r, 2] * B[2, k]
 
 
 @jit
@@ -104,6 +117,28 @@ def tool_pose(T, tool_t, tool_R, p, R):
         p[a] = T[6, a, 3] + T[6, a, 0] * tool_t[0] + T[6, a, 1] * tool_t[1] + T[6, a, 2] * tool_t[2]
         for b in range(3):
             R[a, b] = T[6, a, 0] * tool_R[0, b] + T[6, a, 1] * tool_R[1, b] + T[6, a, 2] * tool_R[2, b]
+
+
+@jit
+def chain_pose(chain, q, T, out):
+    """The tool pose out (4, 4) of a chain (:func:`features`'s tuple) at joints q."""
+    base, links, offset, tool_t, tool_R = chain
+    chain_frames(base, links, q, offset, T)
+    for a in range(3):
+        out[a, 3] = T[6, a, 3] + T[6, a, 0] * tool_t[0] + T[6, a, 1] * tool_t[1] + T[6, a, 2] * tool_t[2]
+        for b in range(3):
+            out[a, b] = T[6, a, 0] * tool_R[0, b] + T[6, a, 1] * tool_R[1, b] + T[6, a, 2] * tool_R[2, b]
+    out[3, :3], out[3, 3] = 0.0, 1.0
+
+
+@jit
+def rigid_inverse(T, out):
+    """out (4, 4) = T^-1 for a rigid transform T (4, 4)."""
+    for a in range(3):
+        for b in range(3):
+            out[a, b] = T[b, a]
+        out[a, 3] = -(T[0, a] * T[0, 3] + T[1, a] * T[1, 3] + T[2, a] * T[2, 3])
+    out[3, :3], out[3, 3] = 0.0, 1.0
 
 
 @jit

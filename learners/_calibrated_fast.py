@@ -21,12 +21,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ik_env import ArmGeometry, rotation_from_rotvec
-from ik_env.closed_form import OPWStructure, invert
+from ik_env.closed_form import OPWStructure
+from ik_env.kernels import opw_arrays  # the OPW closed form's arrays, shared with decomposition
 from learners import _calibrated_kernels as kernels
 from learners._calibrated_model import _CORRECTIONS, reach_sphere
 from learners._calibrated_search import APART, INSET, MARGIN, SOLVED
 
-__all__ = ["ENABLED", "chain_arrays", "compiled_answers", "opw_arrays", "search_arrays"]
+__all__ = ["ENABLED", "chain_arrays", "compiled_answers", "search_arrays"]
 
 ENABLED = os.environ.get("PUMA_IK_COMPILED", "1") != "0"
 """Whether ``CalibratedIK.predict`` and ``AdaptiveIK.predict`` may use the compiled kernels (numba must import too)."""
@@ -40,17 +41,6 @@ def chain_arrays(geometry: ArmGeometry) -> tuple:
     chain = (geometry.chain.base, geometry.chain.links, geometry.theta_offset, geometry.tool_translation)
     tool = rotation_from_rotvec(geometry.tool_rotation)[0]
     return (*(np.ascontiguousarray(a, dtype=np.float64) for a in chain), np.ascontiguousarray(tool))
-
-
-def opw_arrays(structure: OPWStructure) -> tuple:
-    """``OPWStructure``'s fields as :func:`learners._calibrated_kernels.opw_solve` takes them."""
-    lengths = np.array([structure.a1, structure.a2, structure.b, structure.c2, structure.c3], dtype=np.float64)
-    return (
-        lengths,
-        np.ascontiguousarray(invert(structure.base)),
-        np.ascontiguousarray(invert(structure.flange)),
-        *(np.asarray(a, dtype=np.float64) for a in (structure.signs, structure.offsets, structure.theta_offset)),
-    )
 
 
 def search_arrays(ik: Any) -> tuple[tuple, tuple] | None:

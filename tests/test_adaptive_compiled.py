@@ -9,6 +9,7 @@ import pytest
 from decomposition import SelfCheckError, train
 from decomposition.validation import ROTATION_TOLERANCE, check_rotations
 from ik_env import PUMA560, ROBOTS, Perturbation, PumaIKEnv, forward_kinematics, opw_structure
+from ik_env.kernels import opw_arrays
 from learners import (
     AdaptiveIK,
     CalibratedIK,
@@ -117,7 +118,7 @@ def test_the_compiled_closed_form_is_the_opw_structure_s(name):
     q = np.random.default_rng(1).uniform(-np.pi, np.pi, (50, 6))
     pose = forward_kinematics(arm, q)
     expected, reachable = structure.solve(pose.position, pose.rotation)
-    arrays = _calibrated_fast.opw_arrays(structure)
+    arrays = opw_arrays(structure)
     solutions, found = np.empty((8, 6)), np.empty(8, dtype=bool)
     for i in range(len(q)):
         T = np.eye(4)

@@ -22,9 +22,9 @@ estimators answer by their numpy path instead (``decomposition._compiled``).
 Every function mirrors a numpy original: ``basis_model`` is ``learners._basis_model.BasisModel``,
 ``levenberg_marquardt`` is ``learners._search._one_problem``, ``search`` is the hint and nearest
 start of ``multi_start_search`` as ``InverseByForward.predict`` runs it, ``operation`` is
-``decomposition.branches.answer`` (the 3x3 pieces are ``ik_env.kernels``'). The sums of the basis maps
-and of the searches may be reassociated (``_sums``: numba's fastmath reassoc and contract flags, not
-its NaN and infinity assumptions), which vectorises them at a different rounding. Where the
+``decomposition.branches.answer`` (the 3x3 pieces are ``ik_env.kernels``'). Every sum runs in index order
+(no fastmath: a reassociated, vectorised sum rounds by the arrays' alignment and layout, and a
+learner would answer apart from its own pickled copy). Where the
 original would go further (another start, scipy's trust region, the second search of the
 branches, a query outside the training data), the row is handed back (status ``FALL_BACK``) to be
 answered by the numpy path itself.
@@ -43,15 +43,11 @@ try:
 
     AVAILABLE = True
     _jit = numba.njit(cache=True, nogil=True)
-    # The basis maps' and the searches' sums may be reassociated (and fused): vectorised, rounded in another order.
-    _sums = numba.njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
 except ImportError:  # the numpy path answers instead (``decomposition._compiled``)
     AVAILABLE = False
 
     def _jit(function):  # type: ignore[no-untyped-def]
         return function
-
-    _sums = _jit
 
 
 ANSWERED, FALL_BACK, BAD_ROTATION = 0, 1, 2
@@ -89,7 +85,7 @@ def _terms(q, degree, fac, dfac, terms):
                 index += 1
 
 
-@_sums
+@_jit
 def basis_model(q, degree, coef, intercept, f, J, fac, dfac, terms):
     """f(q) (d,) and df/dq (d, 3) of ``coef @ trig_basis(q, degree) + intercept`` for 3 joints q (3,) rad.
 
@@ -110,7 +106,7 @@ def basis_model(q, degree, coef, intercept, f, J, fac, dfac, terms):
         J[o, 0], J[o, 1], J[o, 2] = d0, d1, d2
 
 
-@_sums
+@_jit
 def basis_values(q, degree, coef, intercept, f, basis):
     """f(q) (d,) alone, as :func:`basis_model` computes it; ``basis`` is the (fac, dfac, terms) of :func:`workspace`."""
     fac, dfac, terms = basis
@@ -137,7 +133,7 @@ def workspace(d, degree):
     return vectors, (np.empty((d, 3)), np.empty((d, 3)), np.empty((3, 3))), basis, searched
 
 
-@_sums
+@_jit
 def levenberg_marquardt(target, start, low, high, max_iter, tol, coef, intercept, degree, s, work):
     """Minimise |target - f(s)|^2 from ``start`` (3,) inside [low, high]; s (3,) is written.
 

@@ -26,7 +26,6 @@ from learners._chain_kernels import (
     jit,
     mul3,
     mul4,
-    reassociating_jit,
     rotation_of,
     tool_pose,
     turn_link,
@@ -145,9 +144,9 @@ def _smooth(correction, q, out):
     _weighted_sums(coef, first, second, out)
 
 
-@reassociating_jit
+@jit
 def _weighted_sums(coef, first, second, out):
-    """out (6,) += sum over a, b of coef[:, a h + b] first[a] second[b] (h the halves' length), in SIMD lanes."""
+    """out (6,) += sum over a, b of coef[:, a h + b] first[a] second[b] (h the halves' length), in index order."""
     half = second.shape[0]
     for o in range(6):
         total = 0.0

@@ -23,15 +23,11 @@ try:
 
     AVAILABLE = True
     jit = numba.njit(cache=True, nogil=True)
-    # Long sums whose order may change (SIMD lanes): rounding moves by 1e-16 of the terms, no more.
-    reassociating_jit = numba.njit(cache=True, nogil=True, fastmath={"reassoc"})
 except ImportError:  # the numpy path answers instead (``learners._adaptive_fast``)
     AVAILABLE = False
 
     def jit(function):  # type: ignore[no-untyped-def]
         return function
-
-    reassociating_jit = jit
 
 
 ANSWERED, FALL_BACK, REFINE = 0, 1, 2

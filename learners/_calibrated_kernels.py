@@ -17,8 +17,8 @@ import math
 
 import numpy as np
 
+from ik_env.kernels import model_frame, opw_solve
 from ik_env.kernels import opw_branch as _opw_branch  # the OPW closed form, shared with decomposition
-from ik_env.kernels import opw_solve
 from learners._chain_kernels import (
     ANSWERED,
     AVAILABLE,
@@ -33,14 +33,6 @@ from learners._chain_kernels import (
 )
 
 __all__ = ["ANSWERED", "AVAILABLE", "FALL_BACK", "REFINE", "answer", "candidates", "opw_solve", "search"]
-
-
-@jit
-def _model_frame(opw, T, model):
-    """model (4, 4) = B^-1 T F^-1: the tool pose T in the OPW model's frames."""
-    half = np.empty((4, 4))
-    mul4(opw[1], T, half)
-    mul4(half, opw[2], model)
 
 
 @jit
@@ -138,7 +130,7 @@ def branch_start(opw, nominal, calibrated, training, T_goal, low, high, inset, c
         mul4(inverse, at_calibrated, difference)
         rigid_inverse(difference, inverse)
         mul4(T_goal, inverse, asked)
-        _model_frame(opw, asked, model)
+        model_frame(opw, asked, model)
         _opw_branch(opw, model, branch, q)
     turned, turn = np.empty(6), 2.0 * math.pi
     _turned(training, low, high, q, turned)

@@ -42,13 +42,14 @@ class _Searches:
         self.k = kernels
         self.frame, self.tau, self.omega0, self.phi0, self.phi0_inverse = arguments
         self.work = {id(model): kernels.workspace(model[0].shape[0], model[7]) for model in (self.tau, self.phi0)}
+        self.basis = {id(model): kernels.basis_work(model[7]) for model in (self.tau, self.phi0)}  # scipy's calls
 
     def forward(self, model: tuple, s: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """A search model's forward map at s (3,) rad: f (d,) and df/ds (d, 3)."""
         coef, intercept, degree = model[0], model[1], model[7]
         f, J = np.empty(coef.shape[0]), np.empty((coef.shape[0], 3))
         q = np.ascontiguousarray(s, dtype=np.float64)
-        self.k.basis_model(q, degree, coef, intercept, f, J, *self.k.basis_work(degree))
+        self.k.basis_model(q, degree, coef, intercept, f, J, *self.basis[id(model)])
         return f, J
 
     def inverse(self, model: tuple, target: NDArray[np.float64], hint: NDArray[np.float64] | None) -> NDArray | None:
@@ -103,7 +104,7 @@ class _Searches:
         reference = None if nu is None else self.rotation(self.phi0_inverse, nu)
         if reference is None:
             return None
-        basis = self.k.basis_work(self.tau[7])
+        basis = self.basis[id(self.tau)]
         misfit = self.k.self_check(theta, omega, reference, A, p, self.tau, t, length, np.empty(3), basis)
         return (misfit, theta, nu) if math.isfinite(misfit) else None
 
@@ -129,7 +130,7 @@ def warm(kernels: ModuleType, arguments: tuple) -> None:
         searches.rotation(searches.phi0_inverse, np.zeros(3)),
     )
     if omega is not None and reference is not None:
-        basis = kernels.basis_work(tau[7])
+        basis = searches.basis[id(tau)]
         kernels.self_check(np.zeros(3), omega, reference, R, np.zeros(3), tau, frame[0], frame[6], np.empty(3), basis)
 
 

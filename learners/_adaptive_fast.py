@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from decomposition.self_check import pose_misfit
-from decomposition.validation import ROTATION_TOLERANCE, check_hint
+from decomposition.validation import ROTATION_TOLERANCE, check_hint, validated_rows
 from ik_env import geodesic_angle, rotation_from_rotvec
 from learners._calibrated_fast import chain_arrays, search_arrays
 from learners._chain_kernels import ANSWERED
@@ -119,18 +119,10 @@ def fast_answers(ik: Any, X: Any, payload: Any, q_hint: Any) -> tuple[NDArray, N
     block is not clearly proper (:func:`learners._packed_kernels.proper_rotations`), or the kernels
     do not apply: a valid query costs none of the numpy checks (30 us of a 50 us answer).
     """
-    calibration = getattr(ik, "calibration_", None)
-    # validated_rows's checks but its finiteness, which proper_rotations checks in the kernel (1.5 us)
-    if not (
-        type(X) is np.ndarray
-        and X.dtype == np.float64
-        and X.ndim == 2
-        and X.shape[0] > 0
-        and X.shape[1] == getattr(calibration, "n_features_in_", -1)
-        and not hasattr(calibration, "feature_names_in_")
-    ):
+    # Finiteness is proper_rotations' check, in the kernel (1.5 us).
+    rows = validated_rows(getattr(ik, "calibration_", None), X, finite=False)
+    if rows is None:
         return None
-    rows = X
     packed = packed_model(ik)
     if packed is None:
         return None
